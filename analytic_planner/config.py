@@ -1,0 +1,91 @@
+"""Configuration of the contact model and the grasp metrics.
+
+All metric parameters live in one frozen dataclass, :class:`GraspConfig`, so a set of scores
+can always be traced back to the exact model that produced it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from analytic_planner._types import FloatArray
+
+#: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
+#: we use 9.81.
+STANDARD_GRAVITY = 9.81
+
+
+def _vec3(value: object, name: str) -> tuple[float, float, float]:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Soft-finger contact model and metric parameters (course defaults).
+
+    Attributes
+    ----------
+    mu : float
+        Coulomb friction coefficient (dimensionless).
+    gamma : float
+        Torsional friction coefficient: ``|f4| <= gamma * f3`` with ``f4`` in N m and ``f3`` in N,
+        so gamma is a length in metres.
+    mass : float
+        Object mass in kg, for gravity resistance.
+    gravity : float
+        Gravitational acceleration in m/s^2.
+    gravity_direction : (3,) float
+        Unit direction of gravity in the object frame (default: the object's -z, i.e. the object
+        frame is upright).
+    center_of_mass : (3,) float
+        Centre of mass in the object frame, metres.
+    torque_reference : (3,) float
+        Point about which torques of the grasp map are taken, object frame, metres.
+    num_facets : int
+        Number of edges of the polygonal friction pyramid inscribed in each friction cone.
+    torque_scale : float
+        Torque rows of the grasp map are multiplied by this before Ferrari-Canny (1/m).
+        1.0 keeps torques in N m (the handout's unscaled form); 1/r_max is GraspIt!'s choice.
+    """
+
+    mu: float = 0.5
+    gamma: float = 0.1
+    mass: float = 0.25
+    gravity: float = STANDARD_GRAVITY
+    gravity_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    center_of_mass: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    torque_reference: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    num_facets: int = 32
+    torque_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("mu", "gamma", "mass", "gravity", "torque_scale"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if self.torque_scale == 0:
+            raise ValueError("torque_scale must be > 0, got 0")
+        if int(self.num_facets) != self.num_facets or self.num_facets < 3:
+            raise ValueError(f"num_facets must be an integer >= 3, got {self.num_facets!r}")
+        direction = np.asarray(_vec3(self.gravity_direction, "gravity_direction"))
+        norm = float(np.linalg.norm(direction))
+        if norm < 1e-12:
+            raise ValueError("gravity_direction must be a non-zero vector, got (0, 0, 0)")
+        object.__setattr__(self, "gravity_direction", tuple(float(x) for x in direction / norm))
+        object.__setattr__(self, "center_of_mass", _vec3(self.center_of_mass, "center_of_mass"))
+        object.__setattr__(
+            self, "torque_reference", _vec3(self.torque_reference, "torque_reference")
+        )
+        object.__setattr__(self, "num_facets", int(self.num_facets))
+
+    @property
+    def gravity_wrench(self) -> FloatArray:
+        """(6,) float: wrench of gravity about :attr:`torque_reference` (N, N m), object frame."""
+        force = self.mass * self.gravity * np.asarray(self.gravity_direction)
+        lever = np.asarray(self.center_of_mass) - np.asarray(self.torque_reference)
+        return np.concatenate([force, np.cross(lever, force)])

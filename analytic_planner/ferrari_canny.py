@@ -1,0 +1,222 @@
+"""Ferrari-Canny quality (handout section 1.2.2), in its two forms.
+
+``method="exact"``: the epsilon of the discretized grasp wrench space. Take every cone edge of
+every contact at unit normal force (``f3 = 1``), map it to a wrench, and measure the distance from
+the origin to the boundary of the convex hull of those wrenches (0 when the origin is not inside,
+i.e. without force closure). Torques are about ``GraspConfig.torque_reference`` and multiplied by
+``GraspConfig.torque_scale``. Equivalently, epsilon = 1 / max over unit wrenches w of the least
+total normal force that resists w: the L1 ("sum of normal forces <= 1") form of Ferrari and Canny.
+
+``method="monte_carlo"``: the handout's local-quality form. For N random unit wrenches,
+``LQ(w) = min ||f||^2 s.t. f in FC, G f = w`` (Euclidean norm of the stacked 4-vectors); the score
+is ``min_w 1 / sqrt(LQ(w))``. It bounds the same hull from another norm, so the two numbers
+differ; both are 0 without force closure and grow together with grasp quality.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from analytic_planner._linalg import RangeSplit, least_distance, particular_and_null, split_range
+from analytic_planner._types import FloatArray
+from analytic_planner.closure import (
+    force_closure,
+    interior_internal_force,
+    positive_internal_force,
+    wrench_generators,
+)
+from analytic_planner.config import GraspConfig
+from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+
+Method = Literal["exact", "qhull", "monte_carlo"]
+_CHUNK = 128
+
+
+def ferrari_canny(
+    points: object,
+    normals: object,
+    config: GraspConfig | None = None,
+    *,
+    method: Method = "exact",
+    n_samples: int = 1000,
+    rng: np.random.Generator | None = None,
+) -> FloatArray:
+    """Ferrari-Canny quality of each grasp (higher is better).
+
+    Parameters
+    ----------
+    points, normals : (k, 3) or (n, k, 3) array_like
+        Contacts (metres) and outward normals, object frame.
+    config : GraspConfig, optional
+    method : {"exact", "qhull", "monte_carlo"}
+        ``"exact"``: hull epsilon; closed form for two contacts (below), qhull for k > 2.
+        ``"qhull"``: hull epsilon from scipy's ConvexHull for any k (the independent reference).
+        ``"monte_carlo"``: the handout's LQ estimate with ``n_samples`` unit wrenches from ``rng``
+        (the same wrenches for every grasp of the batch).
+    n_samples : int
+        Number of unit wrenches for ``"monte_carlo"``.
+    rng : numpy.random.Generator
+        Required for ``"monte_carlo"``.
+
+    Returns
+    -------
+    Q : (n,) float (0-d for one grasp); 0 where the grasp is not in force closure.
+
+    Notes
+    -----
+    Two-contact exact epsilon without a hull: the least total normal force resisting w is an LP in
+    the 2-D null space of G; its dual optimum sits at a vertex of the dual polyhedron, each given
+    by two active cone facets, so ``max_w`` of it over the unit ball is ``max_v ||g_v||`` over
+    those vertices and epsilon is its reciprocal. For a non-force-closure grasp the Monte Carlo
+    form returns 0 at once: the wrenches it cannot resist fill at least half of the sphere, so N
+    samples would find one with probability at least ``1 - 2^-N``.
+
+    Examples
+    --------
+    >>> pts, nrm = [[0.0, -0.02, 0], [0, 0.02, 0]], [[0.0, -1, 0], [0, 1, 0]]
+    >>> eps = ferrari_canny(pts, nrm)
+    >>> bool(np.isclose(eps, ferrari_canny(pts, nrm, method="qhull")))
+    True
+    >>> float(ferrari_canny(pts, nrm, GraspConfig(mu=0.0)))
+    0.0
+    """
+    cfg = config or GraspConfig()
+    g = as_grasps(points, normals)
+    k = g.points.shape[1]
+    if method == "exact" and k == 2:
+        out = _epsilon_two(g.points, g.normals, cfg)
+    elif method in ("exact", "qhull"):
+        out = np.array(
+            [_epsilon_qhull(p, n, cfg) for p, n in zip(g.points, g.normals, strict=True)]
+        )
+    elif method == "monte_carlo":
+        if rng is None:
+            raise ValueError("method='monte_carlo' needs rng=np.random.default_rng(seed), got None")
+        if int(n_samples) != n_samples or n_samples < 1:
+            raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}")
+        out = _monte_carlo(g.points, g.normals, cfg, sample_unit_wrenches(rng, int(n_samples)))
+    else:
+        raise ValueError(f"method must be exact, qhull or monte_carlo, got {method!r}")
+    return out if g.batched else out[0]
+
+
+def sample_unit_wrenches(rng: np.random.Generator, n_samples: int) -> FloatArray:
+    """Uniform samples on the unit sphere of R^6 (normalized Gaussians).
+
+    The handout suggests normalizing samples from a box, which crowds them toward the box's
+    corners; normalized Gaussians are uniform. Drawing more samples from the same seed extends the
+    same sequence, so estimates for growing N are nested.
+
+    Returns
+    -------
+    (n_samples, 6) float
+    """
+    w = rng.standard_normal((n_samples, 6))
+    return np.asarray(w / np.linalg.norm(w, axis=1, keepdims=True))
+
+
+def _epsilon_qhull(points: FloatArray, normals: FloatArray, cfg: GraspConfig) -> float:
+    W = wrench_generators(points, normals, cfg)
+    sv = np.linalg.svd(W, compute_uv=False)
+    if sv[-1] <= 1e-9 * sv[0]:
+        return 0.0
+    try:
+        hull = ConvexHull(W.T)
+    except QhullError:
+        return 0.0
+    offsets = hull.equations[:, -1]
+    return float(max(0.0, -offsets.max()))
+
+
+def _epsilon_two(points: FloatArray, normals: FloatArray, cfg: GraspConfig) -> FloatArray:
+    out = np.zeros(points.shape[0])
+    closed = force_closure(points, normals, cfg, method="closed_form")
+    idx = np.flatnonzero(closed)
+    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), 2)
+    for start in range(0, idx.size, _CHUNK):
+        sel = idx[start : start + _CHUNK]
+        G = grasp_map(points[sel], normals[sel], cfg.torque_reference, cfg.torque_scale)
+        out[sel] = 1.0 / np.sqrt(_max_gauge_sq(G, A))
+    return out
+
+
+def _max_gauge_sq(G: FloatArray, A: FloatArray) -> FloatArray:
+    """``max ||g_v||^2`` over the dual vertices, for full-rank two-contact grasp maps (n, 6, 8)."""
+    U, S, Vt = np.linalg.svd(G, full_matrices=True)
+    pinv_T = np.einsum("nij,nj,nkj->nik", U, 1.0 / S, Vt[:, :6, :].transpose(0, 2, 1))
+    N = Vt[:, 6:, :].transpose(0, 2, 1)
+    s = np.zeros(8)
+    s[[2, 6]] = 1.0
+    q0 = pinv_T @ s
+    Q = np.einsum("nik,rk->nir", pinv_T, A)
+    d = np.einsum("rk,nkj->nrj", A, N)
+    c = np.einsum("nkj,k->nj", N, s)
+    M = np.einsum("nir,nis->nrs", Q, Q)
+    r = np.einsum("nir,ni->nr", Q, q0)
+    dj, dk = d[:, :, None, :], d[:, None, :, :]
+    det = dj[..., 0] * dk[..., 1] - dj[..., 1] * dk[..., 0]
+    cc = c[:, None, None, :]
+    num_j = -(cc[..., 0] * dk[..., 1] - cc[..., 1] * dk[..., 0])
+    num_k = -(dj[..., 0] * cc[..., 1] - dj[..., 1] * cc[..., 0])
+    scale = np.linalg.norm(d, axis=-1).max(axis=-1)[:, None, None] ** 2
+    ok = np.abs(det) > 1e-12 * scale
+    safe = np.where(ok, det, 1.0)
+    lj, lk = num_j / safe, num_k / safe
+    ok &= (lj >= -1e-12) & (lk >= -1e-12)
+    diag = np.einsum("nrr->nr", M)
+    val = (
+        np.sum(q0 * q0, axis=-1)[:, None, None]
+        + lj**2 * diag[:, :, None]
+        + lk**2 * diag[:, None, :]
+        + 2.0 * (lj * r[:, :, None] + lk * r[:, None, :] + lj * lk * M)
+    )
+    return np.asarray(np.where(ok, val, -np.inf).max(axis=(1, 2)))
+
+
+def _monte_carlo(
+    points: FloatArray, normals: FloatArray, cfg: GraspConfig, wrenches: FloatArray
+) -> FloatArray:
+    k = points.shape[1]
+    if k == 2:
+        interior = interior_internal_force(points, normals, cfg)
+    else:
+        interior = np.full((points.shape[0], 4 * k), np.nan)
+        for i, (p, n) in enumerate(zip(points, normals, strict=True)):
+            f0 = positive_internal_force(p, n, cfg)
+            if f0 is not None:
+                interior[i] = f0
+    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), k)
+    G = grasp_map(points, normals, cfg.torque_reference, cfg.torque_scale)
+    split = split_range(G)
+    out = np.zeros(points.shape[0])
+    for i in np.flatnonzero(~np.isnan(interior[:, 0])):
+        out[i] = 1.0 / np.sqrt(_max_local_quality(split, i, A, interior[i], wrenches))
+    return out
+
+
+def _max_local_quality(
+    split: RangeSplit, i: int, A: FloatArray, f0: FloatArray, wrenches: FloatArray
+) -> float:
+    """``max_w LQ(w)`` over the sample wrenches, exactly, visiting only those that can matter.
+
+    ``LQ(w) <= U(w) = ||G^+ w + s f0||^2`` for the least ``s >= 0`` that puts that force inside the
+    cones (``f0`` an interior internal force). Wrenches are solved in decreasing ``U`` and the scan
+    stops once ``U`` falls below the best exact value found.
+    """
+    F_p, N = particular_and_null(split, i, wrenches.T)
+    slack = A @ F_p
+    inward = A @ f0
+    s_min = np.maximum(0.0, (slack / -inward[:, None]).max(axis=0))
+    upper = np.sum((F_p + s_min[None, :] * f0[:, None]) ** 2, axis=0)
+    base = np.sum(F_p**2, axis=0)
+    best = 0.0
+    for j in np.argsort(-upper):
+        if upper[j] <= best:
+            break
+        z = least_distance(-(A @ N), slack[:, j])
+        value = upper[j] if z is None else base[j] + float(z @ z)
+        best = max(best, min(value, upper[j]))
+    return best

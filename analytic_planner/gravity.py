@@ -1,0 +1,116 @@
+"""Gravity resistance (handout section 1.2.1).
+
+``f* = argmin ||f||^2  s.t.  f in FC,  G f = -W_g``;  ``J = sum_i f*_3,i`` (N). Lower is better;
+``inf`` when no contact forces in the cones balance gravity.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from analytic_planner._exact import min_norm_force
+from analytic_planner._linalg import least_distance, particular_and_null, split_range
+from analytic_planner._types import FloatArray
+from analytic_planner.config import GraspConfig
+from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+
+Cone = Literal["discretized", "exact"]
+
+
+def gravity_resistance(
+    points: object,
+    normals: object,
+    config: GraspConfig | None = None,
+    *,
+    cone: Cone = "discretized",
+) -> FloatArray:
+    """Sum of normal forces of the minimum-norm contact forces that hold the object against gravity.
+
+    Parameters
+    ----------
+    points, normals : (k, 3) or (n, k, 3) array_like
+        Contacts (metres) and outward normals, object frame.
+    config : GraspConfig, optional
+        Uses ``mu``, ``gamma``, ``num_facets`` and :attr:`GraspConfig.gravity_wrench` (mass,
+        gravity, gravity direction, centre of mass, torque reference).
+    cone : {"discretized", "exact"}
+        ``"discretized"`` (default, fast) solves the quadratic program over the inscribed pyramid
+        exactly: in the null space of G it is a least-distance problem, solved by NNLS. ``"exact"``
+        uses second-order cones with cvxpy + Clarabel. The pyramid is an inner approximation, so the
+        discretized score is never below the exact one (up to solver tolerance); the gap is at
+        most a factor ``1 / cos(pi / num_facets)`` where friction carries the load (0.5 % at the
+        default 32 facets, 8 % at 8) and zero where only torsion or the normal forces do.
+
+    Returns
+    -------
+    J : (n,) float, newtons, or 0-d for one grasp; ``inf`` where infeasible.
+
+    Examples
+    --------
+    Two antipodal contacts on a sphere of radius 2 cm hold 0.25 kg by friction alone:
+    the normal force on each finger is ``m g / (2 mu)`` and the optimum has no torsion.
+
+    >>> pts, nrm = [[0.0, -0.02, 0], [0, 0.02, 0]], [[0.0, -1, 0], [0, 1, 0]]
+    >>> J = gravity_resistance(pts, nrm, GraspConfig(num_facets=64))
+    >>> round(float(J), 3), round(0.25 * 9.81 / 0.5 / np.cos(np.pi / 64), 3)
+    (4.91, 4.91)
+    """
+    cfg = config or GraspConfig()
+    g = as_grasps(points, normals)
+    G = grasp_map(g.points, g.normals, cfg.torque_reference)
+    w = -cfg.gravity_wrench
+    if cone == "discretized":
+        out = _discretized(G, w, cfg)
+    elif cone == "exact":
+        out = np.array([_score(min_norm_force(Gi, w, cfg.mu, cfg.gamma)) for Gi in G])
+    else:
+        raise ValueError(f"cone must be 'discretized' or 'exact', got {cone!r}")
+    return out if g.batched else out[0]
+
+
+def _score(forces: FloatArray | None) -> float:
+    return np.inf if forces is None else float(np.sum(forces[2::4]))
+
+
+def min_norm_forces(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> list[FloatArray | None]:
+    """``argmin ||f||^2 s.t. f in the discretized cones, G f = w`` for a batch of grasp maps.
+
+    With ``f = G^+ w + N z`` (N an orthonormal null-space basis) the objective is
+    ``||G^+ w||^2 + ||z||^2`` and the cone facets are linear in z: a least-distance program.
+
+    Parameters
+    ----------
+    G : (n, 6, 4k) float
+    w : (6,) float
+
+    Returns
+    -------
+    list of n (4k,) float arrays, None where infeasible.
+    """
+    k = G.shape[2] // 4
+    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), k)
+    split = split_range(G)
+    out: list[FloatArray | None] = []
+    for i in range(G.shape[0]):
+        f_p, N = particular_and_null(split, i, w)
+        out.append(_solve_in_null_space(G[i], A, f_p, N, w))
+    return out
+
+
+def _solve_in_null_space(
+    G: FloatArray, A: FloatArray, f_p: FloatArray, N: FloatArray, w: FloatArray
+) -> FloatArray | None:
+    scale = 1.0 + float(np.linalg.norm(w))
+    if np.linalg.norm(G @ f_p - w) > 1e-9 * scale:
+        return None
+    slack = A @ f_p
+    if N.shape[1] == 0:
+        return f_p if np.all(slack <= 1e-12 * scale) else None
+    z = least_distance(-(A @ N), slack)
+    return None if z is None else f_p + N @ z
+
+
+def _discretized(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> FloatArray:
+    return np.array([_score(f) for f in min_norm_forces(G, w, cfg)])
