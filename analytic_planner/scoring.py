@@ -1,0 +1,78 @@
+"""Score grasps with every metric at once (what ``sawyer-grasp score`` prints)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from analytic_planner._types import FloatArray
+from analytic_planner.closure import force_closure
+from analytic_planner.config import GraspConfig
+from analytic_planner.ferrari_canny import ferrari_canny
+from analytic_planner.gravity import gravity_resistance
+from analytic_planner.robust import RobustConfig, robust_force_closure
+
+
+@dataclass(frozen=True)
+class Scores:
+    """All metrics of a batch of two-contact grasps, each an (n,) array.
+
+    Attributes
+    ----------
+    width : metres between the contacts.
+    force_closure : bool.
+    gravity_resistance : newtons (lower is better; inf when infeasible).
+    ferrari_canny : exact hull epsilon.
+    ferrari_canny_mc : the handout's Monte Carlo LQ form.
+    robust_force_closure, robust_force_closure_stderr : probability and its standard error.
+    """
+
+    width: FloatArray
+    force_closure: np.ndarray
+    gravity_resistance: FloatArray
+    ferrari_canny: FloatArray
+    ferrari_canny_mc: FloatArray
+    robust_force_closure: FloatArray
+    robust_force_closure_stderr: FloatArray
+
+
+def score_grasps(
+    mesh: trimesh.Trimesh,
+    points: FloatArray,
+    normals: FloatArray,
+    *,
+    rng: np.random.Generator,
+    config: GraspConfig | None = None,
+    robust: RobustConfig | None = None,
+    tip_poses: FloatArray | None = None,
+    mc_samples: int = 1000,
+) -> Scores:
+    """Every metric of every grasp; random draws (Monte Carlo, robust) come from ``rng``.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        The object (for robust force closure).
+    points, normals : (n, 2, 3) float
+        Contacts and outward normals, object frame.
+    tip_poses : (n, 4, 4) float, optional
+        Used by the ``"pose"`` robust disturbance.
+    """
+    cfg = config or GraspConfig()
+    mc_rng, robust_rng = rng.spawn(2)
+    rfc = robust_force_closure(
+        mesh, points, normals, cfg, robust, rng=robust_rng, tip_poses=tip_poses
+    )
+    return Scores(
+        width=np.linalg.norm(points[:, 1] - points[:, 0], axis=-1),
+        force_closure=force_closure(points, normals, cfg),
+        gravity_resistance=gravity_resistance(points, normals, cfg),
+        ferrari_canny=ferrari_canny(points, normals, cfg),
+        ferrari_canny_mc=ferrari_canny(
+            points, normals, cfg, method="monte_carlo", n_samples=mc_samples, rng=mc_rng
+        ),
+        robust_force_closure=rfc.probability,
+        robust_force_closure_stderr=rfc.stderr,
+    )

@@ -1,0 +1,132 @@
+"""Generate the bundled objects from primitives and boolean operations (needs manifold3d).
+
+Run ``python -m meshes.generate`` to rebuild ``meshes/data``. Shapes follow the course objects as
+described in the project's reference notes (metres):
+
+* pawn: an irregular figurine about 12.3 x 8.4 x 15.0 cm; an oval base, a leaning tapered body
+  with a side bump and a collar, a ball head 4.6 cm across; base 6.4 cm below the origin.
+* nozzle: a bracket about 17.1 x 5.7 x 7.4 cm; a block with a sloped top, a hollow rectangular
+  channel along its length, a small tube on one side; lowest point 3.2 cm below the origin.
+* cube: 5 cm, centred on the origin.
+
+It also writes ``pawn_grasps.npz``: seeded antipodal sample grasps in the course data format.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _union(parts: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    return trimesh.boolean.union(parts, engine="manifold")
+
+
+def make_cube() -> trimesh.Trimesh:
+    """5 cm cube centred on the origin."""
+    return trimesh.creation.box((0.05, 0.05, 0.05))
+
+
+def make_pawn() -> trimesh.Trimesh:
+    """Irregular pawn figurine, base at z = -0.064, top at z = +0.086."""
+    base = trimesh.creation.cylinder(radius=1.0, height=0.015, sections=160)
+    base.apply_scale((0.0615, 0.0420, 1.0))
+    base.apply_translation((0.0, 0.0, -0.064 + 0.0075))
+    profile = np.array(
+        [
+            [0.0, -0.0495],
+            [0.036, -0.0495],
+            [0.030, -0.030],
+            [0.024, -0.005],
+            [0.018, 0.025],
+            [0.016, 0.040],
+            [0.0, 0.040],
+        ]
+    )
+    body = trimesh.creation.revolve(profile, sections=160)
+    lean = np.eye(4)
+    lean[0, 2] = np.tan(np.radians(10.0))
+    lean[0, 3] = -0.0495 * -np.tan(np.radians(10.0))
+    body.apply_transform(lean)
+    collar = trimesh.creation.cylinder(radius=0.021, height=0.006, sections=160)
+    collar.apply_translation((0.0155, 0.0, 0.0395))
+    bump = trimesh.creation.icosphere(subdivisions=3, radius=0.014)
+    bump.apply_translation((-0.022, 0.004, -0.022))
+    head = trimesh.creation.icosphere(subdivisions=4, radius=0.023)
+    head.apply_translation((0.0195, 0.0, 0.086 - 0.023))
+    return _union([base, body, collar, bump, head])
+
+
+def make_nozzle() -> trimesh.Trimesh:
+    """Bracket with a sloped top, a rectangular channel and a side tube; bottom at z = -0.032."""
+    block = trimesh.creation.box((0.140, 0.057, 0.074))
+    block.apply_translation((-0.0155, 0.0, -0.032 + 0.037))
+    cutter = trimesh.creation.box((0.30, 0.10, 0.10))
+    tilt = trimesh.transformations.rotation_matrix(np.radians(-12.0), (0, 1, 0))
+    cutter.apply_transform(tilt)
+    cutter.apply_translation((0.02, 0.0, 0.042 + 0.05 / np.cos(np.radians(12.0)) - 0.004))
+    channel = trimesh.creation.box((0.16, 0.033, 0.028))
+    channel.apply_translation((-0.0155, 0.0, -0.032 + 0.008 + 0.014))
+    outer = trimesh.creation.cylinder(radius=0.012, height=0.040, sections=64)
+    outer.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    outer.apply_translation((0.0545 + 0.0155 - 0.004, 0.0, 0.0))
+    bore = trimesh.creation.cylinder(radius=0.007, height=0.060, sections=64)
+    bore.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    bore.apply_translation((0.070, 0.0, 0.0))
+    solid = trimesh.boolean.difference([block, cutter], engine="manifold")
+    solid = trimesh.boolean.difference([solid, channel], engine="manifold")
+    solid = _union([solid, outer])
+    return trimesh.boolean.difference([solid, bore], engine="manifold")
+
+
+def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.ndarray]:
+    """Seeded antipodal grasps in the course data format (no ``results``: no real trials).
+
+    A surface sample shoots a ray along its inward normal; the exit point is the second contact.
+    Widths are kept within the handout's 3.0-7.5 cm and both normals within 20 deg of the line.
+    """
+    from analytic_planner.poses import tip_poses_from_contacts
+
+    rng = np.random.default_rng(seed)
+    pts, normals = [], []
+    while len(pts) < count:
+        p, face = trimesh.sample.sample_surface(mesh, 400, seed=int(rng.integers(2**31)))
+        n = mesh.face_normals[face]
+        hit, ray, tri = mesh.ray.intersects_location(p - 1e-5 * n, -n, multiple_hits=False)
+        for h, r, t in zip(hit, ray, tri, strict=True):
+            width = np.linalg.norm(h - p[r])
+            line = (h - p[r]) / max(width, 1e-12)
+            n2 = mesh.face_normals[t]
+            if 0.03 <= width <= 0.075 and n2 @ line > np.cos(np.radians(20)):
+                if -n[r] @ line > np.cos(np.radians(20)):
+                    pts.append([p[r], h])
+                    normals.append([n[r], n2])
+    P, N = np.array(pts[:count]), np.array(normals[:count])
+    return {"grasp_vertices": P, "normals": N, "tip_poses": tip_poses_from_contacts(P)}
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Write the bundled meshes (and pawn sample grasps) into ``meshes/data``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=DATA, help="output directory")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name, make in (("cube", make_cube), ("pawn", make_pawn), ("nozzle", make_nozzle)):
+        mesh = make()
+        mesh.export(args.out / f"{name}.obj", digits=7)
+        ext = mesh.extents * 100
+        print(
+            f"{name}: {len(mesh.faces)} faces, {ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} cm, "
+            f"z from {mesh.bounds[0, 2] * 100:.1f} cm, watertight={mesh.is_watertight}"
+        )
+    pawn = trimesh.load(args.out / "pawn.obj", force="mesh")
+    np.savez(args.out / "pawn_grasps.npz", **sample_grasps(pawn, 12, seed=106))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,247 @@
+"""Load any OBJ/STL/PLY through trimesh and return a clean, outward-wound mesh with a report.
+
+Real course meshes come with inverted winding, degenerate sliver components that make the whole
+non-watertight, unshared per-face vertices, per-vertex colours and ``vn`` lines. :func:`load`
+merges vertices (ignoring colours and normals), drops degenerate and duplicate faces and sliver
+components, makes each body's winding consistent, and orients each body by its signed volume
+(outward for a solid, inward for a cavity inside another body).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+#: Names of the bundled objects, loadable with ``load(name)``.
+BUNDLED = ("pawn", "nozzle", "cube")
+_DATA = Path(__file__).resolve().parent / "data"
+_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+
+
+@dataclass(frozen=True)
+class CleanTolerances:
+    """Thresholds of the mesh clean-up.
+
+    Attributes
+    ----------
+    merge_digits : int
+        Vertices equal to this many decimals (metres) are merged.
+    sliver_area_fraction : float
+        A component with less than this fraction of the total area is a sliver and dropped.
+    degenerate_height : float
+        Faces lower than this (metres) are degenerate and dropped.
+    """
+
+    merge_digits: int = 8
+    sliver_area_fraction: float = 1e-3
+    degenerate_height: float = 1e-9
+
+
+@dataclass(frozen=True)
+class RepairReport:
+    """What :func:`clean_mesh` changed.
+
+    Attributes
+    ----------
+    vertices_in, faces_in : int
+        Sizes as read.
+    merged_vertices : int
+        Vertices removed by merging duplicates (unshared per-face vertices).
+    removed_faces : int
+        Degenerate or duplicate faces dropped.
+    dropped_components : int
+        Sliver components dropped.
+    inverted_bodies : int
+        Bodies found wound inside-out and inverted.
+    bodies : int
+        Bodies kept.
+    watertight : bool
+        Whether the cleaned mesh is watertight.
+    """
+
+    vertices_in: int
+    faces_in: int
+    merged_vertices: int
+    removed_faces: int
+    dropped_components: int
+    inverted_bodies: int
+    bodies: int
+    watertight: bool
+
+    def summary(self) -> str:
+        """One line for a person: what was repaired."""
+        parts = [
+            f"{self.merged_vertices} duplicate vertices merged" if self.merged_vertices else "",
+            f"{self.removed_faces} degenerate/duplicate faces dropped"
+            if self.removed_faces
+            else "",
+            f"{self.dropped_components} sliver components dropped"
+            if self.dropped_components
+            else "",
+            f"{self.inverted_bodies} inside-out bodies inverted" if self.inverted_bodies else "",
+        ]
+        done = ", ".join(p for p in parts if p) or "no repairs needed"
+        tight = "watertight" if self.watertight else "NOT watertight"
+        return f"{done}; {self.bodies} body(ies), {tight}"
+
+
+@dataclass(frozen=True)
+class LoadedMesh:
+    """A cleaned mesh and where it came from.
+
+    Attributes
+    ----------
+    mesh : trimesh.Trimesh
+        Outward-wound mesh, metres, object frame of the file.
+    report : RepairReport
+    name : str
+        Bundled name or file stem.
+    path : pathlib.Path
+    sha256 : str
+        Hash of the file's bytes (plan files record it).
+    """
+
+    mesh: trimesh.Trimesh
+    report: RepairReport
+    name: str
+    path: Path
+    sha256: str
+
+
+def bundled_path(name: str) -> Path:
+    """Path of a bundled object's OBJ file."""
+    if name not in BUNDLED:
+        raise ValueError(f"unknown bundled object {name!r}; expected one of {', '.join(BUNDLED)}")
+    return _DATA / f"{name}.obj"
+
+
+def load(source: str | Path, tolerances: CleanTolerances | None = None) -> LoadedMesh:
+    """Load a bundled object by name or a mesh file by path, and clean it.
+
+    Parameters
+    ----------
+    source : str or Path
+        ``"pawn"``, ``"nozzle"``, ``"cube"`` or a path to an OBJ/STL/PLY/OFF/glTF file (metres).
+    tolerances : CleanTolerances, optional
+
+    Returns
+    -------
+    LoadedMesh
+
+    Raises
+    ------
+    ValueError
+        Missing file, unreadable or empty mesh, NaN/inf coordinates, or nothing left after
+        clean-up.
+    """
+    is_name = isinstance(source, str) and source in BUNDLED
+    path = bundled_path(str(source)) if is_name else Path(source)
+    if not path.is_file():
+        raise ValueError(f"mesh file not found: {path}")
+    data = path.read_bytes()
+    raw = _read(path)
+    mesh, report = clean_mesh(raw.vertices, raw.faces, tolerances)
+    name = str(source) if is_name else path.stem
+    return LoadedMesh(mesh, report, name, path, hashlib.sha256(data).hexdigest())
+
+
+def _read(path: Path) -> trimesh.Trimesh:
+    if path.suffix.lower() not in _SUFFIXES:
+        raise ValueError(
+            f"{path}: expected a mesh file ({', '.join(_SUFFIXES)}), got {path.suffix!r}"
+        )
+    try:
+        loaded = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for malformed files
+        raise ValueError(f"{path}: not a readable mesh ({type(exc).__name__}: {exc})") from None
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise ValueError(f"{path}: no triangles found; expected a surface mesh")
+    return loaded
+
+
+def clean_mesh(
+    vertices: object, faces: object, tolerances: CleanTolerances | None = None
+) -> tuple[trimesh.Trimesh, RepairReport]:
+    """Repair a triangle soup into an outward-wound mesh.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float, metres
+    faces : (f, 3) int
+
+    Returns
+    -------
+    mesh : trimesh.Trimesh
+    report : RepairReport
+    """
+    tol = tolerances or CleanTolerances()
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        raise ValueError(f"expected (v, 3) vertices and (f, 3) faces, got {v.shape} and {f.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError("mesh has NaN or inf vertex coordinates")
+    if f.min() < 0 or f.max() >= len(v):
+        raise ValueError(f"faces index vertices 0..{len(v) - 1}, got {f.min()}..{f.max()}")
+    mesh = trimesh.Trimesh(v, f, process=False)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True, digits_vertex=tol.merge_digits)
+    merged = len(v) - len(mesh.vertices)
+    faces_before = len(mesh.faces)
+    keep = mesh.nondegenerate_faces(height=tol.degenerate_height) & mesh.unique_faces()
+    mesh.update_faces(keep)
+    mesh.remove_unreferenced_vertices()
+    removed = faces_before - len(mesh.faces)
+    if len(mesh.faces) == 0:
+        raise ValueError("mesh has no non-degenerate faces")
+    bodies, dropped = _drop_slivers(mesh.split(only_watertight=False), tol)
+    inverted = _orient_bodies(bodies)
+    out = trimesh.util.concatenate(bodies) if len(bodies) > 1 else bodies[0]
+    report = RepairReport(
+        vertices_in=len(v),
+        faces_in=len(f),
+        merged_vertices=merged,
+        removed_faces=removed,
+        dropped_components=dropped,
+        inverted_bodies=inverted,
+        bodies=len(bodies),
+        watertight=bool(out.is_watertight),
+    )
+    return out, report
+
+
+def _drop_slivers(
+    parts: list[trimesh.Trimesh], tol: CleanTolerances
+) -> tuple[list[trimesh.Trimesh], int]:
+    areas = np.array([p.area for p in parts])
+    keep = areas >= tol.sliver_area_fraction * areas.sum()
+    keep[int(np.argmax(areas))] = True
+    return [p for p, k in zip(parts, keep, strict=True) if k], int(np.sum(~keep))
+
+
+def _orient_bodies(bodies: list[trimesh.Trimesh]) -> int:
+    """Make winding consistent per body; solids get positive volume, cavities negative."""
+    inverted = 0
+    for body in bodies:
+        trimesh.repair.fix_winding(body)
+    for i, body in enumerate(bodies):
+        inside = sum(
+            1
+            for j, other in enumerate(bodies)
+            if j != i and other.is_watertight and _contains(other, body.vertices[0])
+        )
+        want_positive = inside % 2 == 0
+        if (body.volume > 0) != want_positive and abs(body.volume) > 0:
+            body.invert()
+            inverted += 1
+    return inverted
+
+
+def _contains(mesh: trimesh.Trimesh, point: np.ndarray) -> bool:
+    lo, hi = mesh.bounds
+    if np.any(point < lo) or np.any(point > hi):
+        return False
+    return bool(mesh.contains(point[None])[0])
