@@ -131,17 +131,19 @@ def _score_table(rows: list[dict[str, object]]) -> str:
     )
     lines = [head, "-" * len(head)]
     for r in rows:
-        grav = r["gravity_resistance"]
-        real = r["real_success_rate"]
+        grav, real = r["gravity_resistance"], r["real_success_rate"]
+        width = 100.0 * float(r["width"])  # type: ignore[arg-type]
+        closed = "yes" if r["force_closure"] else "no"
+        grav_text = "inf" if grav is None else f"{grav:.3f}"
+        real_text = "-" if real is None else f"{real:.2f}"
         lines.append(
-            f"{r['index']:>3} {float(r['width']) * 100:>8.2f} {'yes' if r['force_closure'] else 'no':>3} "  # type: ignore[arg-type]
-            f"{'inf' if grav is None else f'{grav:.3f}':>10} {r['ferrari_canny']:>8.5f} "
-            f"{r['ferrari_canny_mc']:>8.5f} "
+            f"{r['index']:>3} {width:>8.2f} {closed:>3} {grav_text:>10} "
+            f"{r['ferrari_canny']:>8.5f} {r['ferrari_canny_mc']:>8.5f} "
             f"{r['robust_force_closure']:>6.2f} ± {r['robust_force_closure_stderr']:<4.2f} "
-            f"{'-' if real is None else f'{real:.2f}':>5}"
+            f"{real_text:>5}"
         )
     lines.append(
-        "gravity: sum of normal forces holding 0.25 kg (lower is better, inf = cannot hold); "
+        "gravity: sum of normal forces holding the object (lower is better, inf = cannot hold); "
         "FC eps: hull epsilon; FC MC: handout Monte Carlo form; robust FC: P(force closure)"
     )
     return "\n".join(lines)

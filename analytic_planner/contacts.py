@@ -104,14 +104,14 @@ def contact_frames(points: FloatArray, normals: FloatArray) -> FloatArray:
     points : (n, k, 3) float
         Contact points, object frame.
     normals : (n, k, 3) float
-        Unit outward normals.
+        Outward normals (normalized here).
 
     Returns
     -------
     R_obj_contact : (n, k, 3, 3) float
         Columns are the contact x, y, z axes; z is the inward normal.
     """
-    z = -normals
+    z = -normals / np.linalg.norm(normals, axis=-1, keepdims=True)
     to_centroid = points.mean(axis=1, keepdims=True) - points
     x = to_centroid - np.sum(to_centroid * z, axis=-1, keepdims=True) * z
     x_norm = np.linalg.norm(x, axis=-1, keepdims=True)

@@ -192,8 +192,9 @@ def _monte_carlo(
     G = grasp_map(points, normals, cfg.torque_reference, cfg.torque_scale)
     split = split_range(G)
     out = np.zeros(points.shape[0])
-    for i in np.flatnonzero(~np.isnan(interior[:, 0])):
-        out[i] = 1.0 / np.sqrt(_max_local_quality(split, i, A, interior[i], wrenches))
+    for row in np.flatnonzero(~np.isnan(interior[:, 0])):
+        lq = _max_local_quality(split, int(row), A, interior[row], wrenches)
+        out[row] = 1.0 / np.sqrt(lq)
     return out
 
 

@@ -28,9 +28,8 @@ class GraspData:
     @property
     def widths(self) -> FloatArray:
         """(n,) float: distance between the two contacts, metres."""
-        return np.asarray(
-            np.linalg.norm(self.grasp_vertices[:, 1] - self.grasp_vertices[:, 0], axis=-1)
-        )
+        delta = self.grasp_vertices[:, 1] - self.grasp_vertices[:, 0]
+        return np.asarray(np.linalg.norm(delta, axis=-1))
 
     @property
     def success_rates(self) -> FloatArray | None:

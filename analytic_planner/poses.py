@@ -14,7 +14,7 @@ from analytic_planner._types import FloatArray
 def tip_poses_from_contacts(
     points: FloatArray, approach_hint: FloatArray | tuple[float, float, float] = (0.0, 0.0, -1.0)
 ) -> FloatArray:
-    """Tip poses whose approach is the direction closest to ``approach_hint`` normal to the jaw axis.
+    """Tip poses approaching along the direction nearest ``approach_hint`` normal to the jaw axis.
 
     Parameters
     ----------

@@ -93,7 +93,8 @@ def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.
     from analytic_planner.poses import tip_poses_from_contacts
 
     rng = np.random.default_rng(seed)
-    pts, normals = [], []
+    pts: list[list[np.ndarray]] = []
+    normals: list[list[np.ndarray]] = []
     while len(pts) < count:
         p, face = trimesh.sample.sample_surface(mesh, 400, seed=int(rng.integers(2**31)))
         n = mesh.face_normals[face]
@@ -102,10 +103,10 @@ def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.
             width = np.linalg.norm(h - p[r])
             line = (h - p[r]) / max(width, 1e-12)
             n2 = mesh.face_normals[t]
-            if 0.03 <= width <= 0.075 and n2 @ line > np.cos(np.radians(20)):
-                if -n[r] @ line > np.cos(np.radians(20)):
-                    pts.append([p[r], h])
-                    normals.append([n[r], n2])
+            aligned = min(n2 @ line, -n[r] @ line) > np.cos(np.radians(20))
+            if 0.03 <= width <= 0.075 and aligned:
+                pts.append([p[r], h])
+                normals.append([n[r], n2])
     P, N = np.array(pts[:count]), np.array(normals[:count])
     return {"grasp_vertices": P, "normals": N, "tip_poses": tip_poses_from_contacts(P)}
 
@@ -125,7 +126,8 @@ def main(argv: list[str] | None = None) -> None:
             f"z from {mesh.bounds[0, 2] * 100:.1f} cm, watertight={mesh.is_watertight}"
         )
     pawn = trimesh.load(args.out / "pawn.obj", force="mesh")
-    np.savez(args.out / "pawn_grasps.npz", **sample_grasps(pawn, 12, seed=106))
+    grasps = sample_grasps(pawn, 12, seed=106)
+    np.savez(args.out / "pawn_grasps.npz", allow_pickle=False, **grasps)
 
 
 if __name__ == "__main__":
