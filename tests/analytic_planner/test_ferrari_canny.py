@@ -120,7 +120,7 @@ def test_three_contacts_use_the_hull() -> None:
 
 
 def test_monte_carlo_needs_a_generator() -> None:
-    with pytest.raises(ValueError, match="rng=np.random.default_rng"):
+    with pytest.raises(ValueError, match=r"rng=np\.random\.default_rng"):
         ferrari_canny(
             [[0.0, -0.03, 0], [0, 0.03, 0]], [[0, -1.0, 0], [0, 1, 0]], method="monte_carlo"
         )
@@ -148,7 +148,7 @@ def test_antipodal_golden_friction_limited(r: float) -> None:
 
 
 def test_antipodal_golden_torsion_limited() -> None:
-    """Wide grasp (r mu > gamma): the torque about the jaw axis needs 1/gamma, so epsilon = gamma."""
+    """Wide grasp (r mu > gamma): the torque about the jaw axis costs 1/gamma; epsilon = gamma."""
     pts, nrm = [[0.0, -0.3, 0.0], [0.0, 0.3, 0.0]], [[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]]
     for gamma in (0.05, 0.1):
         eps = ferrari_canny(pts, nrm, GraspConfig(gamma=gamma, num_facets=16))
