@@ -77,7 +77,7 @@ def _cmd_score(args: argparse.Namespace) -> int:
     from analytic_planner.robust import RobustConfig
     from analytic_planner.scoring import score_grasps
 
-    loaded = meshes.load(args.object if args.object else args.mesh)
+    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
     data = load_grasp_data(args.grasps)
     cfg = GraspConfig(mu=args.mu, gamma=args.gamma, mass=args.mass, num_facets=args.num_facets)
     robust = RobustConfig(perturbation=args.perturbation, n_samples=args.robust_samples)

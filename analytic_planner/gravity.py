@@ -54,12 +54,11 @@ def gravity_resistance(
     Examples
     --------
     Two antipodal contacts on a sphere of radius 2 cm hold 0.25 kg by friction alone:
-    the normal force on each finger is ``m g / (2 mu)`` and the optimum has no torsion.
+    the normal force on each finger is ``m g / (2 mu)``, so ``J = m g / mu`` with exact cones.
 
     >>> pts, nrm = [[0.0, -0.02, 0], [0, 0.02, 0]], [[0.0, -1, 0], [0, 1, 0]]
-    >>> J = gravity_resistance(pts, nrm, GraspConfig(num_facets=64))
-    >>> round(float(J), 3), round(0.25 * 9.81 / 0.5 / np.cos(np.pi / 64), 3)
-    (4.91, 4.91)
+    >>> round(float(gravity_resistance(pts, nrm, cone="exact")), 4), round(0.25 * 9.81 / 0.5, 4)
+    (4.905, 4.905)
     """
     forces = gravity_forces(points, normals, config, cone=cone)
     return np.asarray(np.sum(forces[..., 2::4], axis=-1))

@@ -199,7 +199,9 @@ def clean_mesh(
         raise ValueError("mesh has no non-degenerate faces")
     bodies, dropped = _drop_slivers(mesh.split(only_watertight=False), tol)
     inverted = _orient_bodies(bodies)
-    out = trimesh.util.concatenate(bodies) if len(bodies) > 1 else bodies[0]
+    joined = trimesh.util.concatenate(bodies) if len(bodies) > 1 else bodies[0]
+    # a fresh mesh: trimesh's repair steps can leave cached face normals of the old winding
+    out = trimesh.Trimesh(joined.vertices.copy(), joined.faces.copy(), process=False)
     report = RepairReport(
         vertices_in=len(v),
         faces_in=len(f),

@@ -1,0 +1,120 @@
+"""``sawyer-grasp score``: table and JSON output, consistency with the API, clean errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import meshes
+from analytic_planner import ferrari_canny, force_closure, gravity_resistance
+from analytic_planner.cli import main
+
+KEYS = {
+    "index",
+    "width",
+    "force_closure",
+    "gravity_resistance",
+    "ferrari_canny",
+    "ferrari_canny_mc",
+    "robust_force_closure",
+    "robust_force_closure_stderr",
+    "real_success_rate",
+}
+
+
+@pytest.fixture
+def cube_grasps(tmp_path: Path) -> Path:
+    """Course-format file for the cube: a face-centre grasp, a near-edge one, an infeasible one."""
+    gv = np.array(
+        [
+            [[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]],
+            [[0.0, -0.025, 0.02], [0.0, 0.025, 0.02]],
+            [[0.0, -0.025, 0.0], [0.025, 0.0, 0.0]],
+        ]
+    )
+    normals = np.array(
+        [[[0, -1.0, 0], [0, 1.0, 0]], [[0, -1.0, 0], [0, 1.0, 0]], [[0, -1.0, 0], [1.0, 0, 0]]]
+    )
+    results = np.array([[1, 1, 1, 0], [1, 0, 0, 0], [0, 0, 0, 0]])
+    path = tmp_path / "cube.npz"
+    np.savez(path, grasp_vertices=gv, normals=normals, results=results)
+    return path
+
+
+def test_json_matches_the_api(cube_grasps: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert (
+        main(
+            [
+                "score",
+                "--object",
+                "cube",
+                "--grasps",
+                str(cube_grasps),
+                "--json",
+                "--mc-samples",
+                "200",
+            ]
+        )
+        == 0
+    )
+    rows = json.loads(capsys.readouterr().out)
+    assert [set(r) for r in rows] == [KEYS] * 3
+    data = np.load(cube_grasps)
+    gv, nrm = data["grasp_vertices"], data["normals"]
+    np.testing.assert_allclose([r["width"] for r in rows], [0.05, 0.05, np.hypot(0.025, 0.025)])
+    assert [r["force_closure"] for r in rows] == force_closure(gv, nrm).tolist()
+    grav = gravity_resistance(gv, nrm)
+    assert rows[2]["gravity_resistance"] is None and not np.isfinite(grav[2])
+    np.testing.assert_allclose([r["gravity_resistance"] for r in rows[:2]], grav[:2])
+    np.testing.assert_allclose([r["ferrari_canny"] for r in rows], ferrari_canny(gv, nrm))
+    assert [r["real_success_rate"] for r in rows] == [0.75, 0.25, 0.0]
+    assert rows[0]["robust_force_closure"] > rows[1]["robust_force_closure"]
+    assert rows[2]["robust_force_closure"] == 0.0
+
+
+def test_table_and_reproducible(cube_grasps: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["score", "--mesh", str(meshes.bundled_path("cube")), "--grasps", str(cube_grasps)]
+    assert main([*args, "--seed", "5"]) == 0
+    first = capsys.readouterr().out
+    assert main([*args, "--seed", "5"]) == 0
+    assert capsys.readouterr().out == first
+    assert "gravity N" in first and "0.75" in first and "inf" in first
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--object", "cube", "--grasps", "missing.npz"], "grasp file not found"),
+        (["--mesh", "missing.obj", "--grasps", "x.npz"], "mesh file not found"),
+        (["--object", "queen", "--grasps", "x.npz"], "unknown bundled object"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    args: list[str], match: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["score", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_console_script_reports_errors_without_traceback(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\n")
+    cmd = [
+        sys.executable,
+        "-m",
+        "analytic_planner",
+        "score",
+        "--mesh",
+        str(bad),
+        "--grasps",
+        "x.npz",
+    ]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr

@@ -1,0 +1,112 @@
+"""Robust force closure: limits, reproducibility, ordering of obviously better grasps, se(3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+import trimesh
+
+import meshes
+from analytic_planner import force_closure
+from analytic_planner.poses import tip_poses_from_contacts
+from analytic_planner.robust import RobustConfig, robust_force_closure, se3_exp
+
+CUBE = meshes.load("cube").mesh
+CENTRE = (np.array([[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]), np.array([[0, -1.0, 0], [0, 1.0, 0]]))
+NEAR_EDGE = (
+    np.array([[0.0, -0.025, 0.022], [0.0, 0.025, 0.022]]),
+    np.array([[0, -1.0, 0], [0, 1.0, 0]]),
+)
+ADJACENT = (
+    np.array([[0.0, -0.025, 0.0], [0.025, 0.0, 0.0]]),
+    np.array([[0, -1.0, 0], [1.0, 0, 0]]),
+)
+
+
+@pytest.mark.parametrize("mode", ["contacts", "tangent", "pose"])
+def test_zero_noise_gives_the_force_closure_indicator(mode: str) -> None:
+    zero = RobustConfig(
+        perturbation=mode, n_samples=5, sigma_contact=0, sigma_translation=0, sigma_rotation=0
+    )
+    P = np.stack([CENTRE[0], ADJACENT[0]])
+    N = np.stack([CENTRE[1], ADJACENT[1]])
+    tips = tip_poses_from_contacts(P, approach_hint=(0.0, 0.0, -1.0))
+    res = robust_force_closure(
+        CUBE, P, N, robust=zero, rng=np.random.default_rng(0), tip_poses=tips
+    )
+    expected = force_closure(P, N).astype(float)
+    if mode == "pose":  # closing the jaws along y from the adjacent grasp's pose finds two faces
+        expected[1] = float(force_closure(*_jaw_contacts(tips[1])))
+    np.testing.assert_array_equal(res.probability, expected)
+    np.testing.assert_array_equal(res.stderr, 0.0)
+
+
+def _jaw_contacts(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Independent jaw closing for a convex box: intersect the y line with the slabs."""
+    centre, y = T[:3, 3], T[:3, 1]
+    ts = []
+    for sign in (-1.0, 1.0):
+        hits = [((sign * 0.025) - centre[a]) / y[a] for a in range(3) if abs(y[a]) > 1e-12]
+        ts.append(hits)
+    inside = [t for group in ts for t in group if np.all(np.abs(centre + t * y) <= 0.025 + 1e-9)]
+    lo, hi = min(inside), max(inside)
+    pts = np.array([centre + lo * y, centre + hi * y])
+    normals = []
+    for p in pts:
+        axis = int(np.argmax(np.abs(p)))
+        n = np.zeros(3)
+        n[axis] = np.sign(p[axis])
+        normals.append(n)
+    return pts, np.array(normals)
+
+
+@pytest.mark.parametrize("mode", ["contacts", "tangent", "pose"])
+def test_centre_grasp_beats_edge_grasp_and_seeds_reproduce(mode: str) -> None:
+    rc = RobustConfig(perturbation=mode, n_samples=300)
+    P = np.stack([CENTRE[0], NEAR_EDGE[0]])
+    N = np.stack([CENTRE[1], NEAR_EDGE[1]])
+    a = robust_force_closure(CUBE, P, N, robust=rc, rng=np.random.default_rng(1))
+    b = robust_force_closure(CUBE, P, N, robust=rc, rng=np.random.default_rng(1))
+    np.testing.assert_array_equal(a.probability, b.probability)
+    assert a.probability[0] > a.probability[1] + 3 * np.hypot(*a.stderr)
+    np.testing.assert_allclose(a.stderr, np.sqrt(a.probability * (1 - a.probability) / 300))
+
+
+def test_single_grasp_returns_scalars() -> None:
+    res = robust_force_closure(CUBE, *CENTRE, rng=np.random.default_rng(2))
+    assert res.probability.shape == () and 0.0 <= float(res.probability) <= 1.0
+
+
+def test_se3_exp_matches_matrix_exponential() -> None:
+    xi = np.random.default_rng(3).standard_normal((20, 6))
+    xi[0, 3:] = 0.0  # pure translation
+    T = se3_exp(xi)
+    for x, Ti in zip(xi, T, strict=True):
+        hat = np.zeros((4, 4))
+        w = x[3:]
+        hat[:3, :3] = [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
+        hat[:3, 3] = x[:3]
+        np.testing.assert_allclose(Ti, scipy.linalg.expm(hat), atol=1e-12)
+
+
+def test_bad_arguments_raise() -> None:
+    with pytest.raises(ValueError, match="two-contact"):
+        robust_force_closure(
+            CUBE, np.zeros((3, 3)) + np.eye(3), np.eye(3), rng=np.random.default_rng(0)
+        )
+    with pytest.raises(ValueError, match="tip_poses"):
+        robust_force_closure(CUBE, *CENTRE, rng=np.random.default_rng(0), tip_poses=np.eye(3))
+    with pytest.raises(ValueError, match="perturbation"):
+        RobustConfig(perturbation="wiggle")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="n_samples"):
+        RobustConfig(n_samples=0)
+
+
+def test_projector_finds_outward_surface_points() -> None:
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
+    q = np.random.default_rng(4).standard_normal((200, 3)) * 0.05
+    proj = meshes.SurfaceProjector(sphere).project(q)
+    brute = np.array([np.min(np.linalg.norm(sphere.triangles_center - p, axis=1)) for p in q])
+    assert np.all(proj.distances <= brute + 1e-12)  # no worse than the nearest face centre
+    assert np.all(np.sum(proj.normals * proj.points, axis=1) > 0)  # outward on a ball
