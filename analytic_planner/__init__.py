@@ -6,7 +6,7 @@ Pure numpy/scipy/trimesh/cvxpy: this package never imports a simulator, gymnasiu
 from analytic_planner.closure import force_closure
 from analytic_planner.config import STANDARD_GRAVITY, GraspConfig
 from analytic_planner.contacts import cone_facets, cone_generators, contact_frames, grasp_map
-from analytic_planner.ferrari_canny import ferrari_canny
+from analytic_planner.ferrari import ferrari_canny
 from analytic_planner.gravity import gravity_resistance
 
 __all__ = [

@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import nnls
 
-from analytic_planner._types import FloatArray
+from analytic_planner._types import BoolArray, FloatArray
 
 #: Relative singular-value cut-off deciding the rank of a grasp map.
 RANK_RTOL = 1e-9
@@ -75,12 +75,33 @@ def least_distance(G_l: FloatArray, h: FloatArray) -> FloatArray | None:
     >>> least_distance(np.array([[1.0], [-1.0]]), np.array([1.0, 1.0])) is None
     True
     """
-    d = G_l.shape[1]
-    E = np.vstack([G_l.T, h[None, :]])
+    z, ok = least_distance_batch(G_l[None], h[None])
+    return z[0] if ok[0] else None
+
+
+def least_distance_batch(G_l: FloatArray, h: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """:func:`least_distance` for a batch: set-up and recovery vectorized, one NNLS per problem.
+
+    Parameters
+    ----------
+    G_l : (n, m, d) float
+    h : (n, m) float
+
+    Returns
+    -------
+    z : (n, d) float
+        Solutions (meaningless where not ``ok``).
+    ok : (n,) bool
+        False where the constraints are inconsistent.
+    """
+    n, m, d = G_l.shape
+    E = np.concatenate([np.swapaxes(G_l, -1, -2), h[:, None, :]], axis=1)  # (n, d + 1, m)
     e = np.zeros(d + 1)
     e[d] = 1.0
-    u, _ = nnls(E, e, maxiter=50 * E.shape[1])
-    r = E @ u - e
-    if abs(r[d]) < 1e-12 or np.linalg.norm(r) < 1e-10:
-        return None
-    return np.asarray(-r[:d] / r[d], dtype=np.float64)
+    u = np.zeros((n, m))
+    for i in range(n):
+        u[i] = nnls(E[i], e, maxiter=50 * m)[0]
+    r = (E @ u[:, :, None])[:, :, 0] - e
+    ok = (np.abs(r[:, d]) >= 1e-12) & (np.linalg.norm(r, axis=1) >= 1e-10)
+    z = -r[:, :d] / np.where(ok, r[:, d], 1.0)[:, None]
+    return z, ok

@@ -72,15 +72,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _cmd_score(args: argparse.Namespace) -> int:
     import meshes
-    from analytic_planner.config import GraspConfig
+    from analytic_planner.config import GraspConfig, RobustConfig
     from analytic_planner.grasp_data import load_grasp_data
-    from analytic_planner.robust import RobustConfig
     from analytic_planner.scoring import score_grasps
 
     loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
     data = load_grasp_data(args.grasps)
-    cfg = GraspConfig(mu=args.mu, gamma=args.gamma, mass=args.mass, num_facets=args.num_facets)
     robust = RobustConfig(perturbation=args.perturbation, n_samples=args.robust_samples)
+    cfg = GraspConfig(
+        mu=args.mu, gamma=args.gamma, mass=args.mass, num_facets=args.num_facets, robust=robust
+    )
     if not args.json:
         print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     scores = score_grasps(
@@ -89,7 +90,6 @@ def _cmd_score(args: argparse.Namespace) -> int:
         data.normals,
         rng=np.random.default_rng(args.seed),
         config=cfg,
-        robust=robust,
         tip_poses=data.tip_poses,
         mc_samples=args.mc_samples,
     )

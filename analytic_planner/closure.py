@@ -115,11 +115,11 @@ def internal_force_basis(points: FloatArray, normals: FloatArray) -> FloatArray:
     w0 = -c2[:, None] * z1 + c1[:, None] * z2
     shear = np.cross(w0, e) / length
     N = np.zeros((points.shape[0], 8, 2))
-    for col, (force, t1, t2) in enumerate(((e, 0.0, 0.0), (shear, -c2, c1))):
-        N[:, 0:3, col] = np.einsum("nji,nj->ni", R[:, 0], force)
-        N[:, 4:7, col] = -np.einsum("nji,nj->ni", R[:, 1], force)
-        N[:, 3, col] = t1
-        N[:, 7, col] = t2
+    forces = np.stack([e, shear], axis=-1)  # (n, 3, 2) in the object frame
+    N[:, 0:3] = np.swapaxes(R[:, 0], -1, -2) @ forces
+    N[:, 4:7] = -(np.swapaxes(R[:, 1], -1, -2) @ forces)
+    N[:, 3, 1] = -c2
+    N[:, 7, 1] = c1
     return N
 
 
@@ -169,13 +169,13 @@ def interior_internal_force(
     """
     N = internal_force_basis(points, normals)
     A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), 2)
-    x = separating_direction(np.einsum("rc,ncj->nrj", A, N))
+    x = separating_direction(A @ N)
     e = points[:, 1] - points[:, 0]
     e /= np.linalg.norm(e, axis=-1, keepdims=True)
     along = np.abs(np.sum(e * normals[:, 0], -1)) + np.abs(np.sum(e * normals[:, 1], -1))
     full_rank = (cfg.gamma > 0) & (along > 1e-9)
     x[~full_rank] = np.nan
-    return np.asarray(np.einsum("ncj,nj->nc", N, x))
+    return np.asarray((N @ x[:, :, None])[:, :, 0])
 
 
 def _closed_form_two(points: FloatArray, normals: FloatArray, cfg: GraspConfig) -> BoolArray:

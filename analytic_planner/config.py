@@ -6,7 +6,8 @@ can always be traced back to the exact model that produced it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -15,6 +16,48 @@ from analytic_planner._types import FloatArray
 #: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
 #: we use 9.81.
 STANDARD_GRAVITY = 9.81
+
+
+Perturbation = Literal["contacts", "tangent", "pose"]
+
+
+@dataclass(frozen=True)
+class RobustConfig:
+    """Disturbance model of robust force closure (see :mod:`analytic_planner.robust`).
+
+    Attributes
+    ----------
+    perturbation : {"contacts", "tangent", "pose"}
+    n_samples : int
+        Monte Carlo draws per grasp.
+    sigma_contact : float
+        Standard deviation of contact noise per axis, metres.
+    sigma_translation : float
+        Standard deviation of tip-pose translation noise per axis, metres (``"pose"``).
+    sigma_rotation : float
+        Standard deviation of tip-pose rotation noise per axis, radians (``"pose"``).
+    jaw_opening : float
+        Opening the fingers close from, metres (``"pose"``; the handout's 7.5 cm).
+    """
+
+    perturbation: Perturbation = "pose"
+    n_samples: int = 100
+    sigma_contact: float = 0.005
+    sigma_translation: float = 0.005
+    sigma_rotation: float = 0.05
+    jaw_opening: float = 0.075
+
+    def __post_init__(self) -> None:
+        if self.perturbation not in ("contacts", "tangent", "pose"):
+            raise ValueError(
+                f"perturbation must be contacts, tangent or pose, got {self.perturbation!r}"
+            )
+        if int(self.n_samples) != self.n_samples or self.n_samples < 1:
+            raise ValueError(f"n_samples must be a positive integer, got {self.n_samples!r}")
+        for name in ("sigma_contact", "sigma_translation", "sigma_rotation", "jaw_opening"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 def _vec3(value: object, name: str) -> tuple[float, float, float]:
@@ -51,6 +94,8 @@ class GraspConfig:
     torque_scale : float
         Torque rows of the grasp map are multiplied by this before Ferrari-Canny (1/m).
         1.0 keeps torques in N m (the handout's unscaled form); 1/r_max is GraspIt!'s choice.
+    robust : RobustConfig
+        Disturbance model of robust force closure.
     """
 
     mu: float = 0.5
@@ -62,6 +107,7 @@ class GraspConfig:
     torque_reference: tuple[float, float, float] = (0.0, 0.0, 0.0)
     num_facets: int = 32
     torque_scale: float = 1.0
+    robust: RobustConfig = field(default_factory=RobustConfig)
 
     def __post_init__(self) -> None:
         for name in ("mu", "gamma", "mass", "gravity", "torque_scale"):

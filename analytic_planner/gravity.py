@@ -11,7 +11,13 @@ from typing import Literal
 import numpy as np
 
 from analytic_planner._exact import min_norm_force
-from analytic_planner._linalg import least_distance, particular_and_null, split_range
+from analytic_planner._linalg import (
+    RangeSplit,
+    least_distance,
+    least_distance_batch,
+    particular_and_null,
+    split_range,
+)
 from analytic_planner._types import FloatArray
 from analytic_planner.config import GraspConfig
 from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
@@ -111,11 +117,26 @@ def min_norm_forces(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> list[Floa
     k = G.shape[2] // 4
     A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), k)
     split = split_range(G)
-    out: list[FloatArray | None] = []
-    for i in range(G.shape[0]):
-        f_p, N = particular_and_null(split, i, w)
-        out.append(_solve_in_null_space(G[i], A, f_p, N, w))
+    out: list[FloatArray | None] = [None] * G.shape[0]
+    full = np.flatnonzero(split.rank == 6)
+    for i, f in zip(full, _full_rank_batch(split, full, A, w), strict=True):
+        out[i] = f
+    for i in np.flatnonzero(split.rank != 6):
+        f_p, N = particular_and_null(split, int(i), w)
+        out[i] = _solve_in_null_space(G[i], A, f_p, N, w)
     return out
+
+
+def _full_rank_batch(
+    split: RangeSplit, idx: np.ndarray, A: FloatArray, w: FloatArray
+) -> list[FloatArray | None]:
+    """Least-distance solves for full-rank maps, vectorized but for one NNLS per grasp."""
+    U, S, Vt = split.U[idx], split.S[idx], split.Vt[idx]
+    f_p = (np.swapaxes(Vt[:, :6], -1, -2) @ ((np.swapaxes(U, -1, -2) @ w) / S)[:, :, None])[..., 0]
+    N = np.swapaxes(Vt[:, 6:], -1, -2)  # (n, 4k, 4k - 6)
+    z, ok = least_distance_batch(-(A @ N), f_p @ A.T)
+    f = f_p + (N @ z[:, :, None])[:, :, 0]
+    return [fi if k else None for fi, k in zip(f, ok, strict=True)]
 
 
 def _solve_in_null_space(

@@ -10,7 +10,10 @@ Three disturbance models, each a Monte Carlo estimate over ``n_samples`` draws p
   the contacts are found again by closing the jaws: each finger moves from half the opening along
   the tip's y axis toward the centre, and touches at the first surface crossing.
 
-Default sigmas (:class:`RobustConfig`): 5 mm per contact and 5 mm / 0.05 rad for the pose. The
+The default is ``"pose"``: it models what actually goes wrong on the robot (the whole gripper is
+misplaced relative to the object and the fingers then close wherever they land). Default sigmas
+(:class:`analytic_planner.config.RobustConfig`): 5 mm per contact and 5 mm / 0.05 rad for the pose.
+The
 calibration the handout uses (an AR tag seen by a wrist or head camera, then MoveIt execution)
 misplaces the object by a few millimetres and a few degrees; Dex-Net uses 5 mm for grasp
 translation. Larger sigmas push every grasp toward 0, smaller ones make the metric binary.
@@ -18,8 +21,7 @@ translation. Larger sigmas push every grasp toward 0, smaller ones make the metr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import trimesh
@@ -27,51 +29,10 @@ from scipy.spatial.transform import Rotation
 
 from analytic_planner._types import FloatArray
 from analytic_planner.closure import force_closure
-from analytic_planner.config import GraspConfig
+from analytic_planner.config import GraspConfig, RobustConfig
 from analytic_planner.contacts import MIN_CONTACT_SEPARATION, as_grasps
 from analytic_planner.poses import tip_poses_from_contacts
 from meshes.proximity import SurfaceProjector
-
-Perturbation = Literal["contacts", "tangent", "pose"]
-
-
-@dataclass(frozen=True)
-class RobustConfig:
-    """Disturbance model of robust force closure.
-
-    Attributes
-    ----------
-    perturbation : {"contacts", "tangent", "pose"}
-    n_samples : int
-        Monte Carlo draws per grasp.
-    sigma_contact : float
-        Standard deviation of contact noise per axis, metres.
-    sigma_translation : float
-        Standard deviation of tip-pose translation noise per axis, metres (``"pose"``).
-    sigma_rotation : float
-        Standard deviation of tip-pose rotation noise per axis, radians (``"pose"``).
-    jaw_opening : float
-        Opening the fingers close from, metres (``"pose"``; the handout's 7.5 cm).
-    """
-
-    perturbation: Perturbation = "pose"
-    n_samples: int = 100
-    sigma_contact: float = 0.005
-    sigma_translation: float = 0.005
-    sigma_rotation: float = 0.05
-    jaw_opening: float = 0.075
-
-    def __post_init__(self) -> None:
-        if self.perturbation not in ("contacts", "tangent", "pose"):
-            raise ValueError(
-                f"perturbation must be contacts, tangent or pose, got {self.perturbation!r}"
-            )
-        if int(self.n_samples) != self.n_samples or self.n_samples < 1:
-            raise ValueError(f"n_samples must be a positive integer, got {self.n_samples!r}")
-        for name in ("sigma_contact", "sigma_translation", "sigma_rotation", "jaw_opening"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 class RobustResult(NamedTuple):
@@ -94,7 +55,6 @@ def robust_force_closure(
     points: object,
     normals: object,
     config: GraspConfig | None = None,
-    robust: RobustConfig | None = None,
     *,
     rng: np.random.Generator,
     tip_poses: object | None = None,
@@ -108,8 +68,7 @@ def robust_force_closure(
     points, normals : (2, 3) or (n, 2, 3) array_like
         Contacts (metres) and outward normals, object frame.
     config : GraspConfig, optional
-        Contact model for the force-closure test.
-    robust : RobustConfig, optional
+        Contact model for the force-closure test; ``config.robust`` is the disturbance model.
     rng : numpy.random.Generator
         Source of every draw.
     tip_poses : (4, 4) or (n, 4, 4) array_like, optional
@@ -120,7 +79,8 @@ def robust_force_closure(
     RobustResult
         Arrays of shape (n,), or 0-d for one grasp.
     """
-    cfg, rc = config or GraspConfig(), robust or RobustConfig()
+    cfg = config or GraspConfig()
+    rc = cfg.robust
     g = as_grasps(points, normals)
     if g.points.shape[1] != 2:
         raise ValueError(f"robust force closure is for two-contact grasps, got {g.points.shape[1]}")

@@ -10,9 +10,9 @@ import trimesh
 from analytic_planner._types import FloatArray
 from analytic_planner.closure import force_closure
 from analytic_planner.config import GraspConfig
-from analytic_planner.ferrari_canny import ferrari_canny
+from analytic_planner.ferrari import ferrari_canny
 from analytic_planner.gravity import gravity_resistance
-from analytic_planner.robust import RobustConfig, robust_force_closure
+from analytic_planner.robust import robust_force_closure
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,6 @@ def score_grasps(
     *,
     rng: np.random.Generator,
     config: GraspConfig | None = None,
-    robust: RobustConfig | None = None,
     tip_poses: FloatArray | None = None,
     mc_samples: int = 1000,
 ) -> Scores:
@@ -62,9 +61,7 @@ def score_grasps(
     """
     cfg = config or GraspConfig()
     mc_rng, robust_rng = rng.spawn(2)
-    rfc = robust_force_closure(
-        mesh, points, normals, cfg, robust, rng=robust_rng, tip_poses=tip_poses
-    )
+    rfc = robust_force_closure(mesh, points, normals, cfg, rng=robust_rng, tip_poses=tip_poses)
     return Scores(
         width=np.linalg.norm(points[:, 1] - points[:, 0], axis=-1),
         force_closure=force_closure(points, normals, cfg),

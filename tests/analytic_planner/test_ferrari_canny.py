@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull
 from analytic_planner import GraspConfig, ferrari_canny, force_closure
 from analytic_planner.closure import wrench_generators
 from analytic_planner.contacts import as_grasps
-from analytic_planner.ferrari_canny import sample_unit_wrenches
+from analytic_planner.ferrari import sample_unit_wrenches
 
 
 @given(seed=seeds)

@@ -8,9 +8,10 @@ import scipy.linalg
 import trimesh
 
 import meshes
-from analytic_planner import force_closure
+from analytic_planner import GraspConfig, force_closure
+from analytic_planner.config import RobustConfig
 from analytic_planner.poses import tip_poses_from_contacts
-from analytic_planner.robust import RobustConfig, robust_force_closure, se3_exp
+from analytic_planner.robust import robust_force_closure, se3_exp
 
 CUBE = meshes.load("cube").mesh
 CENTRE = (np.array([[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]), np.array([[0, -1.0, 0], [0, 1.0, 0]]))
@@ -33,7 +34,7 @@ def test_zero_noise_gives_the_force_closure_indicator(mode: str) -> None:
     N = np.stack([CENTRE[1], ADJACENT[1]])
     tips = tip_poses_from_contacts(P, approach_hint=(0.0, 0.0, -1.0))
     res = robust_force_closure(
-        CUBE, P, N, robust=zero, rng=np.random.default_rng(0), tip_poses=tips
+        CUBE, P, N, GraspConfig(robust=zero), rng=np.random.default_rng(0), tip_poses=tips
     )
     expected = force_closure(P, N).astype(float)
     if mode == "pose":  # closing the jaws along y from the adjacent grasp's pose finds two faces
@@ -66,8 +67,8 @@ def test_centre_grasp_beats_edge_grasp_and_seeds_reproduce(mode: str) -> None:
     rc = RobustConfig(perturbation=mode, n_samples=300)
     P = np.stack([CENTRE[0], NEAR_EDGE[0]])
     N = np.stack([CENTRE[1], NEAR_EDGE[1]])
-    a = robust_force_closure(CUBE, P, N, robust=rc, rng=np.random.default_rng(1))
-    b = robust_force_closure(CUBE, P, N, robust=rc, rng=np.random.default_rng(1))
+    a = robust_force_closure(CUBE, P, N, GraspConfig(robust=rc), rng=np.random.default_rng(1))
+    b = robust_force_closure(CUBE, P, N, GraspConfig(robust=rc), rng=np.random.default_rng(1))
     np.testing.assert_array_equal(a.probability, b.probability)
     assert a.probability[0] > a.probability[1] + 3 * np.hypot(*a.stderr)
     np.testing.assert_allclose(a.stderr, np.sqrt(a.probability * (1 - a.probability) / 300))

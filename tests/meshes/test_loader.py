@@ -26,12 +26,8 @@ def write_defective_obj(mesh: trimesh.Trimesh, path: Path, rng: np.random.Genera
     base = 3 * len(tri)
     for j in range(3):  # slivers: a zero-area triangle and a tiny flat triangle pair
         p = rng.uniform(-0.01, 0.01, 3) + mesh.bounds[1]
-        lines += [
-            "v {:.9f} {:.9f} {:.9f} 1 0 0".format(*p),
-            "v {:.9f} {:.9f} {:.9f} 1 0 0".format(*(p + [1e-4, 0, 0])),
-            "v {:.9f} {:.9f} {:.9f} 1 0 0".format(*(p + [2e-4, 0, 0])),
-            "v {:.9f} {:.9f} {:.9f} 1 0 0".format(*(p + [0, 1e-4, 0])),
-        ]
+        offsets = np.array([[0, 0, 0], [1e-4, 0, 0], [2e-4, 0, 0], [0, 1e-4, 0]])
+        lines += ["v {:.9f} {:.9f} {:.9f} 1 0 0".format(*(p + o)) for o in offsets]
         k = base + 4 * j
         faces += [f"f {k + 1} {k + 2} {k + 3}", f"f {k + 1} {k + 2} {k + 4}"]
     path.write_text("\n".join(lines + faces) + "\n")

@@ -15,6 +15,7 @@ differ; both are 0 without force closure and grow together with grasp quality.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -32,7 +33,7 @@ from analytic_planner.config import GraspConfig
 from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
 
 Method = Literal["exact", "qhull", "monte_carlo"]
-_CHUNK = 128
+_CHUNK = 16  # grasps per vectorized block: small enough to stay in cache
 
 
 def ferrari_canny(
@@ -144,36 +145,59 @@ def _epsilon_two(points: FloatArray, normals: FloatArray, cfg: GraspConfig) -> F
 
 
 def _max_gauge_sq(G: FloatArray, A: FloatArray) -> FloatArray:
-    """``max ||g_v||^2`` over the dual vertices, for full-rank two-contact grasp maps (n, 6, 8)."""
+    """``max ||g_v||^2`` over the dual vertices, for full-rank two-contact grasp maps (n, 6, 8).
+
+    With ``f = G^+ w + N z`` the least total normal force resisting w is
+    ``s.G^+ w + min {c.z : D z <= -A G^+ w}`` (``s`` selects the normal forces, ``c = N^T s``,
+    ``D = A N``). Its LP dual is ``max lambda.(A G^+ w)`` over ``lambda >= 0, D^T lambda = -c``,
+    whose vertices have two non-zeros ``(j, k)``; each gives the linear piece
+    ``g_v = G^{+T} (s + lambda_j a_j + lambda_k a_k)`` of the gauge.
+    """
     U, S, Vt = np.linalg.svd(G, full_matrices=True)
-    pinv_T = np.einsum("nij,nj,nkj->nik", U, 1.0 / S, Vt[:, :6, :].transpose(0, 2, 1))
-    N = Vt[:, 6:, :].transpose(0, 2, 1)
+    pinv_T = (U / S[:, None, :]) @ Vt[:, :6, :]  # (G^+)^T, (n, 6, 8)
+    N = np.swapaxes(Vt[:, 6:, :], -1, -2)  # (n, 8, 2)
     s = np.zeros(8)
     s[[2, 6]] = 1.0
-    q0 = pinv_T @ s
-    Q = np.einsum("nik,rk->nir", pinv_T, A)
-    d = np.einsum("rk,nkj->nrj", A, N)
-    c = np.einsum("nkj,k->nj", N, s)
-    M = np.einsum("nir,nis->nrs", Q, Q)
-    r = np.einsum("nir,ni->nr", Q, q0)
-    dj, dk = d[:, :, None, :], d[:, None, :, :]
-    det = dj[..., 0] * dk[..., 1] - dj[..., 1] * dk[..., 0]
-    cc = c[:, None, None, :]
-    num_j = -(cc[..., 0] * dk[..., 1] - cc[..., 1] * dk[..., 0])
-    num_k = -(dj[..., 0] * cc[..., 1] - dj[..., 1] * cc[..., 0])
-    scale = np.linalg.norm(d, axis=-1).max(axis=-1)[:, None, None] ** 2
-    ok = np.abs(det) > 1e-12 * scale
-    safe = np.where(ok, det, 1.0)
-    lj, lk = num_j / safe, num_k / safe
-    ok &= (lj >= -1e-12) & (lk >= -1e-12)
-    diag = np.einsum("nrr->nr", M)
-    val = (
-        np.sum(q0 * q0, axis=-1)[:, None, None]
-        + lj**2 * diag[:, :, None]
-        + lk**2 * diag[:, None, :]
-        + 2.0 * (lj * r[:, :, None] + lk * r[:, None, :] + lj * lk * M)
+    q0 = pinv_T @ s  # (n, 6)
+    Q = pinv_T @ A.T  # (n, 6, m)
+    d = A @ N  # (n, m, 2)
+    c = s @ N  # (n, 2)
+    M = np.swapaxes(Q, -1, -2) @ Q  # (n, m, m)
+    r = (q0[:, None, :] @ Q)[:, 0]  # (n, m)
+    m = A.shape[0]
+    J, K = _pairs(m)
+    dx, dy = np.ascontiguousarray(d[..., 0]), np.ascontiguousarray(d[..., 1])
+    djx, djy, dkx, dky = dx[:, J], dy[:, J], dx[:, K], dy[:, K]  # (n, P) each
+    det = djx * dky - djy * dkx
+    cx, cy = c[:, :1], c[:, 1:]
+    num_j = cy * dkx - cx * dky
+    num_k = cx * djy - cy * djx
+    tiny = 1e-12 * np.max(dx * dx + dy * dy, axis=1, keepdims=True)
+    # lambda_j = num_j / det >= 0 and lambda_k = num_k / det >= 0, with det away from zero
+    ok = (
+        (np.abs(det) > tiny)
+        & (num_j * det >= -tiny * np.abs(det))
+        & (num_k * det >= -tiny * np.abs(det))
     )
-    return np.asarray(np.where(ok, val, -np.inf).max(axis=(1, 2)))
+    rows, cols = np.nonzero(ok)
+    dv = det[rows, cols]
+    lj, lk = num_j[rows, cols] / dv, num_k[rows, cols] / dv
+    j, k = J[cols], K[cols]
+    Mflat = M.reshape(len(M), m * m)
+    val = (
+        np.sum(q0 * q0, axis=-1)[rows]
+        + lj * (lj * Mflat[rows, j * (m + 1)] + 2.0 * (r[rows, j] + lk * Mflat[rows, j * m + k]))
+        + lk * (lk * Mflat[rows, k * (m + 1)] + 2.0 * r[rows, k])
+    )
+    out = np.full(len(G), -np.inf)
+    np.maximum.at(out, rows, val)
+    return out
+
+
+@lru_cache(maxsize=16)
+def _pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
+    J, K = np.triu_indices(m, k=1)
+    return J, K
 
 
 def _monte_carlo(
