@@ -153,3 +153,18 @@ def test_antipodal_golden_torsion_limited() -> None:
     for gamma in (0.05, 0.1):
         eps = ferrari_canny(pts, nrm, GraspConfig(gamma=gamma, num_facets=16))
         np.testing.assert_allclose(eps, gamma, rtol=1e-9)
+
+
+def test_monte_carlo_invariant_under_translation_and_finger_order() -> None:
+    """The wrench samples live in the object frame: translating contacts and torque reference
+    together, or swapping fingers, leaves the grasp wrench set and so the estimate unchanged."""
+    P, N = random_grasps(np.random.default_rng(15), 8)
+    shift = np.array([0.03, -0.01, 0.02])
+    kw = {"method": "monte_carlo", "n_samples": 200}
+    base = ferrari_canny(P, N, rng=np.random.default_rng(5), **kw)
+    moved = ferrari_canny(
+        P + shift, N, GraspConfig(torque_reference=shift), rng=np.random.default_rng(5), **kw
+    )
+    swapped = ferrari_canny(P[:, ::-1], N[:, ::-1], rng=np.random.default_rng(5), **kw)
+    np.testing.assert_allclose(moved, base, rtol=1e-7)
+    np.testing.assert_allclose(swapped, base, rtol=1e-7)

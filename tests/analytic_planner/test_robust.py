@@ -111,3 +111,25 @@ def test_projector_finds_outward_surface_points() -> None:
     brute = np.array([np.min(np.linalg.norm(sphere.triangles_center - p, axis=1)) for p in q])
     assert np.all(proj.distances <= brute + 1e-12)  # no worse than the nearest face centre
     assert np.all(np.sum(proj.normals * proj.points, axis=1) > 0)  # outward on a ball
+
+
+def test_pose_disturbance_is_invariant_under_a_rigid_move_of_everything() -> None:
+    """Noise lives in the tip frame, so moving mesh, contacts and tip poses together changes
+    nothing (same seed, same draws)."""
+    from grasp_strategies import rigid
+
+    R, t = rigid(7)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, t
+    pawn = meshes.load("pawn").mesh
+    data = np.load(meshes.bundled_path("pawn").with_name("pawn_grasps.npz"))
+    P, N, tips = data["grasp_vertices"][:4], data["normals"][:4], data["tip_poses"][:4]
+    cfg = GraspConfig(robust=RobustConfig(n_samples=200))
+    base = robust_force_closure(pawn, P, N, cfg, rng=np.random.default_rng(8), tip_poses=tips)
+    moved_mesh = pawn.copy()
+    moved_mesh.apply_transform(T)
+    moved = robust_force_closure(
+        moved_mesh, P @ R.T + t, N @ R.T, cfg, rng=np.random.default_rng(8), tip_poses=T @ tips
+    )
+    np.testing.assert_allclose(moved.probability, base.probability, atol=2 / 200)
+    assert 0 < base.probability.mean() < 1
