@@ -48,15 +48,43 @@ def test_zero_without_force_closure() -> None:
 
 
 def test_monte_carlo_matches_independent_handout_qp() -> None:
+    """Every LQ(w) by the handout's QP over alpha (cvxpy), no pruning, on several grasps."""
     P, N = random_grasps(np.random.default_rng(12), 30)
     cfg = GraspConfig(num_facets=8)
-    i = int(np.flatnonzero(force_closure(P, N, cfg))[0])
+    chosen = np.flatnonzero(force_closure(P, N, cfg))[:4]
+    wrenches = sample_unit_wrenches(np.random.default_rng(3), 60)
     fast = ferrari_canny(
-        P[i], N[i], cfg, method="monte_carlo", n_samples=40, rng=np.random.default_rng(3)
+        P[chosen], N[chosen], cfg, method="monte_carlo", n_samples=60, rng=np.random.default_rng(3)
     )
-    wrenches = sample_unit_wrenches(np.random.default_rng(3), 40)
-    lq = [local_quality_alpha(P[i], N[i], cfg, w) for w in wrenches]
-    np.testing.assert_allclose(fast, min(1.0 / np.sqrt(v) for v in lq), rtol=1e-4)
+    ref = [
+        min(1.0 / np.sqrt(local_quality_alpha(P[i], N[i], cfg, w)) for w in wrenches)
+        for i in chosen
+    ]
+    np.testing.assert_allclose(fast, ref, rtol=1e-4)
+
+
+def test_monte_carlo_pruning_is_exact() -> None:
+    """The bound-and-skip scan returns exactly the minimum over every sampled wrench."""
+    from analytic_planner._linalg import least_distance, particular_and_null, split_range
+    from analytic_planner.contacts import block_facets, cone_facets, grasp_map
+
+    P, N = random_grasps(np.random.default_rng(16), 100)
+    fc = force_closure(P, N)
+    g = as_grasps(P[fc], N[fc])
+    cfg = GraspConfig()
+    wrenches = sample_unit_wrenches(np.random.default_rng(6), 300)
+    fast = ferrari_canny(
+        g.points, g.normals, method="monte_carlo", n_samples=300, rng=np.random.default_rng(6)
+    )
+    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), 2)
+    split = split_range(grasp_map(g.points, g.normals))
+    for i in range(len(fast)):
+        F_p, Nb = particular_and_null(split, i, wrenches.T)
+        lq = []
+        for j in range(len(wrenches)):
+            z = least_distance(-(A @ Nb), A @ F_p[:, j])
+            lq.append(F_p[:, j] @ F_p[:, j] + z @ z)
+        np.testing.assert_allclose(fast[i], 1.0 / np.sqrt(max(lq)), rtol=1e-7)
 
 
 def test_monte_carlo_never_increases_with_nested_samples() -> None:
