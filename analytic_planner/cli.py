@@ -7,14 +7,24 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from analytic_planner.config import GraspConfig
 
 _DESCRIPTION = """\
 Plan, score, simulate and execute parallel-jaw grasps for a Rethink Sawyer.
 
 Subcommands:
+  plan     plan grasps on a mesh (analytic-only mode): sample, place the gripper, reject
+           collisions, score with every metric, rank, write a plan file and a picture
+  show     draw an existing plan file
   score    score grasps in the course .npz format with every analytic metric
+
+Run "sawyer-grasp COMMAND --help" for the options of each.
 """
 
 
@@ -37,26 +47,82 @@ def build_parser() -> argparse.ArgumentParser:
             "recorded real success rate."
         ),
     )
-    src = score.add_mutually_exclusive_group(required=True)
-    src.add_argument("--mesh", help="mesh file (OBJ/STL/PLY), metres, object frame")
-    src.add_argument("--object", help="bundled object: pawn, nozzle or cube")
+    _add_mesh_args(score)
     score.add_argument("--grasps", required=True, help="course grasp file (.npz)")
     score.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    score.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
-    score.add_argument("--mu", type=float, default=0.5, help="friction coefficient (0.5)")
-    score.add_argument("--gamma", type=float, default=0.1, help="torsional friction, m (0.1)")
-    score.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25)")
-    score.add_argument("--num-facets", type=int, default=32, help="friction pyramid edges (32)")
-    score.add_argument("--mc-samples", type=int, default=1000, help="Ferrari-Canny MC wrenches")
-    score.add_argument("--robust-samples", type=int, default=100, help="robust FC draws (100)")
-    score.add_argument(
+    _add_model_args(score)
+    score.set_defaults(func=_cmd_score)
+    _add_plan_parser(sub)
+    _add_show_parser(sub)
+    return parser
+
+
+def _add_mesh_args(parser: argparse.ArgumentParser) -> None:
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--mesh", help="mesh file (OBJ/STL/PLY), metres, object frame")
+    src.add_argument("--object", help="bundled object: pawn, nozzle or cube")
+
+
+def _add_model_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
+    parser.add_argument("--mu", type=float, default=0.5, help="friction coefficient (0.5)")
+    parser.add_argument("--gamma", type=float, default=0.1, help="torsional friction, m (0.1)")
+    parser.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25)")
+    parser.add_argument("--num-facets", type=int, default=32, help="friction pyramid edges (32)")
+    parser.add_argument("--mc-samples", type=int, default=1000, help="Ferrari-Canny MC wrenches")
+    parser.add_argument("--robust-samples", type=int, default=100, help="robust FC draws (100)")
+    parser.add_argument(
         "--perturbation",
         choices=("pose", "contacts", "tangent"),
         default="pose",
         help="robust FC disturbance: gripper pose (default), contacts, tangent-plane contacts",
     )
-    score.set_defaults(func=_cmd_score)
-    return parser
+
+
+def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    plan = sub.add_parser(
+        "plan",
+        help="plan grasps on a mesh and write a plan file",
+        description=(
+            "Analytic-only planning: sample contact pairs on the mesh, place the Rethink "
+            "gripper along several approach directions, drop poses whose fingers, pads, body or "
+            "wrist hit the object or come near the table (the plane through the mesh's lowest "
+            "point), score the rest with every metric, rank by --metric, drop near-duplicates "
+            "and write the top K to a JSON plan file (and a picture with --png)."
+        ),
+    )
+    _add_mesh_args(plan)
+    plan.add_argument(
+        "--metric",
+        choices=("gravity", "ferrari_canny", "robust_force_closure", "combined"),
+        default="ferrari_canny",
+        help="ranking metric (ferrari_canny); combined = mean percentile rank of all three",
+    )
+    plan.add_argument("--top", type=int, default=3, help="number of grasps to keep (3)")
+    plan.add_argument("--candidates", type=int, default=1000, help="contact pairs sampled (1000)")
+    plan.add_argument(
+        "--sampler",
+        choices=("antipodal", "surface_pairs"),
+        default="antipodal",
+        help="antipodal ray sampler (default) or the handout's random surface pairs",
+    )
+    plan.add_argument("--approaches", type=int, default=8, help="approach directions tried (8)")
+    plan.add_argument("--out", required=True, help="plan file to write (JSON)")
+    plan.add_argument("--png", help="also draw the chosen grasps into this PNG")
+    _add_model_args(plan)
+    plan.set_defaults(func=_cmd_plan)
+
+
+def _add_show_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    show = sub.add_parser(
+        "show",
+        help="print and draw an existing plan file",
+        description="Print a plan's grasps and draw them on the plan's mesh into a PNG.",
+    )
+    show.add_argument("plan", help="plan file (JSON)")
+    show.add_argument("--png", required=True, help="picture to write")
+    show.add_argument("--mesh", help="mesh to draw on (default: the plan's mesh_path)")
+    show.set_defaults(func=_cmd_show)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -72,16 +138,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _cmd_score(args: argparse.Namespace) -> int:
     import meshes
-    from analytic_planner.config import GraspConfig, RobustConfig
     from analytic_planner.grasp_data import load_grasp_data
     from analytic_planner.scoring import score_grasps
 
     loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
     data = load_grasp_data(args.grasps)
-    robust = RobustConfig(perturbation=args.perturbation, n_samples=args.robust_samples)
-    cfg = GraspConfig(
-        mu=args.mu, gamma=args.gamma, mass=args.mass, num_facets=args.num_facets, robust=robust
-    )
+    cfg = _grasp_config(args)
     if not args.json:
         print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     scores = score_grasps(
@@ -96,6 +158,124 @@ def _cmd_score(args: argparse.Namespace) -> int:
     rows = _score_rows(scores, data.success_rates)
     print(json.dumps(rows, indent=2) if args.json else _score_table(rows))
     return 0
+
+
+def _grasp_config(args: argparse.Namespace) -> GraspConfig:
+    from analytic_planner.config import GraspConfig, RobustConfig
+
+    robust = RobustConfig(perturbation=args.perturbation, n_samples=args.robust_samples)
+    return GraspConfig(
+        mu=args.mu, gamma=args.gamma, mass=args.mass, num_facets=args.num_facets, robust=robust
+    )
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    import meshes
+    from analytic_planner.gripper import GripperSpec
+    from analytic_planner.planner import PlannerConfig, build_plan, plan_grasps
+
+    if args.png and not args.png.lower().endswith(".png"):
+        raise ValueError(f"--png must name a .png file, got {args.png!r}")
+    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
+    cfg = PlannerConfig(
+        sampler=args.sampler,
+        candidates=args.candidates,
+        approaches=args.approaches,
+        metric=args.metric,
+        top_k=args.top,
+        mc_samples=args.mc_samples,
+    )
+    gcfg, spec = _grasp_config(args), GripperSpec()
+    result = plan_grasps(
+        loaded.mesh,
+        rng=np.random.default_rng(args.seed),
+        config=cfg,
+        grasp_config=gcfg,
+        gripper=spec,
+    )
+    plan = build_plan(
+        result,
+        object_name=loaded.name,
+        mesh_path=str(loaded.path),
+        mesh_sha256=loaded.sha256,
+        table_z=float(loaded.mesh.bounds[0, 2]),
+        seed=args.seed,
+        config=cfg,
+        grasp_config=gcfg,
+        gripper=spec,
+    )
+    _report_planning(result)
+    if args.png:
+        from analytic_planner.render import render_plan
+
+        render_plan(plan, loaded.mesh, args.png)
+    from analytic_planner.plan_file import save_plan
+
+    save_plan(plan, args.out)
+    print(_score_table(_plan_rows(plan)))
+    written = f"{args.out} and {args.png}" if args.png else args.out
+    print(f"wrote {written}", file=sys.stderr)
+    return 0
+
+
+def _report_planning(result: object) -> None:
+    from analytic_planner.planner import PlanResult
+
+    assert isinstance(result, PlanResult)
+    t = result.timings
+    kept = len(result.candidates.points)
+    rejected = ", ".join(f"{k} {v}" for k, v in sorted(result.rejected.items())) or "none"
+    print(
+        f"{result.sampled} candidate pairs, {kept} collision-free (rejected: {rejected}); "
+        f"sampling {t['sampling']:.2f} s, collision {t['collision']:.2f} s, "
+        f"scoring {t['scoring']:.2f} s",
+        file=sys.stderr,
+    )
+    if len(result.chosen.points) == 0:
+        raise ValueError("no candidate grasp is in force closure; try more --candidates")
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    import meshes
+    from analytic_planner.plan_file import load_plan
+    from analytic_planner.render import render_plan
+
+    if not args.png.lower().endswith(".png"):
+        raise ValueError(f"--png must name a .png file, got {args.png!r}")
+    plan = load_plan(args.plan)
+    source = args.mesh or plan.mesh_path
+    if not args.mesh and not Path(source).is_file() and plan.object_name in meshes.BUNDLED:
+        source = str(meshes.bundled_path(plan.object_name))
+    loaded = meshes.load(source)
+    if loaded.sha256 != plan.mesh_sha256:
+        print(
+            f"warning: {source} is not the mesh the plan was made for (sha256 differs)",
+            file=sys.stderr,
+        )
+    render_plan(plan, loaded.mesh, args.png)
+    print(_score_table(_plan_rows(plan)))
+    print(f"wrote {args.png}", file=sys.stderr)
+    return 0
+
+
+def _plan_rows(plan: object) -> list[dict[str, object]]:
+    from analytic_planner.plan_file import Plan
+
+    assert isinstance(plan, Plan)
+    rows: list[dict[str, object]] = []
+    for i, g in enumerate(plan.grasps):
+        grav = g.scores["gravity_resistance"]
+        rows.append(
+            {
+                "index": i,
+                "width": g.width,
+                **{k: g.scores[k] for k in g.scores},
+                "gravity_resistance": _finite_or_none(float(grav)) if grav is not None else None,
+                "real_success_rate": None,
+            }
+        )
+    return rows
 
 
 def _finite_or_none(x: float) -> float | None:

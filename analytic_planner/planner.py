@@ -1,0 +1,392 @@
+"""The analytic-only grasp planner: sample, place the gripper, reject collisions, score, rank.
+
+Workflow of the handout (section 3.2): sample candidate contact pairs on the mesh, compute the
+gripper pose of each, drop poses whose gripper collides with the object or the table, score every
+remaining grasp with all three metrics, and keep the best by the chosen metric.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import trimesh
+
+from analytic_planner._types import FloatArray
+from analytic_planner.collision import ObjectCollider, lowest_points
+from analytic_planner.config import GraspConfig
+from analytic_planner.gripper import GripperSpec, collision_parts
+from analytic_planner.plan_file import SCORE_KEYS, Plan, PlannedGrasp, config_dict
+from analytic_planner.poses import tip_poses_from_contacts
+from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
+from analytic_planner.scoring import Scores, score_grasps
+
+Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
+METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How the planner samples, filters and ranks.
+
+    Attributes
+    ----------
+    sampler : {"antipodal", "surface_pairs"}
+        Antipodal ray sampler, or the handout's random surface pairs.
+    candidates : int
+        Contact pairs to collect within the gripper's opening range.
+    approaches : int
+        Approach directions tried per pair, evenly spaced about the closing axis, from the one
+        nearest straight down; the first collision-free one is kept.
+    metric : {"gravity", "ferrari_canny", "robust_force_closure", "combined"}
+        Ranking metric; ``"combined"`` is the weighted mean of the three metrics' percentile ranks.
+    weights : (3,) float
+        Weights of gravity, Ferrari-Canny and robust force closure for ``"combined"``.
+    top_k : int
+        Grasps returned.
+    pregrasp_offset : float
+        Distance of the pre-grasp pose behind the grasp along the approach axis, metres.
+    table_margin : float
+        Every gripper part, along the whole approach, stays this far above the table, metres.
+    table_z : float, optional
+        Table height in the object frame; default: the mesh's lowest point (its resting pose).
+    antipodal_jitter : float
+        Direction noise of the antipodal sampler.
+    friction_cone_filter : bool
+        Antipodal sampler keeps only lines inside both friction cones (``arctan(mu)``).
+    dedupe_distance : float
+        Grasps whose contacts are all within this distance (metres) ...
+    dedupe_angle : float
+        ... and whose approaches are within this angle (rad) are duplicates; the better is kept.
+    mc_samples : int
+        Unit wrenches of the Monte Carlo Ferrari-Canny score.
+    """
+
+    sampler: Literal["antipodal", "surface_pairs"] = "antipodal"
+    candidates: int = 1000
+    approaches: int = 8
+    metric: Metric = "ferrari_canny"
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    top_k: int = 3
+    pregrasp_offset: float = 0.10
+    table_margin: float = 0.005
+    table_z: float | None = None
+    antipodal_jitter: float = 0.2
+    friction_cone_filter: bool = True
+    dedupe_distance: float = 0.005
+    dedupe_angle: float = float(np.radians(20.0))
+    mc_samples: int = 1000
+
+    def __post_init__(self) -> None:
+        if self.sampler not in ("antipodal", "surface_pairs"):
+            raise ValueError(f"sampler must be antipodal or surface_pairs, got {self.sampler!r}")
+        if self.metric not in METRICS:
+            raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
+        for name in ("candidates", "approaches", "top_k", "mc_samples"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if self.pregrasp_offset < 0 or self.table_margin < 0:
+            raise ValueError("pregrasp_offset and table_margin must be >= 0")
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Collision-free grasps with their scores (every array indexed by grasp).
+
+    Attributes
+    ----------
+    points, normals : (n, 2, 3) float
+        Contacts and outward normals, object frame.
+    T_obj_tip : (n, 4, 4) float
+        Tip poses, object frame.
+    scores : Scores
+    """
+
+    points: FloatArray
+    normals: FloatArray
+    T_obj_tip: FloatArray
+    scores: Scores
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Output of :func:`plan_grasps`.
+
+    Attributes
+    ----------
+    chosen : Candidates
+        The top-K grasps, best first.
+    candidates : Candidates
+        Every scored collision-free grasp.
+    sampled : int
+        Contact pairs within the opening range.
+    rejected : dict of str to int
+        Pairs dropped, by reason.
+    timings : dict of str to float
+        Seconds spent in sampling, collision filtering and scoring.
+    """
+
+    chosen: Candidates
+    candidates: Candidates
+    sampled: int
+    rejected: dict[str, int] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def plan_grasps(
+    mesh: trimesh.Trimesh,
+    *,
+    rng: np.random.Generator,
+    config: PlannerConfig | None = None,
+    grasp_config: GraspConfig | None = None,
+    gripper: GripperSpec | None = None,
+) -> PlanResult:
+    """Plan the best ``top_k`` parallel-jaw grasps on ``mesh``.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        The object (see :func:`meshes.load`), object frame, resting with its lowest point on the
+        table unless ``config.table_z`` says otherwise; gravity along ``grasp_config``'s direction.
+    rng : numpy.random.Generator
+        Source of every random draw.
+
+    Raises
+    ------
+    ValueError
+        When no candidate fits the gripper, or none has a collision-free approach.
+    """
+    cfg = config or PlannerConfig()
+    gcfg = grasp_config or GraspConfig()
+    spec = gripper or GripperSpec()
+    t0 = time.perf_counter()
+    pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
+    t1 = time.perf_counter()
+    keep, T, rejected = filter_collisions(mesh, pairs, cfg, gcfg, spec)
+    t2 = time.perf_counter()
+    if not np.any(keep):
+        raise ValueError(
+            f"no collision-free approach for any of {len(pairs.points)} candidate grasps "
+            f"(rejected: {_reasons(rejected)})"
+        )
+    P, N = pairs.points[keep], pairs.normals[keep]
+    scores = score_grasps(
+        mesh, P, N, rng=rng, config=gcfg, tip_poses=T[keep], mc_samples=cfg.mc_samples
+    )
+    t3 = time.perf_counter()
+    candidates = Candidates(P, N, T[keep], scores)
+    order = select(candidates, cfg)
+    chosen = Candidates(P[order], N[order], T[keep][order], _take(scores, order))
+    timings = {"sampling": t1 - t0, "collision": t2 - t1, "scoring": t3 - t2}
+    return PlanResult(chosen, candidates, len(pairs.points), rejected, timings)
+
+
+def collect_pairs(
+    mesh: trimesh.Trimesh,
+    cfg: PlannerConfig,
+    gcfg: GraspConfig,
+    spec: GripperSpec,
+    rng: np.random.Generator,
+) -> ContactPairs:
+    """Draw contact pairs until ``cfg.candidates`` fit the opening range (or give up)."""
+    got_p: list[FloatArray] = []
+    got_n: list[FloatArray] = []
+    total = 0
+    for _ in range(20):
+        batch = 2 * cfg.candidates
+        if cfg.sampler == "antipodal":
+            angle = float(np.arctan(gcfg.mu)) if cfg.friction_cone_filter else None
+            pairs = antipodal_pairs(mesh, batch, rng, jitter=cfg.antipodal_jitter, max_angle=angle)
+        else:
+            pairs = surface_pairs(mesh, batch, rng)
+        w = pairs.widths
+        fit = (w >= spec.min_opening) & (w <= spec.max_opening)
+        got_p.append(pairs.points[fit])
+        got_n.append(pairs.normals[fit])
+        total += int(fit.sum())
+        if total >= cfg.candidates:
+            break
+    if total == 0:
+        lo, hi = mesh.extents.min(), mesh.extents.max()
+        raise ValueError(
+            f"no feasible candidates: no contact pair is {spec.min_opening * 100:.1f}-"
+            f"{spec.max_opening * 100:.1f} cm apart (object extents {lo * 100:.1f}-"
+            f"{hi * 100:.1f} cm); the object is too large or too small for the gripper"
+        )
+    P = np.concatenate(got_p)[: cfg.candidates]
+    N = np.concatenate(got_n)[: cfg.candidates]
+    return ContactPairs(P, N)
+
+
+def approach_poses(points: FloatArray, count: int, gravity: FloatArray) -> FloatArray:
+    """Tip poses for ``count`` approach directions about each pair's closing axis.
+
+    Ordered by preference: the approach nearest the gravity direction (from above) first, then
+    alternately either side of it.
+
+    Returns
+    -------
+    T_obj_tip : (n, count, 4, 4) float
+    """
+    base = tip_poses_from_contacts(points, approach_hint=gravity)
+    steps = np.arange(count)
+    offsets = np.where(steps % 2 == 1, (steps + 1) // 2, -(steps // 2)) * (2 * np.pi / count)
+    out = np.repeat(base[:, None], count, axis=1)
+    for j, theta in enumerate(offsets):
+        c, s = np.cos(theta), np.sin(theta)
+        # rotate about the tip's own y axis: x' = c x - s z, z' = s x + c z
+        x, z = base[:, :3, 0], base[:, :3, 2]
+        out[:, j, :3, 0] = c * x - s * z
+        out[:, j, :3, 2] = s * x + c * z
+    return out
+
+
+def filter_collisions(
+    mesh: trimesh.Trimesh,
+    pairs: ContactPairs,
+    cfg: PlannerConfig,
+    gcfg: GraspConfig,
+    spec: GripperSpec,
+) -> tuple[np.ndarray, FloatArray, dict[str, int]]:
+    """First approach of each pair that clears the table and the object.
+
+    Returns
+    -------
+    keep : (n,) bool
+    T_obj_tip : (n, 4, 4) float
+        The chosen pose (meaningless where not kept).
+    rejected : dict of str to int
+        Pairs without any valid approach, by the reason of their preferred approach.
+    """
+    n = len(pairs.points)
+    table_z = float(mesh.bounds[0, 2]) if cfg.table_z is None else cfg.table_z
+    poses = approach_poses(pairs.points, cfg.approaches, np.asarray(gcfg.gravity_direction))
+    collider = ObjectCollider(mesh)
+    keep = np.zeros(n, dtype=bool)
+    chosen = np.repeat(np.eye(4)[None], n, axis=0)
+    rejected: dict[str, int] = {}
+    widths = pairs.widths
+    for i in range(n):
+        parts = collision_parts(spec, float(widths[i]), cfg.pregrasp_offset)
+        above = lowest_points(parts, poses[i]).min(axis=1) >= table_z + cfg.table_margin
+        reason = "table"
+        for j in np.flatnonzero(above):
+            hit = collider.first_collision(parts, poses[i, j])
+            if hit is None:
+                keep[i], chosen[i] = True, poses[i, j]
+                break
+            reason = hit.split(" (")[0]
+        if not keep[i]:
+            rejected[reason] = rejected.get(reason, 0) + 1
+    return keep, chosen, rejected
+
+
+def ranking_values(scores: Scores, cfg: PlannerConfig) -> FloatArray:
+    """Sort key per grasp: smaller is better."""
+    grav = np.where(np.isfinite(scores.gravity_resistance), scores.gravity_resistance, np.inf)
+    if cfg.metric == "gravity":
+        return np.asarray(grav)
+    if cfg.metric == "ferrari_canny":
+        return np.asarray(-scores.ferrari_canny)
+    if cfg.metric == "robust_force_closure":
+        return np.asarray(-scores.robust_force_closure)
+    ranks = [
+        _percentile(-grav),
+        _percentile(scores.ferrari_canny),
+        _percentile(scores.robust_force_closure),
+    ]
+    weights = np.asarray(cfg.weights, dtype=float)
+    return np.asarray(-(weights @ np.stack(ranks)) / weights.sum())
+
+
+def _percentile(values: FloatArray) -> FloatArray:
+    """Rank of each value among all, in [0, 1] (ties share the mean rank); higher is better."""
+    from scipy.stats import rankdata
+
+    finite = np.where(np.isfinite(values), values, -np.inf)
+    return np.asarray((rankdata(finite) - 1) / max(len(values) - 1, 1))
+
+
+def select(candidates: Candidates, cfg: PlannerConfig) -> np.ndarray:
+    """Indices of the top-K grasps, best first, skipping near-duplicates of better ones.
+
+    Values of the ranking metric equal to 6 significant digits are ties (solver noise is not a
+    preference: on a cube with the course's gamma = 0.1 m every perpendicular side grasp holds the
+    weight with exactly ``m g / mu``); ties are broken by robust force closure, then Ferrari-Canny.
+    """
+    s = candidates.scores
+    key = _quantize(ranking_values(s, cfg))
+    order = np.lexsort((-s.ferrari_canny, -s.robust_force_closure, key))
+    order = order[s.force_closure[order] | (cfg.metric == "combined")]
+    picked: list[int] = []
+    for i in order:
+        if not any(_duplicate(candidates, int(i), j, cfg) for j in picked):
+            picked.append(int(i))
+        if len(picked) == cfg.top_k:
+            break
+    return np.asarray(picked, dtype=np.int64)
+
+
+def _quantize(key: FloatArray, digits: int = 6) -> FloatArray:
+    finite = np.isfinite(key)
+    if not finite.any():
+        return key
+    scale = float(np.max(np.abs(key[finite]))) or 1.0
+    out = key.copy()
+    out[finite] = np.round(key[finite] / scale, digits)
+    return out
+
+
+def _duplicate(c: Candidates, i: int, j: int, cfg: PlannerConfig) -> bool:
+    a, b = c.points[i], c.points[j]
+    same = max(np.linalg.norm(a - b, axis=1))
+    swapped = max(np.linalg.norm(a - b[::-1], axis=1))
+    cos = float(c.T_obj_tip[i, :3, 2] @ c.T_obj_tip[j, :3, 2])
+    return bool(min(same, swapped) <= cfg.dedupe_distance and cos >= np.cos(cfg.dedupe_angle))
+
+
+def _take(scores: Scores, idx: np.ndarray) -> Scores:
+    return Scores(**{k: np.asarray(v)[idx] for k, v in vars(scores).items()})
+
+
+def _reasons(rejected: dict[str, int]) -> str:
+    return ", ".join(f"{k}: {v}" for k, v in sorted(rejected.items())) or "none"
+
+
+def build_plan(
+    result: PlanResult,
+    *,
+    object_name: str,
+    mesh_path: str,
+    mesh_sha256: str,
+    table_z: float,
+    seed: int | None,
+    config: PlannerConfig,
+    grasp_config: GraspConfig,
+    gripper: GripperSpec,
+) -> Plan:
+    """The plan-file content of a planning result (see :mod:`analytic_planner.plan_file`)."""
+    c = result.chosen
+    grasps = []
+    for i in range(len(c.points)):
+        scores = {k: float(np.asarray(getattr(c.scores, k))[i]) for k in SCORE_KEYS}
+        scores["force_closure"] = bool(c.scores.force_closure[i])
+        grasps.append(
+            PlannedGrasp(
+                contacts=c.points[i],
+                normals=c.normals[i],
+                width=float(c.scores.width[i]),
+                T_obj_tip=c.T_obj_tip[i],
+                pregrasp_offset=config.pregrasp_offset,
+                scores=scores,
+            )
+        )
+    settings = {
+        "planner": config_dict(config),
+        "grasp_model": config_dict(grasp_config),
+        "gripper": config_dict(gripper),
+    }
+    return Plan(object_name, mesh_path, mesh_sha256, table_z, config.metric, seed, settings, grasps)

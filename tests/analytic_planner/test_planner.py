@@ -1,0 +1,153 @@
+"""The analytic-only planner: geometry of its output, collisions, reproducibility, cube golden."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+import meshes
+from analytic_planner.gripper import GripperSpec, collision_parts
+from analytic_planner.planner import PlannerConfig, plan_grasps
+
+SPEC = GripperSpec()
+
+
+@pytest.fixture(scope="module")
+def pawn_plan():  # type: ignore[no-untyped-def]
+    mesh = meshes.load("pawn").mesh
+    cfg = PlannerConfig(candidates=300, top_k=5, mc_samples=200)
+    return mesh, cfg, plan_grasps(mesh, rng=np.random.default_rng(0), config=cfg)
+
+
+def test_contacts_on_surface_and_widths_in_range(pawn_plan) -> None:  # type: ignore[no-untyped-def]
+    mesh, _, result = pawn_plan
+    for c in (result.chosen, result.candidates):
+        _, dist, _ = trimesh.proximity.closest_point(mesh, c.points.reshape(-1, 3))
+        assert np.all(dist < 1e-6)
+        w = np.linalg.norm(c.points[:, 1] - c.points[:, 0], axis=1)
+        assert np.all((w >= SPEC.min_opening) & (w <= SPEC.max_opening))
+    assert len(result.chosen.points) == 5
+
+
+def test_tip_poses_follow_the_course_convention(pawn_plan) -> None:  # type: ignore[no-untyped-def]
+    _, _, result = pawn_plan
+    T, P = result.candidates.T_obj_tip, result.candidates.points
+    R = T[:, :3, :3]
+    np.testing.assert_allclose(
+        np.swapaxes(R, 1, 2) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-12
+    )
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    np.testing.assert_allclose(T[:, :3, 3], P.mean(axis=1), atol=1e-12)
+    y = (P[:, 1] - P[:, 0]) / np.linalg.norm(P[:, 1] - P[:, 0], axis=1, keepdims=True)
+    np.testing.assert_allclose(R[:, :, 1], y, atol=1e-12)
+    np.testing.assert_allclose(T[:, 3], np.broadcast_to([0, 0, 0, 1.0], (len(T), 4)))
+
+
+def _part_mesh(part) -> trimesh.Trimesh:  # type: ignore[no-untyped-def]
+    if part.kind == "box":
+        return trimesh.creation.box(
+            part.size, transform=trimesh.transformations.translation_matrix(part.center)
+        )
+    cyl = trimesh.creation.cylinder(radius=part.size[0], height=part.size[2], sections=48)
+    cyl.apply_translation(part.center)
+    return cyl
+
+
+def test_no_returned_grasp_collides_checked_by_point_containment(pawn_plan) -> None:  # type: ignore[no-untyped-def]
+    """Independent of FCL: grid points inside every part are outside the object, object
+    vertices are outside every box part, and every part stays above the table."""
+    mesh, cfg, result = pawn_plan
+    table = mesh.bounds[0, 2]
+    rng = np.random.default_rng(1)
+    c = result.candidates
+    subset = rng.choice(len(c.points), size=min(40, len(c.points)), replace=False)
+    poses = np.concatenate([result.chosen.T_obj_tip, c.T_obj_tip[subset]])
+    points = np.concatenate([result.chosen.points, c.points[subset]])
+    for T, p in zip(poses, points, strict=True):
+        width = float(np.linalg.norm(p[1] - p[0]))
+        for part in collision_parts(SPEC, width, cfg.pregrasp_offset):
+            body = _part_mesh(part)
+            body.apply_transform(T)
+            inside = trimesh.sample.volume_mesh(body, 3000) if body.is_watertight else body.vertices
+            surface = np.asarray(
+                trimesh.sample.sample_surface(body, 2000, seed=int(rng.integers(1 << 30)))[0]
+            )
+            pts = np.vstack([inside, surface])
+            assert not np.any(mesh.contains(pts)), part.name
+            assert body.bounds[0, 2] >= table + cfg.table_margin - 1e-9, part.name
+            if part.kind == "box":
+                local = (mesh.vertices - T[:3, 3]) @ T[:3, :3] - np.asarray(part.center)
+                assert not np.any(np.all(np.abs(local) < np.asarray(part.size) / 2, axis=1)), (
+                    part.name
+                )
+
+
+def test_same_seed_same_plan() -> None:
+    mesh = meshes.load("nozzle").mesh
+    cfg = PlannerConfig(candidates=200, mc_samples=100)
+    a = plan_grasps(mesh, rng=np.random.default_rng(3), config=cfg)
+    b = plan_grasps(mesh, rng=np.random.default_rng(3), config=cfg)
+    np.testing.assert_array_equal(a.chosen.points, b.chosen.points)
+    np.testing.assert_array_equal(a.chosen.T_obj_tip, b.chosen.T_obj_tip)
+    np.testing.assert_array_equal(
+        a.candidates.scores.robust_force_closure, b.candidates.scores.robust_force_closure
+    )
+    c = plan_grasps(mesh, rng=np.random.default_rng(4), config=cfg)
+    assert not np.array_equal(a.candidates.points, c.candidates.points)
+
+
+@pytest.mark.parametrize("metric", ["gravity", "ferrari_canny", "robust_force_closure", "combined"])
+def test_cube_face_centre_grasps_rank_first(metric: str) -> None:
+    mesh = meshes.load("cube").mesh
+    cfg = PlannerConfig(metric=metric, candidates=600, top_k=1, mc_samples=200)  # type: ignore[arg-type]
+    best = plan_grasps(mesh, rng=np.random.default_rng(5), config=cfg).chosen
+    p, n = best.points[0], best.normals[0]
+    np.testing.assert_allclose(n[0], -n[1], atol=1e-9)  # opposite faces
+    axis = int(np.argmax(np.abs(n[0])))
+    assert axis != 2  # side faces: the approach comes from above
+    line = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
+    assert abs(line[axis]) > np.cos(np.radians(3))  # perpendicular to the faces
+    mid = p.mean(axis=0)
+    lateral = [k for k in range(3) if k != axis]
+    assert np.all(np.abs(mid[lateral]) < 0.008)
+
+
+def test_bad_objects_raise_one_clear_error() -> None:
+    cube = meshes.load("cube").mesh
+    big = cube.copy()
+    big.apply_scale(10.0)
+    with pytest.raises(ValueError, match="no feasible candidates"):
+        plan_grasps(big, rng=np.random.default_rng(0), config=PlannerConfig(candidates=50))
+    small = cube.copy()
+    small.apply_scale(0.2)
+    with pytest.raises(ValueError, match="too large or too small"):
+        plan_grasps(small, rng=np.random.default_rng(0), config=PlannerConfig(candidates=50))
+    plate = trimesh.creation.box(
+        (0.30, 0.30, 0.04)
+    )  # only its thickness fits: fingers hit the table
+    with pytest.raises(ValueError, match="no collision-free approach"):
+        plan_grasps(plate, rng=np.random.default_rng(0), config=PlannerConfig(candidates=100))
+
+
+def test_plans_on_a_non_watertight_concave_course_style_mesh(tmp_path: Path) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "meshes"))
+    from test_loader import write_defective_obj
+
+    path = tmp_path / "pawn_course.obj"
+    write_defective_obj(meshes.load("pawn").mesh, path, np.random.default_rng(2))
+    raw = trimesh.load(path, force="mesh", process=False)
+    raw.update_faces(np.arange(3, len(raw.faces)))  # drop a few body faces: a real hole
+    raw.export(path)
+    loaded = meshes.load(path)
+    assert not loaded.mesh.is_watertight
+    result = plan_grasps(
+        loaded.mesh,
+        rng=np.random.default_rng(0),
+        config=PlannerConfig(candidates=200, mc_samples=100),
+    )
+    assert len(result.chosen.points) == 3
