@@ -24,11 +24,22 @@ typecheck: $(STAMP)
 test: lint typecheck
 	$(VENV)/bin/pytest -q
 
+OUT ?= out
+
+# The handout's 18 grasps: three per metric on the pawn and the nozzle, with plans and pictures.
 demo: $(STAMP)
-	$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
+	@for obj in pawn nozzle; do for metric in gravity ferrari_canny robust_force_closure; do \
+	  echo "== $$obj, top 3 by $$metric"; \
+	  $(VENV)/bin/sawyer-grasp plan --object $$obj --metric $$metric --top 3 \
+	    --out $(OUT)/$$obj-$$metric.json --png $(OUT)/$$obj-$$metric.png || exit 1; \
+	done; done
+	@echo "== course-format sample grasps of the pawn, scored"
+	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
+	@echo "plans and pictures are in $(OUT)/"
 
 bench: $(STAMP)
 	$(PY) bench/bench_metrics.py
+	$(PY) bench/bench_planner.py
 
 meshes: $(STAMP)
 	$(PY) -m meshes.generate

@@ -75,7 +75,7 @@ class PlannerConfig:
     table_z: float | None = None
     antipodal_jitter: float = 0.2
     friction_cone_filter: bool = True
-    dedupe_distance: float = 0.005
+    dedupe_distance: float = 0.01
     dedupe_angle: float = float(np.radians(20.0))
     mc_samples: int = 1000
 

@@ -127,8 +127,10 @@ def _draw_grasp(
     for setter, k in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):  # type: ignore[attr-defined]
         setter(centre[k] - radius, centre[k] + radius)
     ax.set_box_aspect((1, 1, 1))  # type: ignore[attr-defined]
-    view = -R[:, 0]  # look along the tip's x axis: the jaws open left-right
+    # a three-quarter view from the side of the tip's x axis: the jaws open left-right and the
+    # grasp's position along the object stays visible
+    view = -R[:, 0]
     elev = float(np.degrees(np.arcsin(np.clip(view[2], -1, 1))))
     azim = float(np.degrees(np.arctan2(view[1], view[0])))
-    ax.view_init(elev=np.clip(elev, -30, 60) + 15, azim=azim)  # type: ignore[attr-defined]
+    ax.view_init(elev=float(np.clip(elev, -30, 45)) + 20, azim=azim + 35)  # type: ignore[attr-defined]
     ax.set_axis_off()  # type: ignore[attr-defined]

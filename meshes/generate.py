@@ -34,7 +34,7 @@ def make_cube() -> trimesh.Trimesh:
 
 def make_pawn() -> trimesh.Trimesh:
     """Irregular pawn figurine, base at z = -0.064, top at z = +0.086."""
-    base = trimesh.creation.cylinder(radius=1.0, height=0.015, sections=160)
+    base = trimesh.creation.cylinder(radius=1.0, height=0.015, sections=320)
     base.apply_scale((0.0615, 0.0420, 1.0))
     base.apply_translation((0.0, 0.0, -0.064 + 0.0075))
     profile = np.array(
@@ -48,12 +48,12 @@ def make_pawn() -> trimesh.Trimesh:
             [0.0, 0.040],
         ]
     )
-    body = trimesh.creation.revolve(profile, sections=160)
+    body = trimesh.creation.revolve(profile, sections=320)
     lean = np.eye(4)
     lean[0, 2] = np.tan(np.radians(10.0))
     lean[0, 3] = -0.0495 * -np.tan(np.radians(10.0))
     body.apply_transform(lean)
-    collar = trimesh.creation.cylinder(radius=0.021, height=0.006, sections=160)
+    collar = trimesh.creation.cylinder(radius=0.021, height=0.006, sections=320)
     collar.apply_translation((0.0155, 0.0, 0.0395))
     bump = trimesh.creation.icosphere(subdivisions=3, radius=0.014)
     bump.apply_translation((-0.022, 0.004, -0.022))

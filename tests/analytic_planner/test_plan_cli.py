@@ -1,0 +1,96 @@
+"""``sawyer-grasp plan`` / ``show`` and the plan file format."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from analytic_planner.cli import main
+from analytic_planner.plan_file import SCHEMA, load_plan, save_plan
+
+
+@pytest.fixture(scope="module")
+def cube_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("plan") / "cube.json"
+    args = ["plan", "--object", "cube", "--candidates", "200", "--mc-samples", "100"]
+    assert main([*args, "--out", str(out), "--png", str(out.with_suffix(".png"))]) == 0
+    return out
+
+
+def test_plan_file_schema(cube_plan: Path) -> None:
+    doc = json.loads(cube_plan.read_text())
+    assert doc["schema"] == SCHEMA and doc["version"] == 1
+    assert doc["object"]["name"] == "cube" and len(doc["object"]["mesh_sha256"]) == 64
+    assert doc["planner"]["metric"] == doc["metric"] == "ferrari_canny"
+    assert doc["grasp_model"]["mu"] == 0.5 and doc["gripper"]["max_opening"] == 0.075
+    assert len(doc["grasps"]) == 3
+    g = doc["grasps"][0]
+    assert set(g) == {
+        "rank",
+        "contacts",
+        "normals",
+        "width",
+        "T_obj_tip",
+        "pregrasp_offset",
+        "scores",
+    }
+    assert np.asarray(g["T_obj_tip"]).shape == (4, 4)
+    assert g["scores"]["force_closure"] is True
+    assert cube_plan.with_suffix(".png").stat().st_size > 10_000
+
+
+def test_round_trip(cube_plan: Path, tmp_path: Path) -> None:
+    plan = load_plan(cube_plan)
+    save_plan(plan, tmp_path / "again.json")
+    again = load_plan(tmp_path / "again.json")
+    for a, b in zip(plan.grasps, again.grasps, strict=True):
+        np.testing.assert_array_equal(a.T_obj_tip, b.T_obj_tip)
+        assert a.scores == b.scores
+    pre = plan.grasps[0].T_obj_pregrasp
+    T = plan.grasps[0].T_obj_tip
+    np.testing.assert_allclose(pre[:3, 3], T[:3, 3] - plan.grasps[0].pregrasp_offset * T[:3, 2])
+
+
+def test_show_draws_an_existing_plan(
+    cube_plan: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    png = tmp_path / "shown.png"
+    assert main(["show", str(cube_plan), "--png", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert "FC eps" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("{not json", "not a JSON plan"),
+        ('{"schema": "other"}', "expected schema"),
+        ('{"schema": "sawyer-grasp/plan", "version": 9}', "version"),
+    ],
+)
+def test_bad_plan_files(content: str, match: str, tmp_path: Path) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=match):
+        load_plan(path)
+
+
+def test_failures_leave_no_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    big = trimesh.creation.box((0.5, 0.5, 0.5))
+    mesh = tmp_path / "big.stl"
+    big.export(mesh)
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--mesh", str(mesh), "--candidates", "50", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("sawyer-grasp plan: error: no feasible candidates")
+    assert not out.exists() and list(tmp_path.iterdir()) == [mesh]
+    assert main(["plan", "--object", "cube", "--out", str(out), "--png", "x.jpg"]) == 2
+    assert not out.exists()
+    unreadable = tmp_path / "junk.obj"
+    unreadable.write_text("garbage\n")
+    assert main(["plan", "--mesh", str(unreadable), "--out", str(out)]) == 2
+    assert "junk.obj" in capsys.readouterr().err and not out.exists()
