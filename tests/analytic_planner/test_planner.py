@@ -141,7 +141,8 @@ def test_plans_on_a_non_watertight_concave_course_style_mesh(tmp_path: Path) -> 
     path = tmp_path / "pawn_course.obj"
     write_defective_obj(meshes.load("pawn").mesh, path, np.random.default_rng(2))
     raw = trimesh.load(path, force="mesh", process=False)
-    raw.update_faces(np.arange(3, len(raw.faces)))  # drop a few body faces: a real hole
+    top = raw.triangles_center[:, 2] > raw.bounds[1, 2] - 0.002
+    raw.update_faces(~top)  # a real hole at the top of the head
     raw.export(path)
     loaded = meshes.load(path)
     assert not loaded.mesh.is_watertight
