@@ -138,12 +138,11 @@ def test_plans_on_a_non_watertight_concave_course_style_mesh(tmp_path: Path) -> 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "meshes"))
     from test_loader import write_defective_obj
 
+    pawn = meshes.load("pawn").mesh.copy()
+    top = pawn.triangles_center[:, 2] > pawn.bounds[1, 2] - 0.002
+    pawn.update_faces(~top)  # a real hole at the top of the head
     path = tmp_path / "pawn_course.obj"
-    write_defective_obj(meshes.load("pawn").mesh, path, np.random.default_rng(2))
-    raw = trimesh.load(path, force="mesh", process=False)
-    top = raw.triangles_center[:, 2] > raw.bounds[1, 2] - 0.002
-    raw.update_faces(~top)  # a real hole at the top of the head
-    raw.export(path)
+    write_defective_obj(pawn, path, np.random.default_rng(2))
     loaded = meshes.load(path)
     assert not loaded.mesh.is_watertight
     result = plan_grasps(
