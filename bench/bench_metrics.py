@@ -16,18 +16,20 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import cvxpy as cp
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "helpers"))
+
+from handout_reference import force_closure_alpha, gravity_alpha, local_quality_alpha
 
 import meshes
 from analytic_planner import GraspConfig, ferrari_canny, force_closure, gravity_resistance
 from analytic_planner.closure import wrench_generators
 from analytic_planner.config import RobustConfig
-from analytic_planner.contacts import as_grasps, cone_generators, grasp_map
+from analytic_planner.contacts import as_grasps
 from analytic_planner.ferrari import sample_unit_wrenches
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.robust import (
@@ -65,36 +67,12 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def _maps(p: np.ndarray, n: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    g = as_grasps(p, n)
-    G = grasp_map(g.points, g.normals, CFG.torque_reference, scale)[0]
-    F = cone_generators(CFG.mu, CFG.gamma, CFG.num_facets)
-    F_blk = np.zeros((8, 2 * F.shape[1]))
-    F_blk[:4, : F.shape[1]], F_blk[4:, F.shape[1] :] = F, F
-    return G, F_blk
-
-
 def baseline_force_closure(p: np.ndarray, n: np.ndarray) -> bool:
-    G, F = _maps(p, n)
-    W = G @ F
-    if np.linalg.matrix_rank(W, tol=1e-9 * np.linalg.norm(W, 2)) < 6:
-        return False
-    alpha, s = cp.Variable(W.shape[1]), cp.Variable()
-    prob = cp.Problem(cp.Maximize(s), [W @ alpha == 0, cp.sum(alpha) == 1, alpha >= s])
-    prob.solve(solver=cp.CLARABEL)
-    return bool(prob.status == cp.OPTIMAL and s.value > 1e-9 / W.shape[1])
+    return force_closure_alpha(p, n, CFG)
 
 
 def baseline_gravity(p: np.ndarray, n: np.ndarray) -> float:
-    G, F = _maps(p, n)
-    alpha = cp.Variable(F.shape[1], nonneg=True)
-    prob = cp.Problem(
-        cp.Minimize(cp.sum_squares(F @ alpha)), [G @ F @ alpha == -CFG.gravity_wrench]
-    )
-    prob.solve(solver=cp.CLARABEL)
-    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        return np.inf
-    return float(np.sum((F @ alpha.value)[2::4]))
+    return gravity_alpha(p, n, CFG)
 
 
 def baseline_epsilon_qhull(p: np.ndarray, n: np.ndarray) -> float:
@@ -108,15 +86,8 @@ def baseline_epsilon_qhull(p: np.ndarray, n: np.ndarray) -> float:
 
 
 def baseline_mc(p: np.ndarray, n: np.ndarray, wrenches: np.ndarray) -> float:
-    G, F = _maps(p, n, CFG.torque_scale)
-    best = np.inf
-    for w in wrenches:
-        alpha = cp.Variable(F.shape[1], nonneg=True)
-        prob = cp.Problem(cp.Minimize(cp.sum_squares(F @ alpha)), [G @ F @ alpha == w])
-        prob.solve(solver=cp.CLARABEL)
-        lq = prob.value if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) else np.inf
-        best = min(best, 1.0 / np.sqrt(lq))
-    return float(best)
+    lq = [local_quality_alpha(p, n, CFG, w) for w in wrenches]
+    return float(min(1.0 / np.sqrt(v) for v in lq))
 
 
 def baseline_robust(

@@ -1,5 +1,8 @@
 """Independent reference implementations of the handout's formulas with cvxpy (slow, per grasp).
 
+The test suite checks the fast metrics against these, and ``bench/bench_metrics.py`` uses them as
+the course-style baseline (one cvxpy problem built per call).
+
 These are written from the handout text directly, over the edge weights alpha >= 0, and share no
 code path with the package's fast solvers except the grasp map and the cone edges.
 """
@@ -21,6 +24,18 @@ def _maps(points: np.ndarray, normals: np.ndarray, cfg: GraspConfig, scale: floa
     for i in range(k):
         F_blk[4 * i : 4 * i + 4, i * F.shape[1] : (i + 1) * F.shape[1]] = F
     return G, F_blk
+
+
+def force_closure_alpha(points: np.ndarray, normals: np.ndarray, cfg: GraspConfig) -> bool:
+    """rank(G F) = 6 and max s s.t. G F alpha = 0, sum alpha = 1, alpha >= s has s > 0."""
+    G, F = _maps(points, normals, cfg)
+    W = G @ F
+    if np.linalg.matrix_rank(W, tol=1e-9 * np.linalg.norm(W, 2)) < 6:
+        return False
+    alpha, s = cp.Variable(W.shape[1]), cp.Variable()
+    prob = cp.Problem(cp.Maximize(s), [W @ alpha == 0, cp.sum(alpha) == 1, alpha >= s])
+    prob.solve(solver=cp.CLARABEL)
+    return bool(prob.status == cp.OPTIMAL and s.value > 1e-9 / W.shape[1])
 
 
 def gravity_alpha(points: np.ndarray, normals: np.ndarray, cfg: GraspConfig) -> float:
