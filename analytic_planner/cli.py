@@ -1,4 +1,4 @@
-"""The ``sawyer-grasp`` command line: one entry point, one subcommand per job."""
+"""The analytic subcommands of ``sawyer-grasp``: score, plan, show (see :mod:`sawyer_grasp_cli`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -15,27 +14,9 @@ import numpy as np
 if TYPE_CHECKING:
     from analytic_planner.config import GraspConfig
 
-_DESCRIPTION = """\
-Plan, score, simulate and execute parallel-jaw grasps for a Rethink Sawyer.
 
-Subcommands:
-  plan     plan grasps on a mesh (analytic-only mode): sample, place the gripper, reject
-           collisions, score with every metric, rank, write a plan file and a picture
-  show     draw an existing plan file
-  score    score grasps in the course .npz format with every analytic metric
-
-Run "sawyer-grasp COMMAND --help" for the options of each.
-"""
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``sawyer-grasp`` and its subcommands."""
-    parser = argparse.ArgumentParser(
-        prog="sawyer-grasp",
-        description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the analytic subcommands (score, plan, show) to the ``sawyer-grasp`` parser."""
     score = sub.add_parser(
         "score",
         help="score course-format grasps with every metric",
@@ -47,17 +28,16 @@ def build_parser() -> argparse.ArgumentParser:
             "recorded real success rate."
         ),
     )
-    _add_mesh_args(score)
+    add_mesh_args(score)
     score.add_argument("--grasps", required=True, help="course grasp file (.npz)")
     score.add_argument("--json", action="store_true", help="print JSON instead of a table")
     _add_model_args(score)
     score.set_defaults(func=_cmd_score)
     _add_plan_parser(sub)
     _add_show_parser(sub)
-    return parser
 
 
-def _add_mesh_args(parser: argparse.ArgumentParser) -> None:
+def add_mesh_args(parser: argparse.ArgumentParser) -> None:
     src = parser.add_mutually_exclusive_group(required=True)
     src.add_argument("--mesh", help="mesh file (OBJ/STL/PLY), metres, object frame")
     src.add_argument("--object", help="bundled object: pawn, nozzle or cube")
@@ -91,7 +71,7 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
             "and write the top K to a JSON plan file (and a picture with --png)."
         ),
     )
-    _add_mesh_args(plan)
+    add_mesh_args(plan)
     plan.add_argument(
         "--metric",
         choices=("gravity", "ferrari_canny", "robust_force_closure", "combined"),
@@ -123,17 +103,6 @@ def _add_show_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     show.add_argument("--png", required=True, help="picture to write")
     show.add_argument("--mesh", help="mesh to draw on (default: the plan's mesh_path)")
     show.set_defaults(func=_cmd_show)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; bad input gives one line on stderr and exit code 2."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args))
-    except ValueError as exc:
-        print(f"sawyer-grasp {args.command}: error: {exc}", file=sys.stderr)
-        return 2
 
 
 def _cmd_score(args: argparse.Namespace) -> int:

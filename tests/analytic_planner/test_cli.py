@@ -12,7 +12,7 @@ import pytest
 
 import meshes
 from analytic_planner import ferrari_canny, force_closure, gravity_resistance
-from analytic_planner.cli import main
+from sawyer_grasp_cli import main
 
 KEYS = {
     "index",
@@ -108,7 +108,7 @@ def test_console_script_reports_errors_without_traceback(tmp_path: Path) -> None
     cmd = [
         sys.executable,
         "-m",
-        "analytic_planner",
+        "sawyer_grasp_cli",
         "score",
         "--mesh",
         str(bad),

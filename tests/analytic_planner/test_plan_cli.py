@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from analytic_planner.cli import main
 from analytic_planner.plan_file import SCHEMA, load_plan, save_plan
+from sawyer_grasp_cli import main
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,51 @@
+"""The ``sawyer-grasp`` command line: one entry point, one subcommand per job.
+
+Each package registers its own subcommands; heavy imports (PyBullet, torch) happen only inside
+the command that needs them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+_DESCRIPTION = """\
+Plan, score, simulate and execute parallel-jaw grasps for a Rethink Sawyer.
+
+Subcommands:
+  plan      plan grasps on a mesh (analytic-only mode): sample, place the gripper, reject
+            collisions, score with every metric, rank, write a plan file and a picture
+  show      draw an existing plan file
+  score     score grasps in the course .npz format with every analytic metric
+  simulate  execute a plan's grasps (or course grasp data) on the simulated Sawyer:
+            lift, and place without toppling
+
+Run "sawyer-grasp COMMAND --help" for the options of each.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``sawyer-grasp`` and all its subcommands."""
+    from analytic_planner import cli as analytic_cli
+    from sawyer_grasp_env import cli as sim_cli
+
+    parser = argparse.ArgumentParser(
+        prog="sawyer-grasp",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    analytic_cli.register(sub)
+    sim_cli.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; bad input gives one line on stderr and exit code 2."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        print(f"sawyer-grasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2

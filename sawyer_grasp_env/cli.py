@@ -1,0 +1,166 @@
+"""``sawyer-grasp simulate``: execute grasps on the simulated Sawyer (PyBullet loads lazily)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``simulate`` to the ``sawyer-grasp`` parser."""
+    p = sub.add_parser(
+        "simulate",
+        help="execute grasps on the simulated Sawyer: lift, and place without toppling",
+        description=(
+            "Run each grasp of a plan file (or of course grasp data: --mesh/--object with "
+            "--grasps) on the Sawyer with its electric gripper in PyBullet: pre-grasp, approach, "
+            "close, lift 15 cm, hold 1 s, then (unless --no-place) transport, lower, release and "
+            "check the object stays upright. With --pose-noise the robot aims at a perturbed "
+            "object pose (as from an AR-tag calibration), so repeated --trials give success "
+            "rates. Prints lift and place success per grasp with diagnostics."
+        ),
+    )
+    p.add_argument("--plan", help="plan file written by 'sawyer-grasp plan'")
+    p.add_argument("--mesh", help="mesh file (with --grasps, or to check a plan's mesh)")
+    p.add_argument("--object", help="bundled object (with --grasps)")
+    p.add_argument("--grasps", help="course grasp file (.npz) with tip_poses")
+    p.add_argument("--trials", type=int, default=1, help="attempts per grasp (1)")
+    p.add_argument("--pose-noise", type=float, default=0.0, help="object position error sigma, m")
+    p.add_argument("--yaw-noise", type=float, default=0.0, help="object yaw error sigma, degrees")
+    p.add_argument("--no-place", action="store_true", help="stop after the hold (lift test only)")
+    p.add_argument("--shake", action="store_true", help="shake during the hold")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
+    p.add_argument("--frames", help="write an image strip of each grasp's first attempt here")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], list[float], bool]:
+    """The mesh, tip poses and widths to simulate, and whether the mesh matches the plan."""
+    import meshes
+
+    if args.plan:
+        if args.grasps:
+            raise ValueError("give either --plan or --grasps, not both")
+        from analytic_planner.plan_file import load_plan
+
+        plan = load_plan(args.plan)
+        source = args.mesh or (
+            str(meshes.bundled_path(args.object)) if args.object else plan.mesh_path
+        )
+        if not Path(source).is_file() and plan.object_name in meshes.BUNDLED:
+            source = str(meshes.bundled_path(plan.object_name))
+        loaded = meshes.load(source)
+        poses = [g.T_obj_tip for g in plan.grasps]
+        return loaded, poses, [g.width for g in plan.grasps], loaded.sha256 == plan.mesh_sha256
+    if not args.grasps or not (args.mesh or args.object):
+        raise ValueError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
+    from analytic_planner.grasp_data import load_grasp_data
+    from analytic_planner.poses import tip_poses_from_contacts
+
+    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    data = load_grasp_data(args.grasps)
+    tips = (
+        data.tip_poses
+        if data.tip_poses is not None
+        else tip_poses_from_contacts(data.grasp_vertices)
+    )
+    return loaded, list(tips), list(data.widths), True
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    if args.trials < 1:
+        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    loaded, poses, widths, same_mesh = _load_grasps(args)
+    from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+    from sawyer_grasp_env.sim.execute import AttemptOutcome
+    from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
+
+    cfg = SimConfig(
+        place=not args.no_place,
+        shake=args.shake,
+        pose_noise=args.pose_noise,
+        yaw_noise=math.radians(args.yaw_noise),
+    )
+    if not same_mesh:
+        print(
+            "warning: the mesh is not the one the plan was made for (sha256 differs)",
+            file=sys.stderr,
+        )
+        results = [
+            GraspTrials(i, [AttemptOutcome(False, None, "mesh mismatch")] * args.trials)
+            for i in range(len(poses))
+        ]
+    else:
+        with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
+            if args.frames:
+                _write_frames(sim, poses, widths, Path(args.frames), loaded.name)  # type: ignore[attr-defined]
+            results = run_trials(
+                sim, poses, widths, args.trials, np.random.default_rng(args.seed), _progress
+            )
+    rows = [r.summary() for r in results]
+    print(json.dumps(rows, indent=2) if args.json else _table(rows, cfg.place))
+    return 0
+
+
+def _progress(done: int, total: int) -> None:
+    if sys.stderr.isatty():
+        bar = "#" * int(30 * done / total)
+        print(
+            f"\rsimulating [{bar:<30}] {done}/{total}",
+            end="" if done < total else "\n",
+            file=sys.stderr,
+        )
+
+
+def _write_frames(
+    sim: object, poses: list[np.ndarray], widths: list[float], folder: Path, name: str
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for i, (T, w) in enumerate(zip(poses, widths, strict=True)):
+        sim.record_frames(True)  # type: ignore[attr-defined]
+        sim.set_planned_width(w)  # type: ignore[attr-defined]
+        outcome = sim.attempt(T, np.random.default_rng(0))  # type: ignore[attr-defined]
+        frames = sim.frames()  # type: ignore[attr-defined]
+        sim.record_frames(False)  # type: ignore[attr-defined]
+        fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 2.8), squeeze=False)
+        for ax, (label, image) in zip(axes[0], frames, strict=True):
+            ax.imshow(image)
+            ax.set_title(label, fontsize=9)
+            ax.axis("off")
+        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure}"
+        fig.suptitle(f"{name} grasp {i}: {verdict}", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(folder / f"{name}-grasp{i}.png", dpi=90)
+        plt.close(fig)
+
+
+def _table(rows: list[dict[str, object]], place: bool) -> str:
+    head = (
+        f"{'#':>3} {'trials':>6} {'lift':>6} {'place':>6} {'slip mm':>8} {'contact mm':>10} "
+        f"{'grip N':>7}  failures"
+    )
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        place_rate = r["place_success_rate"]
+        slip, err, grip = r["mean_slip"], r["mean_contact_error"], r["mean_grip_force"]
+        fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"  # type: ignore[attr-defined]
+        lines.append(
+            f"{r['index']:>3} {r['trials']:>6} {r['lift_success_rate']:>6.2f} "
+            f"{'-' if place_rate is None or not place else f'{place_rate:.2f}':>6} "
+            f"{'-' if slip is None else f'{1000 * slip:.1f}':>8} "  # type: ignore[operator]
+            f"{'-' if err is None else f'{1000 * err:.1f}':>10} "  # type: ignore[operator]
+            f"{'-' if grip is None else f'{grip:.1f}':>7}  {fails}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,1 @@
+"""The Sawyer arm and the Rethink electric gripper: URDF and forward kinematics."""

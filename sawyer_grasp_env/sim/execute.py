@@ -1,0 +1,487 @@
+"""Executing one planned grasp on the simulated Sawyer: approach, close, lift, hold, (place).
+
+Every :class:`GraspSimulator` owns its own PyBullet client (DIRECT unless a GUI is asked for). The
+scene is built and settled once; each attempt restores that saved state, so attempts are
+independent and cheap.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from sawyer_grasp_env.robot.urdf import FINGER_STROKE, NEUTRAL
+from sawyer_grasp_env.sim.config import SimConfig
+from sawyer_grasp_env.sim.scene import SceneIds, build_scene
+
+ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
+
+
+@dataclass(frozen=True)
+class AttemptOutcome:
+    """Result of one simulated grasp attempt.
+
+    Attributes
+    ----------
+    lifted : bool
+        The object stayed ``lift_threshold`` above its start for the whole hold, touching both
+        fingers.
+    placed_upright : bool or None
+        After transport and release it rests on the table within ``upright_tolerance`` of its
+        start orientation (None when the place phase is off or never reached).
+    failure : str or None
+        First thing that went wrong: ``"unreachable"``, ``"missed"`` (the fingers closed on
+        nothing), ``"dropped"``, ``"toppled"``, ``"unstable"`` (physics blew up).
+    collided_before_closing : bool
+        The open gripper touched the object during the approach.
+    ik_error : float
+        Largest tip position error of the inverse kinematics used, m.
+    slip : float
+        Object displacement relative to the tip from the start of the lift to the end of the
+        hold, m (nan when not lifted that far).
+    min_height : float
+        Lowest object height above its start during the hold, m.
+    grip_forces : tuple of float
+        Normal force on the object from each finger at the end of the hold, N.
+    contact_error : float
+        Mean distance of the simulated finger contacts from the planned contacts, m (nan without
+        contact).
+    """
+
+    lifted: bool
+    placed_upright: bool | None
+    failure: str | None
+    collided_before_closing: bool = False
+    ik_error: float = float("nan")
+    slip: float = float("nan")
+    min_height: float = float("nan")
+    grip_forces: tuple[float, float] = (float("nan"), float("nan"))
+    contact_error: float = float("nan")
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+def _pose(position: np.ndarray, quat: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(quat).as_matrix()
+    T[:3, 3] = position
+    return T
+
+
+class GraspSimulator:
+    """A settled scene of one object on the table, ready to run grasp attempts.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        The object, outward-wound, metres; it rests with its lowest point on the table.
+    config : SimConfig, optional
+    gui : bool
+        Open the PyBullet GUI instead of running headless.
+    """
+
+    def __init__(
+        self, mesh: trimesh.Trimesh, config: SimConfig | None = None, gui: bool = False
+    ) -> None:
+        from sawyer_grasp_env.sim.scene import quiet_stdout, silence_stdout_at_exit
+
+        silence_stdout_at_exit()
+        with quiet_stdout():  # PyBullet prints its build time and argv from C
+            import pybullet
+            from pybullet_utils.bullet_client import BulletClient
+
+            self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.cfg = config or SimConfig()
+        self.mesh = mesh
+        self.p = pybullet
+        self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
+        self._com = np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid)
+        from sawyer_grasp_env.robot.urdf import GripperGeometry
+
+        self._min_gap = GripperGeometry(slot=self.cfg.finger_slot).min_gap
+        self._open_fingers(reset=True)
+        self._steps(int(0.3 / self.cfg.time_step))  # let the object settle
+        self.T_world_obj0 = self.object_pose()
+        self._state = self.client.saveState()
+
+    # ----------------------------------------------------------------- state access
+    def object_pose(self) -> np.ndarray:
+        """(4, 4) float: pose of the object's mesh frame in the world."""
+        pos, quat = self.client.getBasePositionAndOrientation(self.ids.obj)
+        T = _pose(np.asarray(pos), np.asarray(quat))
+        T[:3, 3] -= T[:3, :3] @ self._com
+        return T
+
+    def tip_pose(self) -> np.ndarray:
+        """(4, 4) float: pose of the gripper tip frame in the world."""
+        state = self.client.getLinkState(
+            self.ids.robot, self.ids.tip_link, computeForwardKinematics=True
+        )
+        return _pose(np.asarray(state[4]), np.asarray(state[5]))
+
+    def arm_positions(self) -> np.ndarray:
+        """(7,) float: current arm joint angles, rad."""
+        return np.array([s[0] for s in self.client.getJointStates(self.ids.robot, self.ids.arm)])
+
+    def finger_positions(self) -> np.ndarray:
+        """(2,) float: finger joint positions, m (0 closed)."""
+        return np.array(
+            [s[0] for s in self.client.getJointStates(self.ids.robot, self.ids.fingers)]
+        )
+
+    # ----------------------------------------------------------------- the attempt
+    def attempt(
+        self, T_obj_tip: np.ndarray, rng: np.random.Generator | None = None
+    ) -> AttemptOutcome:
+        """Execute one grasp given as a tip pose in the object frame.
+
+        With ``pose_noise`` or ``yaw_noise`` set, the robot aims at an object pose perturbed by
+        draws from ``rng`` (as from an AR-tag calibration), while the object stays where it is.
+        """
+        cfg = self.cfg
+        self.client.restoreState(self._state)
+        T_believed = self._believed_object_pose(rng)
+        T_grasp = T_believed @ np.asarray(T_obj_tip, dtype=float)
+        T_pre = T_grasp.copy()
+        T_pre[:3, 3] -= cfg.pregrasp_offset * T_grasp[:3, 2]
+        q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
+        q_grasp, err_grasp = self.solve_ik(T_grasp, seed=q_pre)
+        ik_error = max(err_pre, err_grasp)
+        if ik_error > cfg.ik_tolerance:
+            return AttemptOutcome(False, None, "unreachable", ik_error=ik_error)
+        self._reset_arm(q_pre)
+        self._open_fingers(reset=True)
+        self._capture("pre-grasp")
+        collided = self._move(q_grasp, cfg.pregrasp_offset / cfg.approach_speed, watch_contact=True)
+        unstable = self._unstable()
+        if unstable:
+            return AttemptOutcome(False, None, "unstable", collided, ik_error)
+        self._close()
+        self._capture("closed")
+        contacts = self._finger_contacts()
+        contact_error = self._contact_error(contacts, T_grasp)
+        if any(len(c) == 0 for c in contacts):
+            return AttemptOutcome(
+                False, None, "missed", collided, ik_error, contact_error=contact_error
+            )
+        return self._lift_and_hold(T_grasp, q_grasp, collided, ik_error, contact_error)
+
+    def _lift_and_hold(
+        self,
+        T_grasp: np.ndarray,
+        q_grasp: np.ndarray,
+        collided: bool,
+        ik_error: float,
+        contact_error: float,
+    ) -> AttemptOutcome:
+        cfg = self.cfg
+        z0 = self.T_world_obj0[2, 3]
+        T_lift = T_grasp.copy()
+        T_lift[2, 3] += cfg.lift_height
+        q_lift, err = self.solve_ik(T_lift, seed=q_grasp)
+        ik_error = max(ik_error, err)
+        rel0 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
+        self._move(q_lift, cfg.lift_height / cfg.lift_speed)
+        min_height, both = np.inf, True
+        n_hold = round(cfg.hold_time / cfg.time_step)
+        for k in range(n_hold):
+            if cfg.shake:
+                self._shake_step(q_lift, k)
+            self.client.stepSimulation()
+            if k % 4 == 0 or k == n_hold - 1:
+                min_height = min(min_height, self.object_pose()[2, 3] - z0)
+                both &= all(len(c) > 0 for c in self._finger_contacts())
+        self._capture("held")
+        if self._unstable():
+            return AttemptOutcome(False, None, "unstable", collided, ik_error)
+        rel1 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
+        slip = float(np.linalg.norm(rel1[:3, 3] - rel0[:3, 3]))
+        forces = self._grip_forces()
+        lifted = bool(min_height >= cfg.lift_threshold and both)
+        common = dict(
+            collided_before_closing=collided,
+            ik_error=ik_error,
+            slip=slip,
+            min_height=float(min_height),
+            grip_forces=forces,
+            contact_error=contact_error,
+        )
+        if not lifted:
+            return AttemptOutcome(False, None, "dropped", **common)  # type: ignore[arg-type]
+        if not cfg.place:
+            return AttemptOutcome(True, None, None, **common)  # type: ignore[arg-type]
+        upright = self._place(T_lift, q_lift)
+        return AttemptOutcome(True, upright, None if upright else "toppled", **common)  # type: ignore[arg-type]
+
+    # ----------------------------------------------------------------- phases
+    def _place(self, T_lift: np.ndarray, q_lift: np.ndarray) -> bool:
+        cfg = self.cfg
+        T_carry = T_lift.copy()
+        T_carry[:2, 3] += np.asarray(cfg.place_offset)
+        q_carry, _ = self.solve_ik(T_carry, seed=q_lift)
+        self._move(q_carry, float(np.linalg.norm(cfg.place_offset)) / cfg.transport_speed)
+        T_down = T_carry.copy()
+        T_down[2, 3] -= cfg.lift_height - 0.005
+        q_down, _ = self.solve_ik(T_down, seed=q_carry)
+        self._move(q_down, (cfg.lift_height - 0.005) / cfg.lift_speed)
+        self._open_fingers()
+        self._steps(int(0.25 / cfg.time_step))
+        T_up = T_down.copy()
+        T_up[2, 3] += 0.10
+        q_up, _ = self.solve_ik(T_up, seed=q_down)
+        self._move(q_up, 0.10 / cfg.lift_speed)
+        self._steps(int(cfg.settle_time / cfg.time_step))
+        self._capture("placed")
+        if self._unstable():
+            return False
+        T = self.object_pose()
+        cos = float(np.clip(T[:3, 2] @ self.T_world_obj0[:3, 2], -1, 1))
+        resting = abs(T[2, 3] - self.T_world_obj0[2, 3]) < 0.01
+        return bool(math.acos(cos) <= cfg.upright_tolerance and resting)
+
+    def _close(self) -> None:
+        cfg = self.cfg
+        c = self.client
+        for j in self.ids.fingers:
+            c.setJointMotorControl2(
+                self.ids.robot,
+                j,
+                c.POSITION_CONTROL,
+                targetPosition=0.0,
+                force=cfg.grip_force,
+                maxVelocity=0.15,
+            )
+        still = 0
+        for _ in range(int(cfg.close_time / cfg.time_step)):
+            self._hold_arm()
+            c.stepSimulation()
+            v = [abs(s[1]) for s in c.getJointStates(self.ids.robot, self.ids.fingers)]
+            still = still + 1 if max(v) < 2e-3 else 0
+            if still >= 10:
+                break
+
+    def _open_fingers(self, reset: bool = False) -> None:
+        c = self.client
+        for j in self.ids.fingers:
+            if reset:
+                c.resetJointState(self.ids.robot, j, FINGER_STROKE)
+            c.setJointMotorControl2(
+                self.ids.robot,
+                j,
+                c.POSITION_CONTROL,
+                targetPosition=FINGER_STROKE,
+                force=self.cfg.grip_force,
+                maxVelocity=0.15,
+            )
+
+    def _reset_arm(self, q: np.ndarray) -> None:
+        for j, qi in zip(self.ids.arm, q, strict=True):
+            self.client.resetJointState(self.ids.robot, j, float(qi))
+        self._target = np.asarray(q, dtype=float)
+        self._hold_arm()
+
+    def _hold_arm(self) -> None:
+        c = self.client
+        c.setJointMotorControlArray(
+            self.ids.robot,
+            self.ids.arm,
+            c.POSITION_CONTROL,
+            targetPositions=self._target.tolist(),
+            forces=ARM_EFFORT.tolist(),
+            positionGains=[0.3] * 7,
+            velocityGains=[1.0] * 7,
+        )
+
+    def _move(self, q_goal: np.ndarray, duration: float, watch_contact: bool = False) -> bool:
+        """Joint-space straight line to ``q_goal`` over ``duration`` s; True if the robot touched
+        the object before the fingers closed (when watched)."""
+        start = self._target.copy()
+        n = max(1, round(duration / self.cfg.time_step))
+        touched = False
+        for k in range(1, n + 1):
+            self._target = start + (q_goal - start) * (k / n)
+            self._hold_arm()
+            self.client.stepSimulation()
+            if watch_contact and k % 4 == 0 and not touched:
+                touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
+        self._steps(int(0.05 / self.cfg.time_step))
+        return touched
+
+    def _shake_step(self, q_lift: np.ndarray, k: int) -> None:
+        t = k * self.cfg.time_step
+        self._target = q_lift + np.array([0.04 * math.sin(2 * math.pi * 2.0 * t), 0, 0, 0, 0, 0, 0])
+        self._hold_arm()
+
+    def _steps(self, n: int) -> None:
+        for _ in range(n):
+            self.client.stepSimulation()
+
+    # ----------------------------------------------------------------- helpers
+    def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
+        """Arm angles reaching ``T_world_tip`` (null space toward the neutral pose), and the tip
+        position error they leave, m (checked by forward kinematics)."""
+        c, ids = self.client, self.ids
+        saved = self.arm_positions()
+        pos = T_world_tip[:3, 3].tolist()
+        quat = Rotation.from_matrix(T_world_tip[:3, :3]).as_quat().tolist()
+        lower = [*ids.lower.tolist(), 0.0, 0.0]
+        upper = [*ids.upper.tolist(), FINGER_STROKE, FINGER_STROKE]
+        ranges = [u - lo for lo, u in zip(lower, upper, strict=True)]
+        rest = [*NEUTRAL, 0.0, 0.0]
+        q = np.asarray(seed, dtype=float)
+        err = np.inf
+        for attempt in range(6):
+            for j, qi in zip(ids.arm, q, strict=True):
+                c.resetJointState(ids.robot, j, float(qi))
+            if attempt == 0:  # null space toward the neutral pose picks the arm configuration
+                sol = c.calculateInverseKinematics(
+                    ids.robot,
+                    ids.tip_link,
+                    pos,
+                    quat,
+                    lowerLimits=lower,
+                    upperLimits=upper,
+                    jointRanges=ranges,
+                    restPoses=rest,
+                    maxNumIterations=200,
+                    residualThreshold=1e-7,
+                )
+            else:  # then plain damped least squares from there converges tightly
+                sol = c.calculateInverseKinematics(
+                    ids.robot, ids.tip_link, pos, quat, maxNumIterations=200, residualThreshold=1e-7
+                )
+            q = np.clip(np.asarray(sol[:7]), ids.lower, ids.upper)
+            for j, qi in zip(ids.arm, q, strict=True):
+                c.resetJointState(ids.robot, j, float(qi))
+            T = self.tip_pose()
+            err = float(np.linalg.norm(T[:3, 3] - T_world_tip[:3, 3]))
+            ang = float(
+                np.linalg.norm(Rotation.from_matrix(T[:3, :3].T @ T_world_tip[:3, :3]).as_rotvec())
+            )
+            err = max(err, 0.1 * ang)  # 0.1 m per rad: 3 deg counts as 5 mm
+            if err < 1e-4:
+                break
+        for j, qi in zip(ids.arm, saved, strict=True):
+            c.resetJointState(ids.robot, j, float(qi))
+        return q, err
+
+    def _believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
+        cfg = self.cfg
+        T = self.T_world_obj0.copy()
+        if cfg.pose_noise == 0 and cfg.yaw_noise == 0:
+            return T
+        if rng is None:
+            raise ValueError("pose noise is on: pass rng=np.random.default_rng(seed)")
+        dx, dy = rng.normal(0.0, cfg.pose_noise, 2) if cfg.pose_noise > 0 else (0.0, 0.0)
+        dyaw = rng.normal(0.0, cfg.yaw_noise) if cfg.yaw_noise > 0 else 0.0
+        Rz = Rotation.from_rotvec([0, 0, dyaw]).as_matrix()
+        out = T.copy()
+        out[:3, :3] = Rz @ T[:3, :3]
+        out[:3, 3] = T[:3, 3] + [dx, dy, 0.0]
+        return out
+
+    def _finger_contacts(self) -> list[list[tuple]]:  # type: ignore[type-arg]
+        return [
+            list(self.client.getContactPoints(self.ids.robot, self.ids.obj, linkIndexA=link))
+            for link in self.ids.finger_links
+        ]
+
+    def _grip_forces(self) -> tuple[float, float]:
+        f = [sum(pt[9] for pt in contacts) for contacts in self._finger_contacts()]
+        return (float(f[0]), float(f[1]))
+
+    def _contact_error(self, contacts: list[list[tuple]], T_grasp: np.ndarray) -> float:  # type: ignore[type-arg]
+        """Mean distance of each planned contact from its finger's simulated contact patch, m.
+
+        The planned contacts are ``T_grasp @ (0, -+w/2, 0)`` for the planned width w. A flat pad
+        on a flat face touches along a patch, not a point: the patch is the rectangle (in the
+        pad's plane, tip-frame x and z) spanned by the finger's contact points, and the distance
+        is measured to that rectangle (0 inside it) plus the offset across the pad.
+        """
+        if not hasattr(self, "_planned_width") or any(len(c) == 0 for c in contacts):
+            return float("nan")
+        w = self._planned_width
+        R, t = T_grasp[:3, :3], T_grasp[:3, 3]
+        errs = []
+        for side, c in zip((-1.0, 1.0), contacts, strict=True):
+            local = (np.array([pt[6] for pt in c]) - t) @ R  # tip frame
+            planned = np.array([0.0, side * w / 2, 0.0])
+            lo, hi = local.min(axis=0), local.max(axis=0)
+            outside = np.maximum(0.0, np.maximum(lo - planned, planned - hi))
+            across = abs(float(np.mean(local[:, 1])) - planned[1])
+            errs.append(float(np.hypot(np.hypot(outside[0], outside[2]), across)))
+        return float(np.mean(errs))
+
+    def set_planned_width(self, width: float) -> None:
+        """Width of the grasp about to be attempted (for the contact-error diagnostic), m."""
+        self._planned_width = float(width)
+
+    def _unstable(self) -> bool:
+        lin, _ang = self.client.getBaseVelocity(self.ids.obj)
+        pos = self.object_pose()[:3, 3]
+        return bool(
+            np.linalg.norm(lin) > self.cfg.max_speed
+            or np.linalg.norm(pos) > 3.0
+            or not np.all(np.isfinite(pos))
+        )
+
+    def gripper_width(self) -> float:
+        """Current inner-pad gap, m."""
+        return float(self._min_gap + self.finger_positions().sum())
+
+    def command_width(self, width: float, duration: float = 0.5) -> float:
+        """Drive the fingers toward an inner-pad gap of ``width`` (m) for ``duration`` s; returns
+        the gap reached."""
+        q = float(np.clip((width - self._min_gap) / 2, 0.0, FINGER_STROKE))
+        c = self.client
+        for j in self.ids.fingers:
+            c.setJointMotorControl2(
+                self.ids.robot,
+                j,
+                c.POSITION_CONTROL,
+                targetPosition=q,
+                force=self.cfg.grip_force,
+                maxVelocity=0.15,
+            )
+        if not hasattr(self, "_target"):
+            self._target = self.arm_positions()
+        for _ in range(int(duration / self.cfg.time_step)):
+            self._hold_arm()
+            c.stepSimulation()
+        return self.gripper_width()
+
+    def record_frames(self, enabled: bool = True) -> None:
+        """Capture a camera image at the end of each phase of the next attempts."""
+        self._frames: list[tuple[str, np.ndarray]] | None = [] if enabled else None
+
+    def frames(self) -> list[tuple[str, np.ndarray]]:
+        """(label, (h, w, 3) uint8 image) pairs captured since :meth:`record_frames`."""
+        return list(getattr(self, "_frames", None) or [])
+
+    def _capture(self, label: str) -> None:
+        if getattr(self, "_frames", None) is None:
+            return
+        c = self.client
+        target = self.T_world_obj0[:3, 3]
+        view = c.computeViewMatrix(
+            cameraEyePosition=(target[0] + 0.55, target[1] - 0.75, target[2] + 0.45),
+            cameraTargetPosition=(target[0], target[1] - 0.05, target[2] + 0.08),
+            cameraUpVector=(0, 0, 1),
+        )
+        proj = c.computeProjectionMatrixFOV(fov=45, aspect=4 / 3, nearVal=0.05, farVal=4.0)
+        _, _, rgba, _, _ = c.getCameraImage(480, 360, view, proj, renderer=c.ER_TINY_RENDERER)
+        image = np.asarray(rgba, dtype=np.uint8).reshape(360, 480, 4)[:, :, :3]
+        self._frames.append((label, image))  # type: ignore[union-attr]
+
+    def close(self) -> None:
+        """Disconnect the physics client."""
+        self.client.disconnect()
+
+    def __enter__(self) -> GraspSimulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

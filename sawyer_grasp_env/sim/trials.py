@@ -1,0 +1,98 @@
+"""Repeated simulated trials of planned grasps, summarized per grasp."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sawyer_grasp_env.sim.execute import AttemptOutcome, GraspSimulator
+
+
+@dataclass(frozen=True)
+class GraspTrials:
+    """Outcomes of the trials of one grasp.
+
+    Attributes
+    ----------
+    index : int
+        Grasp index in its plan or grasp file.
+    outcomes : list of AttemptOutcome
+    """
+
+    index: int
+    outcomes: list[AttemptOutcome]
+
+    @property
+    def lift_success_rate(self) -> float:
+        """Fraction of trials that lifted and held the object."""
+        return float(np.mean([o.lifted for o in self.outcomes]))
+
+    @property
+    def place_success_rate(self) -> float | None:
+        """Fraction of trials that also placed it upright (None without the place phase)."""
+        placed = [o.placed_upright for o in self.outcomes]
+        if all(p is None for p in placed) and not any(o.lifted for o in self.outcomes):
+            return 0.0 if self.outcomes and self.outcomes[0].failure else None
+        return float(np.mean([bool(p) for p in placed]))
+
+    def summary(self) -> dict[str, object]:
+        """JSON-ready per-grasp record."""
+        failures = Counter(o.failure for o in self.outcomes if o.failure)
+        return {
+            "index": self.index,
+            "trials": len(self.outcomes),
+            "lift_success_rate": self.lift_success_rate,
+            "place_success_rate": self.place_success_rate,
+            "failures": dict(failures),
+            "collided_before_closing": int(sum(o.collided_before_closing for o in self.outcomes)),
+            "mean_slip": _nanmean([o.slip for o in self.outcomes]),
+            "mean_contact_error": _nanmean([o.contact_error for o in self.outcomes]),
+            "mean_grip_force": _nanmean([float(np.mean(o.grip_forces)) for o in self.outcomes]),
+            "max_ik_error": _nanmax([o.ik_error for o in self.outcomes]),
+        }
+
+
+def _nanmean(values: Sequence[float]) -> float | None:
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else None
+
+
+def _nanmax(values: Sequence[float]) -> float | None:
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.max(finite)) if finite else None
+
+
+def run_trials(
+    sim: GraspSimulator,
+    tip_poses: Sequence[np.ndarray],
+    widths: Sequence[float],
+    trials: int,
+    rng: np.random.Generator,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[GraspTrials]:
+    """``trials`` attempts of each grasp; each grasp's draws come from its own child generator.
+
+    Parameters
+    ----------
+    tip_poses : sequence of (4, 4) float
+        Tip poses in the object frame.
+    widths : sequence of float
+        Planned contact widths, m (for the contact-error diagnostic).
+    """
+    out = []
+    children = rng.spawn(len(tip_poses))
+    total, done = len(tip_poses) * trials, 0
+    for i, (T, w, child) in enumerate(zip(tip_poses, widths, children, strict=True)):
+        sim.set_planned_width(float(w))
+        outcomes = []
+        for _ in range(trials):
+            outcomes.append(sim.attempt(T, child))
+            done += 1
+            if progress:
+                progress(done, total)
+        out.append(GraspTrials(i, outcomes))
+    return out

@@ -1,0 +1,126 @@
+"""The simulated Sawyer: kinematics, gripper, grasp outcomes, reproducibility, diagnostics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import meshes
+from analytic_planner import force_closure
+from analytic_planner.poses import tip_poses_from_contacts
+from sawyer_grasp_env.robot.urdf import NEUTRAL, SHIPPING, GripperGeometry, forward_kinematics
+from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+
+CUBE = meshes.load("cube").mesh
+CENTRE = tip_poses_from_contacts(np.array([[[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]]))[0]
+
+
+def test_forward_kinematics_matches_the_published_poses() -> None:
+    T = forward_kinematics(NEUTRAL)
+    np.testing.assert_allclose(T[:3, 3], [0.450, 0.160, 0.216], atol=1.5e-3)
+    np.testing.assert_allclose(T[:3, 2], [0.0, 0.0, -1.0], atol=2e-3)  # z axis down
+    np.testing.assert_allclose(
+        forward_kinematics(np.zeros(7))[:3, 3], [1.0155, 0.1603, 0.317], atol=1e-3
+    )
+
+
+def test_urdf_in_pybullet_agrees_with_the_joint_table() -> None:
+    with GraspSimulator(CUBE) as sim:
+        rng = np.random.default_rng(0)
+        for q in [np.asarray(NEUTRAL), np.asarray(SHIPPING), *rng.uniform(-1.5, 1.5, (5, 7))]:
+            for j, qi in zip(sim.ids.arm, q, strict=True):
+                sim.client.resetJointState(sim.ids.robot, j, float(qi))
+            expected = forward_kinematics(q, "right_gripper_tip")
+            np.testing.assert_allclose(sim.tip_pose(), expected, atol=1e-6)
+
+
+def test_gripper_closes_to_the_commanded_width_with_no_object() -> None:
+    g = GripperGeometry()
+    with GraspSimulator(CUBE) as sim:  # the gripper starts high above the table, far from the cube
+        for width in (0.060, 0.045):
+            assert abs(sim.command_width(width) - width) < 5e-4
+        assert abs(sim.command_width(0.0) - g.min_gap) < 5e-4  # fully closed
+        assert abs(sim.command_width(1.0) - g.max_gap) < 5e-4  # fully open: 7.62 cm in slot 3
+
+
+def test_centred_cube_grasp_lifts_and_places_in_every_seeded_trial() -> None:
+    cfg = SimConfig(place=True, pose_noise=0.003, yaw_noise=np.radians(2))
+    with GraspSimulator(CUBE, cfg) as sim:
+        sim.set_planned_width(0.05)
+        outcomes = [sim.attempt(CENTRE, np.random.default_rng(seed)) for seed in range(5)]
+    assert all(o.lifted and o.placed_upright for o in outcomes), outcomes
+    assert all(min(o.grip_forces) > 15.0 for o in outcomes)
+    assert all(o.slip < 0.005 for o in outcomes)
+
+
+def test_sim_contacts_match_the_planned_contacts() -> None:
+    with GraspSimulator(CUBE) as sim:
+        for z in (0.0, 0.012):
+            T = CENTRE.copy()
+            T[2, 3] = z
+            sim.set_planned_width(0.05)
+            out = sim.attempt(T)
+            assert out.lifted
+            assert out.contact_error < 0.004  # "within a few millimetres"
+
+
+def _prism(
+    bottom_half: float, top_half: float, height: float = 0.05, length: float = 0.05
+) -> trimesh.Trimesh:
+    pts = [
+        [x, y, z]
+        for x in (-length / 2, length / 2)
+        for y, z in (
+            (-bottom_half, -height / 2),
+            (bottom_half, -height / 2),
+            (-top_half, height / 2),
+            (top_half, height / 2),
+        )
+    ]
+    return trimesh.convex.convex_hull(np.unique(np.array(pts), axis=0))
+
+
+@pytest.mark.parametrize(("wall_deg", "holds"), [(10.0, True), (40.0, False)])
+def test_contact_line_outside_the_friction_cone_slips(wall_deg: float, holds: bool) -> None:
+    """Side walls leaning wall_deg from vertical: the horizontal closing line makes that angle
+    with the wall normals; beyond arctan(0.5) = 26.6 deg it leaves the friction cone."""
+    h, z = 0.05, -0.005
+    top = 0.02 if wall_deg < 20 else 0.0
+    bottom = top + h * np.tan(np.radians(wall_deg))
+    mesh = _prism(bottom, top, h)
+    half = top + (h / 2 - z) * np.tan(np.radians(wall_deg))
+    P = np.array([[[0.0, -half, z], [0.0, half, z]]])
+    n = np.array([np.cos(np.radians(wall_deg)), np.sin(np.radians(wall_deg))])
+    N = np.array([[[0.0, -n[0], n[1]], [0.0, n[0], n[1]]]])
+    assert bool(force_closure(P, N)[0]) == holds  # the analytic verdict
+    with GraspSimulator(mesh) as sim:
+        sim.set_planned_width(2 * half)
+        out = sim.attempt(tip_poses_from_contacts(P)[0])
+    assert out.lifted == holds, out
+    if not holds:
+        assert out.failure in ("dropped", "missed")
+
+
+def test_same_seed_same_outcomes() -> None:
+    cfg = SimConfig(pose_noise=0.01, yaw_noise=np.radians(5))
+    with GraspSimulator(CUBE, cfg) as sim:
+        sim.set_planned_width(0.05)
+        a = [sim.attempt(CENTRE, np.random.default_rng(7)) for _ in range(2)]
+        b = sim.attempt(CENTRE, np.random.default_rng(8))
+    assert a[0] == a[1]
+    assert a[0].slip != b.slip
+
+
+def test_unreachable_pose_is_reported() -> None:
+    with GraspSimulator(CUBE, SimConfig(object_xy=(1.6, 0.0))) as sim:
+        out = sim.attempt(CENTRE)
+    assert out.failure == "unreachable" and not out.lifted and out.ik_error > 0.005
+
+
+def test_noise_needs_a_generator() -> None:
+    with (
+        GraspSimulator(CUBE, SimConfig(pose_noise=0.01)) as sim,
+        pytest.raises(ValueError, match="rng"),
+    ):
+        sim.attempt(CENTRE)
