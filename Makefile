@@ -25,13 +25,18 @@ test: lint typecheck
 	$(VENV)/bin/pytest -q
 
 OUT ?= out
+SIM_TRIALS ?= 10
 
-# The handout's 18 grasps: three per metric on the pawn and the nozzle, with plans and pictures.
+# The handout's 18 grasps: three per metric on the pawn and the nozzle, with plans and pictures,
+# each then executed on the simulated Sawyer (lift, and place without toppling).
 demo: $(STAMP)
 	@for obj in pawn nozzle; do for metric in gravity ferrari_canny robust_force_closure; do \
 	  echo "== $$obj, top 3 by $$metric"; \
 	  $(VENV)/bin/sawyer-grasp plan --object $$obj --metric $$metric --top 3 \
 	    --out $(OUT)/$$obj-$$metric.json --png $(OUT)/$$obj-$$metric.png || exit 1; \
+	  echo "-- simulated on the Sawyer: $(SIM_TRIALS) trials each, 5 mm / 2 deg calibration noise"; \
+	  $(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/$$obj-$$metric.json --trials $(SIM_TRIALS) \
+	    --pose-noise 0.005 --yaw-noise 2 || exit 1; \
 	done; done
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
@@ -40,6 +45,7 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/bench_metrics.py
 	$(PY) bench/bench_planner.py
+	$(PY) bench/bench_sim.py
 
 meshes: $(STAMP)
 	$(PY) -m meshes.generate

@@ -1,0 +1,138 @@
+"""``sawyer-grasp simulate``: plan files and course data, JSON output, mesh mismatch, frames."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import meshes
+from analytic_planner.poses import tip_poses_from_contacts
+from sawyer_grasp_cli import main
+
+KEYS = {
+    "index",
+    "trials",
+    "lift_success_rate",
+    "place_success_rate",
+    "failures",
+    "collided_before_closing",
+    "mean_slip",
+    "mean_contact_error",
+    "mean_grip_force",
+    "max_ik_error",
+}
+
+
+@pytest.fixture(scope="module")
+def cube_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "cube.json"
+    assert (
+        main(
+            [
+                "plan",
+                "--object",
+                "cube",
+                "--top",
+                "2",
+                "--candidates",
+                "200",
+                "--mc-samples",
+                "50",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    return out
+
+
+def test_simulate_a_plan_as_json(cube_plan: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "simulate",
+                "--plan",
+                str(cube_plan),
+                "--trials",
+                "2",
+                "--pose-noise",
+                "0.003",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 2 and all(set(r) == KEYS for r in rows)
+    assert all(r["trials"] == 2 and r["lift_success_rate"] == 1.0 for r in rows)
+    assert all(r["place_success_rate"] == 1.0 for r in rows)
+
+
+def test_course_grasp_data_and_frames(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    P = np.array(
+        [[[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]], [[-0.025, 0.0, 0.005], [0.025, 0.0, 0.005]]]
+    )
+    N = np.array([[[0, -1.0, 0], [0, 1.0, 0]], [[-1.0, 0, 0], [1.0, 0, 0]]])
+    grasps = tmp_path / "cube.npz"
+    np.savez(grasps, grasp_vertices=P, normals=N, tip_poses=tip_poses_from_contacts(P))
+    frames = tmp_path / "frames"
+    args = [
+        "simulate",
+        "--object",
+        "cube",
+        "--grasps",
+        str(grasps),
+        "--no-place",
+        "--frames",
+        str(frames),
+    ]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "lift" in out and out.count("1.00") >= 2
+    assert sorted(p.name for p in frames.iterdir()) == ["cube-grasp0.png", "cube-grasp1.png"]
+
+
+def test_plan_for_another_mesh_is_reported_not_simulated(
+    cube_plan: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "simulate",
+                "--plan",
+                str(cube_plan),
+                "--mesh",
+                str(meshes.bundled_path("nozzle")),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    captured = capsys.readouterr()
+    rows = json.loads(captured.out)
+    assert all(
+        r["failures"] == {"mesh mismatch": 1} and r["lift_success_rate"] == 0.0 for r in rows
+    )
+    assert "sha256 differs" in captured.err
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--trials", "1"], "give --plan"),
+        (["--plan", "missing.json"], "plan file not found"),
+        (["--object", "cube", "--grasps", "missing.npz"], "grasp file not found"),
+    ],
+)
+def test_bad_input_is_one_line(
+    args: list[str], match: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["simulate", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0]
