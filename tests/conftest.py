@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import os
+import tempfile
 
 from hypothesis import HealthCheck, settings
+
+# generated URDFs and convex decompositions go to a fresh folder, not the user's cache
+os.environ.setdefault("SAWYER_GRASP_CACHE", tempfile.mkdtemp(prefix="sawyer-grasp-test-cache-"))
 
 settings.register_profile(
     "ci",
