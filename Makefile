@@ -3,12 +3,15 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TORCH_VERSION ?= 2.13.0
 
 .PHONY: install test lint typecheck demo bench meshes clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
+	# the CPU build of torch first: a bare "torch" requirement would pull a multi-GB CUDA build
+	$(PY) -m pip install -qq "torch==$(TORCH_VERSION)"
 	$(PY) -m pip install -qq -e ".[test,fast]"
 	touch $(STAMP)
 

@@ -244,6 +244,57 @@ def approach_poses(points: FloatArray, count: int, gravity: FloatArray) -> Float
     return out
 
 
+def collision_free_poses(
+    mesh: trimesh.Trimesh,
+    pairs: ContactPairs,
+    cfg: PlannerConfig,
+    gcfg: GraspConfig,
+    spec: GripperSpec,
+    *,
+    first_only: bool = True,
+) -> tuple[np.ndarray, FloatArray, dict[str, int]]:
+    """Approaches that clear the table and the object, for every pair.
+
+    Parameters
+    ----------
+    first_only : bool
+        Keep only each pair's first clear approach (in preference order), or all of them.
+
+    Returns
+    -------
+    pair_index : (m,) int
+        The pair of each kept pose.
+    T_obj_tip : (m, 4, 4) float
+    rejected : dict of str to int
+        Pairs without any valid approach, by the reason of their last tried approach.
+    """
+    table_z = float(mesh.bounds[0, 2]) if cfg.table_z is None else cfg.table_z
+    poses = approach_poses(pairs.points, cfg.approaches, np.asarray(gcfg.gravity_direction))
+    collider = ObjectCollider(mesh)
+    kept_i: list[int] = []
+    kept_T: list[FloatArray] = []
+    rejected: dict[str, int] = {}
+    widths = pairs.widths
+    for i in range(len(pairs.points)):
+        parts = collision_parts(spec, float(widths[i]), cfg.pregrasp_offset)
+        above = lowest_points(parts, poses[i]).min(axis=1) >= table_z + cfg.table_margin
+        reason, found = "table", False
+        for j in np.flatnonzero(above):
+            hit = collider.first_collision(parts, poses[i, j])
+            if hit is None:
+                kept_i.append(i)
+                kept_T.append(poses[i, j])
+                found = True
+                if first_only:
+                    break
+            else:
+                reason = hit.split(" (")[0]
+        if not found:
+            rejected[reason] = rejected.get(reason, 0) + 1
+    T = np.array(kept_T).reshape(-1, 4, 4)
+    return np.asarray(kept_i, dtype=np.int64), T, rejected
+
+
 def filter_collisions(
     mesh: trimesh.Trimesh,
     pairs: ContactPairs,
@@ -257,30 +308,14 @@ def filter_collisions(
     -------
     keep : (n,) bool
     T_obj_tip : (n, 4, 4) float
-        The chosen pose (meaningless where not kept).
+        The chosen pose (identity where not kept).
     rejected : dict of str to int
-        Pairs without any valid approach, by the reason of their preferred approach.
     """
-    n = len(pairs.points)
-    table_z = float(mesh.bounds[0, 2]) if cfg.table_z is None else cfg.table_z
-    poses = approach_poses(pairs.points, cfg.approaches, np.asarray(gcfg.gravity_direction))
-    collider = ObjectCollider(mesh)
-    keep = np.zeros(n, dtype=bool)
-    chosen = np.repeat(np.eye(4)[None], n, axis=0)
-    rejected: dict[str, int] = {}
-    widths = pairs.widths
-    for i in range(n):
-        parts = collision_parts(spec, float(widths[i]), cfg.pregrasp_offset)
-        above = lowest_points(parts, poses[i]).min(axis=1) >= table_z + cfg.table_margin
-        reason = "table"
-        for j in np.flatnonzero(above):
-            hit = collider.first_collision(parts, poses[i, j])
-            if hit is None:
-                keep[i], chosen[i] = True, poses[i, j]
-                break
-            reason = hit.split(" (")[0]
-        if not keep[i]:
-            rejected[reason] = rejected.get(reason, 0) + 1
+    idx, T, rejected = collision_free_poses(mesh, pairs, cfg, gcfg, spec)
+    keep = np.zeros(len(pairs.points), dtype=bool)
+    keep[idx] = True
+    chosen = np.repeat(np.eye(4)[None], len(pairs.points), axis=0)
+    chosen[idx] = T
     return keep, chosen, rejected
 
 

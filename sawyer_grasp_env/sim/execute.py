@@ -96,6 +96,7 @@ class GraspSimulator:
             self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.cfg = config or SimConfig()
         self.mesh = mesh
+        self.grip_force = self.cfg.grip_force
         self.p = pybullet
         self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
         self._com = np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid)
@@ -103,9 +104,49 @@ class GraspSimulator:
 
         self._min_gap = GripperGeometry(slot=self.cfg.finger_slot).min_gap
         self._open_fingers(reset=True)
+        self._home = self.client.saveState()
         self._steps(int(0.3 / self.cfg.time_step))  # let the object settle
         self.T_world_obj0 = self.object_pose()
         self._state = self.client.saveState()
+
+    def place_object(
+        self,
+        T_world_obj: np.ndarray,
+        *,
+        mass: float | None = None,
+        lateral_friction: float | None = None,
+        grip_force: float | None = None,
+        settle_time: float = 0.25,
+    ) -> np.ndarray:
+        """Put the object at a new pose (robot back home), let it settle, and make that the state
+        every following attempt starts from. Returns the settled pose.
+
+        Parameters
+        ----------
+        T_world_obj : (4, 4) float
+            Pose of the object's mesh frame; it should rest on (or just above) the table.
+        mass, lateral_friction, grip_force : float, optional
+            Domain randomization of the object's mass (kg) and friction, and the finger force (N).
+        """
+        c = self.client
+        c.restoreState(self._home)
+        body = T_world_obj[:3, :3] @ self._com + T_world_obj[:3, 3]
+        quat = Rotation.from_matrix(T_world_obj[:3, :3]).as_quat()
+        c.resetBasePositionAndOrientation(self.ids.obj, body.tolist(), quat.tolist())
+        c.resetBaseVelocity(self.ids.obj, [0, 0, 0], [0, 0, 0])
+        c.changeDynamics(
+            self.ids.obj,
+            -1,
+            mass=self.cfg.object_mass if mass is None else mass,
+            lateralFriction=self.cfg.lateral_friction if lateral_friction is None else lateral_friction,
+        )
+        self.grip_force = self.cfg.grip_force if grip_force is None else grip_force
+        self._open_fingers(reset=True)
+        self._steps(int(settle_time / self.cfg.time_step))
+        self.T_world_obj0 = self.object_pose()
+        c.removeState(self._state)
+        self._state = c.saveState()
+        return self.T_world_obj0
 
     # ----------------------------------------------------------------- state access
     def object_pose(self) -> np.ndarray:
@@ -141,10 +182,13 @@ class GraspSimulator:
         With ``pose_noise`` or ``yaw_noise`` set, the robot aims at an object pose perturbed by
         draws from ``rng`` (as from an AR-tag calibration), while the object stays where it is.
         """
+        T_believed = self._believed_object_pose(rng)
+        return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float))
+
+    def execute(self, T_grasp: np.ndarray) -> AttemptOutcome:
+        """Execute one grasp given as a tip pose in the world, from the saved settled state."""
         cfg = self.cfg
         self.client.restoreState(self._state)
-        T_believed = self._believed_object_pose(rng)
-        T_grasp = T_believed @ np.asarray(T_obj_tip, dtype=float)
         T_pre = T_grasp.copy()
         T_pre[:3, 3] -= cfg.pregrasp_offset * T_grasp[:3, 2]
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
@@ -251,7 +295,7 @@ class GraspSimulator:
                 j,
                 c.POSITION_CONTROL,
                 targetPosition=0.0,
-                force=cfg.grip_force,
+                force=self.grip_force,
                 maxVelocity=0.15,
             )
         still = 0
@@ -273,7 +317,7 @@ class GraspSimulator:
                 j,
                 c.POSITION_CONTROL,
                 targetPosition=FINGER_STROKE,
-                force=self.cfg.grip_force,
+                force=self.grip_force,
                 maxVelocity=0.15,
             )
 
@@ -443,7 +487,7 @@ class GraspSimulator:
                 j,
                 c.POSITION_CONTROL,
                 targetPosition=q,
-                force=self.cfg.grip_force,
+                force=self.grip_force,
                 maxVelocity=0.15,
             )
         if not hasattr(self, "_target"):
