@@ -1,1 +1,17 @@
-"""Placeholder package; built in a later issue."""
+"""The Sawyer and its electric gripper in PyBullet, and the SawyerGrasp-v0 Gymnasium environment.
+
+``import sawyer_grasp_env`` registers ``SawyerGrasp-v0`` (PyBullet loads only when an environment
+or a simulator is created)::
+
+    import gymnasium as gym
+    import sawyer_grasp_env  # noqa: F401
+    env = gym.make("SawyerGrasp-v0")
+"""
+
+import gymnasium
+
+gymnasium.register(
+    id="SawyerGrasp-v0",
+    entry_point="sawyer_grasp_env.env:SawyerGraspEnv",
+    max_episode_steps=10,
+)

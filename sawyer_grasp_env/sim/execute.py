@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from sawyer_grasp_env.robot.urdf import FINGER_STROKE, NEUTRAL
 from sawyer_grasp_env.sim.config import SimConfig
-from sawyer_grasp_env.sim.scene import SceneIds, build_scene
+from sawyer_grasp_env.sim.scene import SceneIds, build_scene, set_object_dynamics
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
 
@@ -104,10 +104,10 @@ class GraspSimulator:
 
         self._min_gap = GripperGeometry(slot=self.cfg.finger_slot).min_gap
         self._open_fingers(reset=True)
-        self._home = self.client.saveState()
         self._steps(int(0.3 / self.cfg.time_step))  # let the object settle
+        self._dynamics = (self.cfg.object_mass, self.cfg.lateral_friction)
         self.T_world_obj0 = self.object_pose()
-        self._state = self.client.saveState()
+        self._reset_world()
 
     def place_object(
         self,
@@ -116,10 +116,10 @@ class GraspSimulator:
         mass: float | None = None,
         lateral_friction: float | None = None,
         grip_force: float | None = None,
-        settle_time: float = 0.25,
+        settle_time: float = 0.0,
     ) -> np.ndarray:
-        """Put the object at a new pose (robot back home), let it settle, and make that the state
-        every following attempt starts from. Returns the settled pose.
+        """Put the object at a new pose, optionally let it settle, and make that the start of
+        every following attempt. Returns the start pose.
 
         Parameters
         ----------
@@ -127,26 +127,42 @@ class GraspSimulator:
             Pose of the object's mesh frame; it should rest on (or just above) the table.
         mass, lateral_friction, grip_force : float, optional
             Domain randomization of the object's mass (kg) and friction, and the finger force (N).
+        settle_time : float
+            Simulated time to let it settle first, s (0 for an exact resting pose).
         """
-        c = self.client
-        c.restoreState(self._home)
-        body = T_world_obj[:3, :3] @ self._com + T_world_obj[:3, 3]
-        quat = Rotation.from_matrix(T_world_obj[:3, :3]).as_quat()
-        c.resetBasePositionAndOrientation(self.ids.obj, body.tolist(), quat.tolist())
-        c.resetBaseVelocity(self.ids.obj, [0, 0, 0], [0, 0, 0])
-        c.changeDynamics(
-            self.ids.obj,
-            -1,
-            mass=self.cfg.object_mass if mass is None else mass,
-            lateralFriction=self.cfg.lateral_friction if lateral_friction is None else lateral_friction,
+        cfg = self.cfg
+        self._dynamics = (
+            cfg.object_mass if mass is None else mass,
+            cfg.lateral_friction if lateral_friction is None else lateral_friction,
         )
-        self.grip_force = self.cfg.grip_force if grip_force is None else grip_force
-        self._open_fingers(reset=True)
-        self._steps(int(settle_time / self.cfg.time_step))
-        self.T_world_obj0 = self.object_pose()
-        c.removeState(self._state)
-        self._state = c.saveState()
+        self.grip_force = cfg.grip_force if grip_force is None else grip_force
+        self.T_world_obj0 = np.asarray(T_world_obj, dtype=float)
+        self._reset_world()
+        if settle_time > 0:
+            self._steps(int(settle_time / cfg.time_step))
+            self.T_world_obj0 = self.object_pose()
+            self._reset_world()
         return self.T_world_obj0
+
+    def _reset_world(self) -> None:
+        """Robot home with the fingers open, the object recreated at its start pose.
+
+        Recreating the object body (instead of restoring a saved state) drops Bullet's cached
+        contact manifolds, so an attempt's outcome never depends on earlier attempts.
+        """
+        c, ids = self.client, self.ids
+        c.removeBody(ids.obj)
+        body = c.createMultiBody(self._dynamics[0], *ids.obj_shapes)
+        ids.obj = int(body)
+        set_object_dynamics(
+            c, body, self._dynamics[0], self._dynamics[1], self.cfg.spinning_friction
+        )
+        T = self.T_world_obj0
+        centre = T[:3, :3] @ self._com + T[:3, 3]
+        quat = Rotation.from_matrix(T[:3, :3]).as_quat()
+        c.resetBasePositionAndOrientation(body, centre.tolist(), quat.tolist())
+        self._reset_arm(np.asarray(NEUTRAL))
+        self._open_fingers(reset=True)
 
     # ----------------------------------------------------------------- state access
     def object_pose(self) -> np.ndarray:
@@ -188,7 +204,7 @@ class GraspSimulator:
     def execute(self, T_grasp: np.ndarray) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the world, from the saved settled state."""
         cfg = self.cfg
-        self.client.restoreState(self._state)
+        self._reset_world()
         T_pre = T_grasp.copy()
         T_pre[:3, 3] -= cfg.pregrasp_offset * T_grasp[:3, 2]
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))

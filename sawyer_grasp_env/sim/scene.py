@@ -132,6 +132,7 @@ class SceneIds:
     tip_link: int
     lower: np.ndarray
     upper: np.ndarray
+    obj_shapes: tuple[int, int]
 
 
 def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
@@ -163,13 +164,12 @@ def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
             robot, link, lateralFriction=1.0, spinningFriction=1.0, rollingFriction=0.0
         )
     c.changeDynamics(table, -1, lateralFriction=1.0, spinningFriction=1.0)
-    obj = _load_object(c, mesh, cfg)
-    return SceneIds(
-        robot, table, obj, arm, fingers, finger_links, links["right_gripper_tip"], lower, upper
-    )
+    obj, shapes = _load_object(c, mesh, cfg)
+    tip = links["right_gripper_tip"]
+    return SceneIds(robot, table, obj, arm, fingers, finger_links, tip, lower, upper, shapes)
 
 
-def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> int:
+def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> tuple[int, tuple[int, int]]:
     collision = object_collision_file(mesh, c)
     visual = cache_dir() / f"visual-{collision.stem.split('-', 1)[1]}.obj"
     if not visual.exists():
@@ -188,12 +188,18 @@ def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> int:
         [cfg.object_xy[0], cfg.object_xy[1], cfg.table_height - mesh.bounds[0, 2] + 5e-4]
     )
     body = c.createMultiBody(cfg.object_mass, shape, vis, origin + R @ com, quat)
+    set_object_dynamics(c, body, cfg.object_mass, cfg.lateral_friction, cfg.spinning_friction)
+    return int(body), (int(shape), int(vis))
+
+
+def set_object_dynamics(c: Any, body: int, mass: float, friction: float, spinning: float) -> None:
+    """Mass (kg), Coulomb and spinning friction of the object body."""
     c.changeDynamics(
         body,
         -1,
-        lateralFriction=cfg.lateral_friction,
-        spinningFriction=cfg.spinning_friction,
+        mass=mass,
+        lateralFriction=friction,
+        spinningFriction=spinning,
         rollingFriction=0.0,
         restitution=0.0,
     )
-    return int(body)

@@ -1,0 +1,153 @@
+"""Per-object grasp candidates and resting poses, computed once and cached on disk.
+
+Candidates are every collision-free (contact pair, approach) of the analytic planner in the
+object frame, without the table check (the table depends on the resting pose, so the environment
+applies it in the world at each reset), scored with all three metrics.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from analytic_planner.config import GraspConfig, RobustConfig
+from analytic_planner.gripper import GripperSpec
+from analytic_planner.planner import PlannerConfig, collect_pairs, collision_free_poses
+from analytic_planner.scoring import score_grasps
+from sawyer_grasp_env.sim.scene import cache_dir
+
+FIELDS = (
+    "points",
+    "normals",
+    "T_obj_tip",
+    "width",
+    "force_closure",
+    "gravity_resistance",
+    "ferrari_canny",
+    "robust_force_closure",
+    "stable_poses",
+    "stable_probs",
+)
+
+
+@dataclass(frozen=True)
+class ObjectCandidates:
+    """Scored collision-free grasps of one object, object frame (arrays indexed by grasp).
+
+    Attributes
+    ----------
+    points, normals : (n, 2, 3) float
+    T_obj_tip : (n, 4, 4) float
+    width, gravity_resistance, ferrari_canny, robust_force_closure : (n,) float
+    force_closure : (n,) bool
+    stable_poses : (p, 4, 4) float
+        Transforms that put the object at rest on the plane z = 0 (trimesh's stable poses).
+    stable_probs : (p,) float
+        Their probabilities, summing to 1.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    T_obj_tip: np.ndarray
+    width: np.ndarray
+    force_closure: np.ndarray
+    gravity_resistance: np.ndarray
+    ferrari_canny: np.ndarray
+    robust_force_closure: np.ndarray
+    stable_poses: np.ndarray
+    stable_probs: np.ndarray
+
+
+def _key(mesh: trimesh.Trimesh, pairs: int) -> str:
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(mesh.vertices).tobytes())
+    h.update(np.ascontiguousarray(mesh.faces).tobytes())
+    settings = {"pairs": pairs, "planner": asdict(_planner(pairs)), "grasp": asdict(_grasp_model())}
+    h.update(json.dumps(settings, sort_keys=True, default=str).encode())
+    return h.hexdigest()[:20]
+
+
+def _planner(pairs: int) -> PlannerConfig:
+    return PlannerConfig(candidates=pairs, table_z=-np.inf, approaches=8, mc_samples=1)
+
+
+def _grasp_model() -> GraspConfig:
+    return GraspConfig(robust=RobustConfig(n_samples=50))
+
+
+def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidates:
+    """The object's candidates, from the cache when this mesh and configuration were seen."""
+    path = cache_dir() / f"candidates-{_key(mesh, pairs)}.npz"
+    if path.exists():
+        with np.load(path) as data:
+            return ObjectCandidates(**{k: data[k] for k in FIELDS})
+    cands = _compute(mesh, pairs)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    os.close(fd)
+    np.savez(tmp, **asdict(cands))
+    os.replace(tmp, path)
+    return cands
+
+
+def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
+    rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
+    cfg, gcfg, spec = _planner(pairs), _grasp_model(), GripperSpec()
+    contact_pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
+    idx, T, _ = collision_free_poses(mesh, contact_pairs, cfg, gcfg, spec, first_only=False)
+    if len(idx) == 0:
+        raise ValueError("no collision-free grasp candidate on this object")
+    P, N = contact_pairs.points[idx], contact_pairs.normals[idx]
+    s = score_grasps(mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=1)
+    poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
+    return ObjectCandidates(
+        P,
+        N,
+        T,
+        s.width,
+        s.force_closure,
+        s.gravity_resistance,
+        s.ferrari_canny,
+        s.robust_force_closure,
+        np.asarray(poses),
+        np.asarray(probs) / np.sum(probs),
+    )
+
+
+def object_files(spec: str) -> list[Path]:
+    """Mesh files of an object set (see :attr:`sawyer_grasp_env.config.EnvConfig.objects`)."""
+    import meshes
+
+    if spec == "bundled":
+        return [meshes.bundled_path(n) for n in meshes.BUNDLED]
+    if spec.startswith("random_urdfs"):
+        import pybullet_data
+
+        split = spec.partition(":")[2] or "all"
+        if split not in ("all", "train", "test"):
+            raise ValueError(f"random_urdfs split must be train or test, got {split!r}")
+        root = Path(pybullet_data.getDataPath()) / "random_urdfs"
+        files = sorted(root.glob("*/*.obj"))
+        files = [f for f in files if not f.stem.endswith("_coll")]
+        if split == "test":
+            files = [f for f in files if f.parent.name.endswith("0")]
+        elif split == "train":
+            files = [f for f in files if not f.parent.name.endswith("0")]
+        return files
+    folder = Path(spec)
+    if not folder.is_dir():
+        raise ValueError(
+            f"objects must be 'bundled', 'random_urdfs[:train|:test]' or a directory, got {spec!r}"
+        )
+    files = sorted(
+        p for p in folder.iterdir() if p.suffix.lower() in (".obj", ".stl", ".ply", ".off")
+    )
+    if not files:
+        raise ValueError(f"no mesh files (.obj/.stl/.ply/.off) in {folder}")
+    return files

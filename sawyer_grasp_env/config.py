@@ -1,0 +1,98 @@
+"""Configuration of the SawyerGrasp-v0 environment (one frozen dataclass)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from sawyer_grasp_env.sim.config import SimConfig
+
+ActionMode = Literal["select_residual", "select", "residual"]
+ObsMode = Literal["state", "depth"]
+RankMetric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What the environment offers the policy and how it randomizes the world.
+
+    Attributes
+    ----------
+    objects : str
+        ``"bundled"`` (pawn, nozzle, cube), a directory of mesh files, or ``"random_urdfs"`` /
+        ``"random_urdfs:train"`` / ``"random_urdfs:test"`` (pybullet_data's 1,000 procedural
+        objects with KukaDiverseObject's split: a directory name ending in 0 is a test object).
+    top_k : int
+        Candidates offered per episode (K).
+    metric : str
+        Ranking of the candidates (as the planner's ``--metric``).
+    action_mode : {"select_residual", "select", "residual"}
+    obs_mode : {"state", "depth"}
+        ``"depth"`` adds a ``depth_size``-square overhead depth image (Dict observation).
+    max_attempts : int
+        Attempts per episode; the object is re-settled between them.
+    place : bool
+        Also place the object; +0.5 reward for placing it upright.
+    residual_translation : float
+        Largest residual offset of the tip along each tip axis, m.
+    residual_rotation : float
+        Largest residual rotation about each tip axis, rad.
+    workspace_x, workspace_y : (2,) float
+        Range of the object's position on the table, m (robot base frame).
+    pose_noise, yaw_noise : float
+        Standard deviation of the believed-pose error (m per table axis, rad): what the robot
+        thinks versus where the object is (the observation carries the belief).
+    friction_range, mass_range, grip_force_range : (2,) float
+        Uniform ranges of the object's friction, its mass (kg) and the finger force (N).
+    candidate_pairs : int
+        Contact pairs sampled per object when building its cached candidates.
+    render_size : (2,) int
+        Width and height of ``render()`` images, pixels.
+    depth_size : int
+        Side of the depth image, pixels.
+    sim : SimConfig
+        Physics and motion of the attempts (``place`` is taken from this config's ``place``).
+    """
+
+    objects: str = "bundled"
+    top_k: int = 8
+    metric: RankMetric = "robust_force_closure"
+    action_mode: ActionMode = "select_residual"
+    obs_mode: ObsMode = "state"
+    max_attempts: int = 1
+    place: bool = False
+    residual_translation: float = 0.02
+    residual_rotation: float = 0.2617993877991494
+    workspace_x: tuple[float, float] = (0.55, 0.75)
+    workspace_y: tuple[float, float] = (-0.15, 0.15)
+    pose_noise: float = 0.005
+    yaw_noise: float = 0.035
+    friction_range: tuple[float, float] = (0.4, 0.6)
+    mass_range: tuple[float, float] = (0.2, 0.3)
+    grip_force_range: tuple[float, float] = (18.0, 20.0)
+    candidate_pairs: int = 300
+    render_size: tuple[int, int] = (320, 240)
+    depth_size: int = 64
+    sim: SimConfig = field(default_factory=SimConfig)
+
+    def __post_init__(self) -> None:
+        if self.action_mode not in ("select_residual", "select", "residual"):
+            raise ValueError(
+                f"action_mode must be select_residual, select or residual, got {self.action_mode!r}"
+            )
+        if self.obs_mode not in ("state", "depth"):
+            raise ValueError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+        for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        for name in (
+            "friction_range",
+            "mass_range",
+            "grip_force_range",
+            "workspace_x",
+            "workspace_y",
+        ):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"{name} must be (low, high) with low <= high, got {(lo, hi)}")

@@ -1,0 +1,370 @@
+"""SawyerGrasp-v0: choose among metric-ranked grasp candidates and learn residual pose offsets.
+
+Each episode puts one object of the configured set in a random stable resting pose at a random
+place in the workspace; the analytic planner's candidates for that object (computed once per
+object and cached on disk) are moved into the world, those that would hit the table or that the
+arm cannot reach are dropped, and the best ``top_k`` by the configured metric are offered. The
+action picks one (and, in the residual modes, offsets its tip pose); the Sawyer executes it in
+PyBullet and the episode ends after ``max_attempts`` attempts or the first success.
+
+Observation (``obs_mode="state"``, a flat float32 Box; ``"depth"`` adds an image, Dict space):
+``top_k`` slots of 17 numbers, best candidate first, then 8 object numbers:
+
+===========  =====================================================================================
+slot index   meaning
+===========  =====================================================================================
+0            valid (1) or empty slot (0; all its other numbers are 0)
+1            gravity resistance score ``m g / J`` (0 when J is infinite; 1 for a load carried by
+             normal forces alone); J from the analytic metric
+2            Ferrari-Canny epsilon / 0.02 (clipped to 1)
+3            robust force closure probability
+4            grasp width / 0.075 m
+5-7          approach direction (tip z axis), world frame
+8-10         closing axis (tip y axis), world frame
+11-13        first contact minus the believed object position, world frame, in decimetres
+14-16        second contact likewise
+===========  =====================================================================================
+
+then: object extents (3, decimetres), believed object position relative to the workspace centre
+(3, decimetres), cos and sin of the believed yaw.
+
+Action (``action_mode``): ``"select_residual"``: Box(-1, 1, (K + 6,)); argmax of the first K
+picks the candidate, the last 6 are a tip-frame offset (translation times
+``residual_translation``, rotation vector times ``residual_rotation``). ``"select"``:
+Discrete(K), with :meth:`SawyerGraspEnv.action_masks` for MaskablePPO. ``"residual"``:
+Box(-1, 1, (6,)) applied to the top candidate. Picking an empty slot is a failed attempt.
+
+Reward: +1 for a lift, +0.5 more for an upright placement (when ``place``), -0.1 when the arm
+cannot reach the pose or the slot is empty, -0.05 when the open gripper hit the object on the way
+in; ``info["reward_terms"]`` holds the terms and they sum to the reward.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from scipy.spatial.transform import Rotation
+
+from sawyer_grasp_env.candidates import ObjectCandidates, object_candidates, object_files
+from sawyer_grasp_env.config import EnvConfig
+
+SLOT = 17
+OBJECT_FEATURES = 8
+WEIGHT_N = 0.25 * 9.81
+
+
+class SawyerGraspEnv(gym.Env[Any, Any]):
+    """The Gymnasium environment; see the module docstring for spaces and rewards.
+
+    Parameters
+    ----------
+    config : EnvConfig, optional
+    render_mode : {"rgb_array", "human"}, optional
+    **overrides
+        Fields of :class:`EnvConfig` (so ``gym.make("SawyerGrasp-v0", top_k=4)`` works).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
+
+    def __init__(
+        self, config: EnvConfig | None = None, render_mode: str | None = None, **overrides: Any
+    ) -> None:
+        import dataclasses
+
+        base = config or EnvConfig()
+        self.config = dataclasses.replace(base, **overrides) if overrides else base
+        if render_mode not in (None, "rgb_array", "human"):
+            raise ValueError(f"render_mode must be None, rgb_array or human, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._files = object_files(self.config.objects)
+        k = self.config.top_k
+        state = spaces.Box(-10.0, 10.0, (k * SLOT + OBJECT_FEATURES,), np.float32)
+        if self.config.obs_mode == "depth":
+            d = self.config.depth_size
+            self.observation_space: spaces.Space[Any] = spaces.Dict(
+                {"state": state, "depth": spaces.Box(0.0, 1.0, (d, d, 1), np.float32)}
+            )
+        else:
+            self.observation_space = state
+        if self.config.action_mode == "select":
+            self.action_space: spaces.Space[Any] = spaces.Discrete(k)
+        elif self.config.action_mode == "residual":
+            self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        else:
+            self.action_space = spaces.Box(-1.0, 1.0, (k + 6,), np.float32)
+        self._sims: dict[int, Any] = {}
+        self._meshes: dict[int, Any] = {}
+        self._cands: dict[int, ObjectCandidates] = {}
+        self._current: int | None = None
+        self._slots: list[np.ndarray] = []
+        self._slot_info: list[dict[str, float]] = []
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        cfg = self.config
+        idx = int(rng.integers(len(self._files)))
+        sim = self._simulator(idx)
+        cands = self._cands[idx]
+        pose = int(rng.choice(len(cands.stable_probs), p=cands.stable_probs))
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        x, y = rng.uniform(*cfg.workspace_x), rng.uniform(*cfg.workspace_y)
+        T_place = np.eye(4)
+        T_place[:3, :3] = Rotation.from_rotvec([0, 0, yaw]).as_matrix()
+        T_place[:3, 3] = (x, y, cfg.sim.table_height + 5e-4)
+        T_true = sim.place_object(
+            T_place @ cands.stable_poses[pose],
+            mass=float(rng.uniform(*cfg.mass_range)),
+            lateral_friction=float(rng.uniform(*cfg.friction_range)),
+            grip_force=float(rng.uniform(*cfg.grip_force_range)),
+        )
+        self._T_believed = self._belief(T_true, rng)
+        self._current = idx
+        self._attempts = 0
+        self._select_candidates()
+        return self._observation(), {
+            "object": self._files[idx].stem,
+            "candidates": len(self._slots),
+        }
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        if self._current is None:
+            raise RuntimeError("call reset() before step()")
+        choice, residual = self._parse_action(action)
+        sim = self._sims[self._current]
+        self._attempts += 1
+        terms = {"lift": 0.0, "place": 0.0, "unreachable": 0.0, "invalid": 0.0, "collision": 0.0}
+        info: dict[str, Any] = {"chosen": choice}
+        if choice >= len(self._slots):
+            terms["invalid"] = -0.1
+            info.update(failure="invalid candidate", lift_height=0.0)
+            success = False
+        else:
+            T = self._slots[choice] @ self._residual_transform(residual)
+            outcome = sim.execute(T)
+            terms["lift"] = 1.0 if outcome.lifted else 0.0
+            terms["place"] = 0.5 if outcome.placed_upright else 0.0
+            terms["unreachable"] = -0.1 if outcome.failure == "unreachable" else 0.0
+            terms["collision"] = -0.05 if outcome.collided_before_closing else 0.0
+            success = bool(outcome.lifted and (outcome.placed_upright or not self.config.sim.place))
+            info.update(
+                failure=outcome.failure,
+                lift_height=0.0 if not math.isfinite(outcome.min_height) else outcome.min_height,
+                scores=self._slot_info[choice],
+            )
+        reward = float(sum(terms.values()))
+        terminated = success or self._attempts >= self.config.max_attempts
+        info.update(is_success=success, reward_terms=terms, attempts=self._attempts)
+        return self._observation(), reward, terminated, False, info
+
+    def action_masks(self) -> np.ndarray:
+        """(K,) bool: which candidate slots hold a candidate (for MaskablePPO)."""
+        mask = np.zeros(self.config.top_k, dtype=bool)
+        mask[: len(self._slots)] = True
+        return mask
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array" or self._current is None:
+            return None
+        return self._camera(*self.config.render_size, depth=False)
+
+    def close(self) -> None:
+        for sim in self._sims.values():
+            sim.close()
+        self._sims.clear()
+
+    # ------------------------------------------------------------------ internals
+    def _simulator(self, idx: int) -> Any:
+        if idx not in self._sims:
+            import dataclasses
+
+            from sawyer_grasp_env.sim import GraspSimulator
+
+            mesh = _load_mesh(self._files[idx])
+            self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
+            sim_cfg = dataclasses.replace(self.config.sim, place=self.config.place)
+            # "human" opens the PyBullet window where there is a display to open it on
+            gui = self.render_mode == "human" and bool(os.environ.get("DISPLAY"))
+            self._sims[idx] = GraspSimulator(mesh, sim_cfg, gui=gui)
+            self._meshes[idx] = mesh
+        return self._sims[idx]
+
+    def _belief(self, T_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        cfg = self.config
+        T = T_true.copy()
+        dx, dy = rng.normal(0.0, cfg.pose_noise, 2)
+        dyaw = rng.normal(0.0, cfg.yaw_noise)
+        T[:3, :3] = Rotation.from_rotvec([0, 0, dyaw]).as_matrix() @ T[:3, :3]
+        T[:3, 3] += (dx, dy, 0.0)
+        return T
+
+    def _select_candidates(self) -> None:
+        """World poses of the best ``top_k`` feasible candidates under the believed pose."""
+        from analytic_planner.collision import lowest_points
+        from analytic_planner.gripper import GripperSpec, collision_parts
+
+        assert self._current is not None
+        c, sim, cfg = self._cands[self._current], self._sims[self._current], self.config
+        T_world = self._T_believed @ c.T_obj_tip
+        spec = GripperSpec()
+        parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.pregrasp_offset)
+        clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
+        downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon
+        order = np.argsort(-_rank_value(c, cfg.metric), kind="stable")
+        self._slots, self._slot_info = [], []
+        for i in order:
+            if not (clear[i] and downward[i] and c.force_closure[i]):
+                continue
+            _, err = sim.solve_ik(T_world[i], seed=np.asarray(sim.arm_positions()))
+            if err > cfg.sim.ik_tolerance:
+                continue
+            self._slots.append(T_world[i])
+            self._slot_info.append(
+                {
+                    "index": int(i),
+                    "gravity_resistance": float(c.gravity_resistance[i]),
+                    "ferrari_canny": float(c.ferrari_canny[i]),
+                    "robust_force_closure": float(c.robust_force_closure[i]),
+                    "width": float(c.width[i]),
+                    "features": _features(c, int(i), T_world[i], self._T_believed),
+                }
+            )
+            if len(self._slots) == cfg.top_k:
+                break
+
+    def _observation(self) -> Any:
+        cfg = self.config
+        obs = np.zeros(cfg.top_k * SLOT + OBJECT_FEATURES, dtype=np.float32)
+        for k, info in enumerate(self._slot_info):
+            obs[k * SLOT : (k + 1) * SLOT] = info["features"]
+        assert self._current is not None
+        mesh = self._meshes[self._current]
+        T = self._T_believed
+        centre = np.array(
+            [np.mean(cfg.workspace_x), np.mean(cfg.workspace_y), cfg.sim.table_height]
+        )
+        yaw = math.atan2(T[1, 0], T[0, 0])
+        tail = np.concatenate(
+            [mesh.extents * 10, (T[:3, 3] - centre) * 10, [math.cos(yaw), math.sin(yaw)]]
+        )
+        obs[cfg.top_k * SLOT :] = tail
+        obs = np.clip(obs, -10.0, 10.0)
+        if cfg.obs_mode == "depth":
+            d = cfg.depth_size
+            return {"state": obs, "depth": self._camera(d, d, depth=True)}
+        return obs
+
+    def _parse_action(self, action: Any) -> tuple[int, np.ndarray]:
+        cfg, k = self.config, self.config.top_k
+        if cfg.action_mode == "select":
+            a = np.asarray(action)
+            if (
+                a.shape not in ((), (1,))
+                or not np.issubdtype(a.dtype, np.integer)
+                or not 0 <= int(a) < k
+            ):
+                raise ValueError(f"action must be an integer in [0, {k}), got {action!r}")
+            return int(a), np.zeros(6)
+        a = np.asarray(action, dtype=np.float64)
+        expected = (6,) if cfg.action_mode == "residual" else (k + 6,)
+        if a.shape != expected:
+            raise ValueError(f"action must have shape {expected}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("action must be finite, got NaN or inf")
+        if np.any(np.abs(a) > 1.0 + 1e-6):
+            raise ValueError(
+                f"action entries must lie in [-1, 1], got min {a.min():.3g}, max {a.max():.3g}"
+            )
+        if cfg.action_mode == "residual":
+            return 0, a
+        return int(np.argmax(a[:k])), a[k:]
+
+    def _residual_transform(self, r: np.ndarray) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_rotvec(r[3:] * self.config.residual_rotation).as_matrix()
+        T[:3, 3] = r[:3] * self.config.residual_translation
+        return T
+
+    def _camera(self, width: int, height: int, depth: bool) -> np.ndarray:
+        assert self._current is not None
+        sim = self._sims[self._current]
+        c = sim.client
+        target = self._T_believed[:3, 3]
+        if depth:  # overhead
+            eye, up = (target[0], target[1], target[2] + 0.6), (1, 0, 0)
+        else:
+            eye, up = (target[0] + 0.5, target[1] - 0.7, target[2] + 0.45), (0, 0, 1)
+        view = c.computeViewMatrix(
+            cameraEyePosition=eye, cameraTargetPosition=tuple(target), cameraUpVector=up
+        )
+        near, far = 0.05, 2.0
+        proj = c.computeProjectionMatrixFOV(fov=45, aspect=width / height, nearVal=near, farVal=far)
+        _, _, rgba, zbuf, _ = c.getCameraImage(
+            width, height, view, proj, renderer=c.ER_TINY_RENDERER
+        )
+        if not depth:
+            return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        z = np.asarray(zbuf, dtype=np.float64).reshape(height, width)
+        metric = far * near / (far - (far - near) * z)
+        return np.clip(metric / far, 0.0, 1.0).astype(np.float32)[:, :, None]
+
+
+def _rank_value(c: ObjectCandidates, metric: str) -> np.ndarray:
+    """Higher is better."""
+    grav = np.where(
+        np.isfinite(c.gravity_resistance), WEIGHT_N / np.maximum(c.gravity_resistance, 1e-9), 0.0
+    )
+    values = {
+        "gravity": grav,
+        "ferrari_canny": c.ferrari_canny,
+        "robust_force_closure": c.robust_force_closure,
+    }
+    if metric in values:
+        return np.asarray(values[metric], dtype=float)
+    from scipy.stats import rankdata
+
+    return np.asarray(sum(rankdata(v) for v in values.values()), dtype=float)
+
+
+def _features(c: ObjectCandidates, i: int, T_world: np.ndarray, T_obj: np.ndarray) -> np.ndarray:
+    grav = WEIGHT_N / c.gravity_resistance[i] if np.isfinite(c.gravity_resistance[i]) else 0.0
+    contacts = (c.points[i] @ T_obj[:3, :3].T + T_obj[:3, 3]) - T_obj[:3, 3]
+    return np.concatenate(
+        [
+            [
+                1.0,
+                min(grav, 10.0),
+                min(c.ferrari_canny[i] / 0.02, 1.0),
+                c.robust_force_closure[i],
+                c.width[i] / 0.075,
+            ],
+            T_world[:3, 2],
+            T_world[:3, 1],
+            contacts[0] * 10,
+            contacts[1] * 10,
+        ]
+    ).astype(np.float32)
+
+
+def _load_mesh(path: Path) -> Any:
+    """A mesh of an object set; random_urdfs meshes get the scale their URDF gives them."""
+    import meshes
+
+    mesh = meshes.load(path).mesh
+    urdf = path.with_suffix(".urdf")
+    if urdf.exists():
+        match = re.search(r'scale="([\d.eE+-]+)', urdf.read_text())
+        if match:
+            mesh = mesh.copy()
+            mesh.apply_scale(float(match.group(1)))
+    return mesh

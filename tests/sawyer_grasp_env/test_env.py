@@ -1,0 +1,183 @@
+"""SawyerGrasp-v0 conformance: checkers, determinism, isolation, vector envs, bad actions."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import sawyer_grasp_env  # noqa: F401  (registers SawyerGrasp-v0)
+
+CUBE_ONLY = {"objects": "bundled"}
+
+
+def _make(**kw: object) -> gym.Env:  # type: ignore[type-arg]
+    return gym.make("SawyerGrasp-v0", **kw)
+
+
+@pytest.mark.parametrize("mode", ["select_residual", "select", "residual"])
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(mode: str) -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = _make(action_mode=mode)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_depth_observations() -> None:
+    env = _make(obs_mode="depth", depth_size=32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    assert obs["depth"].shape == (32, 32, 1) and 0 < obs["depth"].min() < obs["depth"].max() <= 1
+    env.close()
+
+
+def _rollout(env: gym.Env, seed: int, actions: list[np.ndarray]) -> list[tuple]:  # type: ignore[type-arg]
+    obs, _ = env.reset(seed=seed)
+    out = [(obs.copy(),)]
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs.copy(), r, term, trunc, info["is_success"], info["reward_terms"]))
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append((obs.copy(),))
+    return out
+
+
+def _same(a: list[tuple], b: list[tuple]) -> bool:  # type: ignore[type-arg]
+    return all(
+        all(
+            np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y
+            for x, y in zip(s, t, strict=True)
+        )
+        for s, t in zip(a, b, strict=True)
+    )
+
+
+def test_same_seed_same_actions_same_rollout() -> None:
+    env = _make()
+    actions = [np.random.default_rng(i).uniform(-1, 1, 14).astype(np.float32) for i in range(4)]
+    first = _rollout(env, 11, actions)
+    second = _rollout(env, 11, actions)
+    assert _same(first, second)
+    assert not _same(first, _rollout(env, 12, actions))
+    env.close()
+
+
+def test_seeded_reset_after_history_equals_fresh_seeded_reset() -> None:
+    fresh = _make()
+    obs_fresh, _ = fresh.reset(seed=5)
+    used = _make()
+    used.reset(seed=99)
+    for _ in range(3):
+        used.step(used.action_space.sample())
+        used.reset()
+    obs_used, _ = used.reset(seed=5)
+    np.testing.assert_array_equal(obs_used, obs_fresh)
+    a = np.zeros(14, dtype=np.float32)
+    a[0] = 1
+    assert fresh.step(a)[1:4] == used.step(a)[1:4]
+    fresh.close()
+    used.close()
+
+
+def test_two_instances_do_not_interfere() -> None:
+    a_alone, b_alone = _make(), _make(top_k=4, action_mode="select")
+    ra = _rollout(a_alone, 3, [np.eye(14, dtype=np.float32)[0]] * 2)
+    rb = _rollout(b_alone, 4, [np.int64(1)] * 2)
+    a, b = _make(), _make(top_k=4, action_mode="select")
+    oa, _ = a.reset(seed=3)
+    ob, _ = b.reset(seed=4)
+    inter_a, inter_b = [(oa.copy(),)], [(ob.copy(),)]
+    for _ in range(2):
+        for env, log, act in (
+            (a, inter_a, np.eye(14, dtype=np.float32)[0]),
+            (b, inter_b, np.int64(1)),
+        ):
+            obs, r, term, trunc, info = env.step(act)
+            log.append((obs.copy(), r, term, trunc, info["is_success"], info["reward_terms"]))
+            if term or trunc:
+                obs, _ = env.reset()
+                log.append((obs.copy(),))
+    assert _same(ra, inter_a) and _same(rb, inter_b)
+    clients_a = {s.client._client for s in a.unwrapped._sims.values()}  # type: ignore[attr-defined]
+    clients_b = {s.client._client for s in b.unwrapped._sims.values()}  # type: ignore[attr-defined]
+    assert clients_a and clients_b and not clients_a & clients_b
+    for env in (a_alone, b_alone, a, b):
+        env.close()
+
+
+def test_reward_terms_sum_and_success_info() -> None:
+    env = _make(place=True)
+    env.reset(seed=2)
+    a = np.zeros(14, dtype=np.float32)
+    a[0] = 1
+    _, reward, terminated, _, info = env.step(a)
+    assert reward == pytest.approx(sum(info["reward_terms"].values()))
+    assert terminated and isinstance(info["is_success"], bool)
+    assert set(info) >= {"chosen", "scores", "lift_height", "failure", "reward_terms", "is_success"}
+    env.close()
+
+
+def test_invalid_selection_is_a_failed_attempt() -> None:
+    env = _make(action_mode="select", max_attempts=2)
+    env.reset(seed=0)
+    env.unwrapped._slots = env.unwrapped._slots[:2]  # type: ignore[attr-defined]
+    env.unwrapped._slot_info = env.unwrapped._slot_info[:2]  # type: ignore[attr-defined]
+    assert env.unwrapped.action_masks().tolist() == [True, True] + [False] * 6  # type: ignore[attr-defined]
+    _, reward, terminated, _, info = env.step(np.int64(5))
+    assert reward == -0.1 and not terminated and info["failure"] == "invalid candidate"
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("mode", "action", "match"),
+    [
+        ("select_residual", np.full(14, np.nan, dtype=np.float32), "finite"),
+        ("select_residual", np.full(14, 2.0, dtype=np.float32), r"\[-1, 1\]"),
+        ("select_residual", np.zeros(3, dtype=np.float32), "shape"),
+        ("select", np.int64(8), "integer in"),
+        ("residual", np.zeros(14, dtype=np.float32), "shape"),
+    ],
+)
+def test_bad_actions_raise_clear_errors(mode: str, action: np.ndarray, match: str) -> None:
+    env = _make(action_mode=mode)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.unwrapped.step(action)
+    env.close()
+
+
+def test_render_rgb_array_headless() -> None:
+    env = _make(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 5
+    env.close()
+
+
+def test_async_vector_env_and_sb3_subproc() -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    env_id = "sawyer_grasp_env:SawyerGrasp-v0"  # workers import the package themselves
+    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id) for _ in range(2)])
+    obs, _ = vec.reset(seed=[0, 1])
+    assert obs.shape == (2, 144)
+    _, rewards, terms, _, _ = vec.step(vec.action_space.sample())
+    assert rewards.shape == (2,) and terms.all()
+    vec.close()
+    sb3 = make_vec_env(env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    sb3.reset()
+    _, rewards, _dones, infos = sb3.step(np.stack([sb3.action_space.sample() for _ in range(2)]))
+    assert rewards.shape == (2,) and all("is_success" in i for i in infos)
+    sb3.close()
