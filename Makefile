@@ -49,6 +49,9 @@ bench: $(STAMP)
 	$(PY) bench/bench_metrics.py
 	$(PY) bench/bench_planner.py
 	$(PY) bench/bench_sim.py
+	@# the peer env needs legacy gym and pkg_resources; only the benchmark installs them
+	-$(PY) -m pip install -qq "gym==0.26.2" "setuptools<81"
+	$(PY) bench/bench_env.py
 
 meshes: $(STAMP)
 	$(PY) -m meshes.generate
