@@ -41,6 +41,8 @@ demo: $(STAMP)
 	  $(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/$$obj-$$metric.json --trials $(SIM_TRIALS) \
 	    --pose-noise 0.005 --yaw-noise 2 || exit 1; \
 	done; done
+	@echo "== SawyerGrasp-v0: scripted baselines a learned policy has to beat"
+	@$(VENV)/bin/sawyer-grasp env --episodes 20
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
 	@echo "plans and pictures are in $(OUT)/"

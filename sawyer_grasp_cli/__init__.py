@@ -20,6 +20,7 @@ Subcommands:
   score     score grasps in the course .npz format with every analytic metric
   simulate  execute a plan's grasps (or course grasp data) on the simulated Sawyer:
             lift, and place without toppling
+  env       run the SawyerGrasp-v0 Gymnasium environment with scripted baseline policies
 
 Run "sawyer-grasp COMMAND --help" for the options of each.
 """

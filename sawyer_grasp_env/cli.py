@@ -39,6 +39,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
     p.add_argument("--frames", help="write an image strip of each grasp's first attempt here")
     p.set_defaults(func=_cmd_simulate)
+    e = sub.add_parser(
+        "env",
+        help="run SawyerGrasp-v0 with two scripted policies and print their success",
+        description=(
+            "Run the SawyerGrasp-v0 environment for --episodes episodes with two scripted "
+            "policies on the same seeds: 'top' always takes the best-ranked candidate with no "
+            "residual, 'random' samples the action space. Prints success rate, mean reward and "
+            "episodes per second: the baselines a learned policy has to beat."
+        ),
+    )
+    e.add_argument("--episodes", type=int, default=20, help="episodes per policy (20)")
+    e.add_argument("--objects", default="bundled", help="bundled, random_urdfs[:test], or a folder")
+    e.add_argument("--place", action="store_true", help="also place (success needs upright)")
+    e.add_argument("--seed", type=int, default=0, help="seed of the first episode (0)")
+    e.set_defaults(func=_cmd_env)
 
 
 def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], list[float], bool]:
@@ -93,10 +108,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             "warning: the mesh is not the one the plan was made for (sha256 differs)",
             file=sys.stderr,
         )
-        results = [
-            GraspTrials(i, [AttemptOutcome(False, None, "mesh mismatch")] * args.trials)
-            for i in range(len(poses))
-        ]
+        mismatch = [AttemptOutcome(False, None, "mesh mismatch")] * args.trials
+        results = [GraspTrials(i, mismatch, cfg.place) for i in range(len(poses))]
     else:
         with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
             if args.frames:
@@ -106,6 +119,39 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             )
     rows = [r.summary() for r in results]
     print(json.dumps(rows, indent=2) if args.json else _table(rows, cfg.place))
+    return 0
+
+
+def _cmd_env(args: argparse.Namespace) -> int:
+    import time
+
+    import gymnasium as gym
+
+    import sawyer_grasp_env  # noqa: F401  (registration)
+
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    env = gym.make("SawyerGrasp-v0", objects=args.objects, place=args.place)
+    k = env.unwrapped.config.top_k  # type: ignore[attr-defined]
+    top = np.zeros(k + 6, dtype=np.float32)
+    top[0] = 1.0
+    env.action_space.seed(args.seed)
+    print(f"{'policy':<8} {'episodes':>8} {'success':>8} {'reward':>8} {'episodes/s':>11}")
+    for name in ("top", "random"):
+        wins, total, start = 0, 0.0, time.perf_counter()
+        for ep in range(args.episodes):
+            env.reset(seed=args.seed + ep)
+            action = top if name == "top" else env.action_space.sample()
+            _, reward, _, _, info = env.step(action)
+            wins += int(info["is_success"])
+            total += float(reward)
+            _progress(ep + 1, args.episodes)
+        rate = args.episodes / (time.perf_counter() - start)
+        print(
+            f"{name:<8} {args.episodes:>8} {wins / args.episodes:>8.2f} "
+            f"{total / args.episodes:>8.2f} {rate:>11.1f}"
+        )
+    env.close()
     return 0
 
 

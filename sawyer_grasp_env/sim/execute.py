@@ -538,7 +538,10 @@ class GraspSimulator:
 
     def close(self) -> None:
         """Disconnect the physics client."""
-        self.client.disconnect()
+        from sawyer_grasp_env.sim.scene import quiet_stdout
+
+        with quiet_stdout():  # disconnecting prints PyBullet's build time again
+            self.client.disconnect()
 
     def __enter__(self) -> GraspSimulator:
         return self

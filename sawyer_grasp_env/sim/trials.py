@@ -21,10 +21,13 @@ class GraspTrials:
     index : int
         Grasp index in its plan or grasp file.
     outcomes : list of AttemptOutcome
+    placing : bool
+        Whether the trials included the place phase.
     """
 
     index: int
     outcomes: list[AttemptOutcome]
+    placing: bool = True
 
     @property
     def lift_success_rate(self) -> float:
@@ -34,10 +37,9 @@ class GraspTrials:
     @property
     def place_success_rate(self) -> float | None:
         """Fraction of trials that also placed it upright (None without the place phase)."""
-        placed = [o.placed_upright for o in self.outcomes]
-        if all(p is None for p in placed) and not any(o.lifted for o in self.outcomes):
-            return 0.0 if self.outcomes and self.outcomes[0].failure else None
-        return float(np.mean([bool(p) for p in placed]))
+        if not self.placing:
+            return None
+        return float(np.mean([bool(o.placed_upright) for o in self.outcomes]))
 
     def summary(self) -> dict[str, object]:
         """JSON-ready per-grasp record."""
@@ -94,5 +96,5 @@ def run_trials(
             done += 1
             if progress:
                 progress(done, total)
-        out.append(GraspTrials(i, outcomes))
+        out.append(GraspTrials(i, outcomes, sim.cfg.place))
     return out
