@@ -90,6 +90,9 @@ def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], li
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+
+    c_stdout_to_stderr()
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     loaded, poses, widths, same_mesh = _load_grasps(args)
@@ -128,6 +131,9 @@ def _cmd_env(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import sawyer_grasp_env  # noqa: F401  (registration)
+    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+
+    c_stdout_to_stderr()
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")

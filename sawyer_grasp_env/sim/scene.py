@@ -64,6 +64,25 @@ def _flush_c_stdio() -> None:
         pass
 
 
+def c_stdout_to_stderr() -> None:
+    """From now on, text that C code writes to file descriptor 1 goes to stderr, while Python's
+    ``sys.stdout`` keeps writing to the real standard output.
+
+    PyBullet prints its build time from C at unpredictable moments (import, connect, exit); a
+    command whose standard output is machine-read (``--json``) calls this first. It does nothing
+    when ``sys.stdout`` is not file descriptor 1 (already redirected, or captured by a test).
+    """
+    try:
+        if sys.stdout.fileno() != 1:
+            return
+    except (AttributeError, OSError, ValueError):
+        return
+    sys.stdout.flush()
+    real_stdout = os.dup(1)
+    os.dup2(2, 1)
+    sys.stdout = os.fdopen(real_stdout, "w", buffering=1)
+
+
 _SILENCED = False
 
 

@@ -136,3 +136,14 @@ def test_bad_input_is_one_line(
     assert main(["simulate", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0]
+
+
+def test_json_on_stdout_is_clean_in_a_real_process(cube_plan: Path) -> None:
+    """PyBullet prints from C; the command keeps that off standard output."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "sawyer_grasp_cli", "simulate", "--plan", str(cube_plan), "--json"]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    rows = json.loads(out.stdout)
+    assert len(rows) == 2 and "pybullet" not in out.stdout
