@@ -13,9 +13,11 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+
+from analytic_planner.gripper import GripperSpec
 
 PI = math.pi
 
@@ -140,30 +142,58 @@ class GripperGeometry:
         Finger slot 2-4 (slots are 9.5 mm apart); slot 3 opens 3.45-7.62 cm.
     base_offset : float
         right_hand to gripper base along z.
-    tip_offset : float
-        Gripper base to the tip frame (right_gripper_tip) along z.
-    pad_size, finger_size : (3,) float
-        Pad and finger boxes (x, y thickness, z length).
-    pad_tip : float
-        Pads end this far past the tip frame.
     mass : float
         Whole end effector.
+    finger_mass : float
+        Each finger with its pad.
     finger_effort : float
         Force limit of each finger (N).
+    shape : GripperSpec
+        Pad, finger, body and plate dimensions and the base-to-tip distance: the same
+        description the planner's collision checks use, so the two never disagree.
     """
 
     slot: int = 3
     base_offset: float = -0.005
-    tip_offset: float = 0.14062
-    pad_size: tuple[float, float, float] = (0.016, 0.007, 0.037)
-    finger_size: tuple[float, float, float] = (0.010, 0.0135, 0.075)
-    pad_tip: float = 0.0035
-    body_radius: float = 0.029
-    body_length: float = 0.1
-    plate_radius: float = 0.04
     mass: float = 0.47
     finger_mass: float = 0.02
     finger_effort: float = 20.0
+    shape: GripperSpec = field(default_factory=GripperSpec)
+
+    @property
+    def tip_offset(self) -> float:
+        """Gripper base to the tip frame (right_gripper_tip) along z (m)."""
+        return self.shape.tip_to_base
+
+    @property
+    def pad_size(self) -> tuple[float, float, float]:
+        """Pad box (x, y thickness, z length), m."""
+        return self.shape.pad_size
+
+    @property
+    def finger_size(self) -> tuple[float, float, float]:
+        """Finger box (x, y thickness, z length), m."""
+        return self.shape.finger_size
+
+    @property
+    def pad_tip(self) -> float:
+        """How far the pads reach past the tip frame, m."""
+        return self.shape.pad_tip
+
+    @property
+    def body_radius(self) -> float:
+        """Gripper body cylinder radius, m."""
+        return self.shape.body_radius
+
+    @property
+    def body_length(self) -> float:
+        """Gripper body cylinder length, m."""
+        return self.shape.body_length
+
+    @property
+    def plate_radius(self) -> float:
+        """Connector plate radius, m."""
+        return self.shape.plate_radius
 
     @property
     def min_gap(self) -> float:
