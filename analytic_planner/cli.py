@@ -78,6 +78,14 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         default="ferrari_canny",
         help="ranking metric (ferrari_canny); combined = mean percentile rank of all three",
     )
+    plan.add_argument(
+        "--weights",
+        type=float,
+        nargs=3,
+        default=(1.0, 1.0, 1.0),
+        metavar=("G", "FC", "RFC"),
+        help="weights of gravity, Ferrari-Canny and robust FC for --metric combined (1 1 1)",
+    )
     plan.add_argument("--top", type=int, default=3, help="number of grasps to keep (3)")
     plan.add_argument("--candidates", type=int, default=1000, help="contact pairs sampled (1000)")
     plan.add_argument(
@@ -145,17 +153,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     if args.png and not args.png.lower().endswith(".png"):
         raise ValueError(f"--png must name a .png file, got {args.png!r}")
-    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
-    print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     cfg = PlannerConfig(
         sampler=args.sampler,
         candidates=args.candidates,
         approaches=args.approaches,
         metric=args.metric,
+        weights=tuple(args.weights),
         top_k=args.top,
         mc_samples=args.mc_samples,
     )
     gcfg, spec = _grasp_config(args), GripperSpec()
+    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     result = plan_grasps(
         loaded.mesh,
         rng=np.random.default_rng(args.seed),

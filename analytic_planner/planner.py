@@ -88,6 +88,10 @@ class PlannerConfig:
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if len(self.weights) != 3 or min(self.weights) < 0 or sum(self.weights) <= 0:
+            raise ValueError(
+                f"weights must be 3 non-negative numbers, not all 0, got {self.weights}"
+            )
         if self.pregrasp_offset < 0 or self.table_margin < 0:
             raise ValueError("pregrasp_offset and table_margin must be >= 0")
 
