@@ -13,10 +13,9 @@ Three disturbance models, each a Monte Carlo estimate over ``n_samples`` draws p
 The default is ``"pose"``: it models what actually goes wrong on the robot (the whole gripper is
 misplaced relative to the object and the fingers then close wherever they land). Default sigmas
 (:class:`analytic_planner.config.RobustConfig`): 5 mm per contact and 5 mm / 0.05 rad for the pose.
-The
-calibration the handout uses (an AR tag seen by a wrist or head camera, then MoveIt execution)
-misplaces the object by a few millimetres and a few degrees; Dex-Net uses 5 mm for grasp
-translation. Larger sigmas push every grasp toward 0, smaller ones make the metric binary.
+The calibration the handout uses (an AR tag seen by a wrist or head camera, then MoveIt
+execution) misplaces the object by a few millimetres and a few degrees; Dex-Net uses 5 mm for
+grasp translation. Larger sigmas push every grasp toward 0, smaller ones make the metric binary.
 """
 
 from __future__ import annotations

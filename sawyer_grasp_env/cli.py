@@ -97,7 +97,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     loaded, poses, widths, same_mesh = _load_grasps(args)
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
-    from sawyer_grasp_env.sim.execute import AttemptOutcome
+    from sawyer_grasp_env.sim.outcome import AttemptOutcome
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
     cfg = SimConfig(

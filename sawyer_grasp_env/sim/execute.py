@@ -8,60 +8,19 @@ independent and cheap.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
 from sawyer_grasp_env.robot.urdf import FINGER_STROKE, NEUTRAL
+from sawyer_grasp_env.sim.camera import side_view
 from sawyer_grasp_env.sim.config import SimConfig
+from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
+from sawyer_grasp_env.sim.outcome import AttemptOutcome
 from sawyer_grasp_env.sim.scene import SceneIds, build_scene, set_object_dynamics
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
-
-
-@dataclass(frozen=True)
-class AttemptOutcome:
-    """Result of one simulated grasp attempt.
-
-    Attributes
-    ----------
-    lifted : bool
-        The object stayed ``lift_threshold`` above its start for the whole hold, touching both
-        fingers.
-    placed_upright : bool or None
-        After transport and release it rests on the table within ``upright_tolerance`` of its
-        start orientation (None when the place phase is off or never reached).
-    failure : str or None
-        First thing that went wrong: ``"unreachable"``, ``"missed"`` (the fingers closed on
-        nothing), ``"dropped"``, ``"toppled"``, ``"unstable"`` (physics blew up).
-    collided_before_closing : bool
-        The open gripper touched the object during the approach.
-    ik_error : float
-        Largest tip position error of the inverse kinematics used, m.
-    slip : float
-        Object displacement relative to the tip from the start of the lift to the end of the
-        hold, m (nan when not lifted that far).
-    min_height : float
-        Lowest object height above its start during the hold, m.
-    grip_forces : tuple of float
-        Normal force on the object from each finger at the end of the hold, N.
-    contact_error : float
-        Mean distance of the simulated finger contacts from the planned contacts, m (nan without
-        contact).
-    """
-
-    lifted: bool
-    placed_upright: bool | None
-    failure: str | None
-    collided_before_closing: bool = False
-    ik_error: float = float("nan")
-    slip: float = float("nan")
-    min_height: float = float("nan")
-    grip_forces: tuple[float, float] = (float("nan"), float("nan"))
-    contact_error: float = float("nan")
-    extra: dict[str, float] = field(default_factory=dict)
 
 
 def _pose(position: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -174,10 +133,7 @@ class GraspSimulator:
 
     def tip_pose(self) -> np.ndarray:
         """(4, 4) float: pose of the gripper tip frame in the world."""
-        state = self.client.getLinkState(
-            self.ids.robot, self.ids.tip_link, computeForwardKinematics=True
-        )
-        return _pose(np.asarray(state[4]), np.asarray(state[5]))
+        return tip_pose(self.client, self.ids)
 
     def arm_positions(self) -> np.ndarray:
         """(7,) float: current arm joint angles, rad."""
@@ -381,52 +337,9 @@ class GraspSimulator:
 
     # ----------------------------------------------------------------- helpers
     def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
-        """Arm angles reaching ``T_world_tip`` (null space toward the neutral pose), and the tip
-        position error they leave, m (checked by forward kinematics)."""
-        c, ids = self.client, self.ids
-        saved = self.arm_positions()
-        pos = T_world_tip[:3, 3].tolist()
-        quat = Rotation.from_matrix(T_world_tip[:3, :3]).as_quat().tolist()
-        lower = [*ids.lower.tolist(), 0.0, 0.0]
-        upper = [*ids.upper.tolist(), FINGER_STROKE, FINGER_STROKE]
-        ranges = [u - lo for lo, u in zip(lower, upper, strict=True)]
-        rest = [*NEUTRAL, 0.0, 0.0]
-        q = np.asarray(seed, dtype=float)
-        err = np.inf
-        for attempt in range(6):
-            for j, qi in zip(ids.arm, q, strict=True):
-                c.resetJointState(ids.robot, j, float(qi))
-            if attempt == 0:  # null space toward the neutral pose picks the arm configuration
-                sol = c.calculateInverseKinematics(
-                    ids.robot,
-                    ids.tip_link,
-                    pos,
-                    quat,
-                    lowerLimits=lower,
-                    upperLimits=upper,
-                    jointRanges=ranges,
-                    restPoses=rest,
-                    maxNumIterations=200,
-                    residualThreshold=1e-7,
-                )
-            else:  # then plain damped least squares from there converges tightly
-                sol = c.calculateInverseKinematics(
-                    ids.robot, ids.tip_link, pos, quat, maxNumIterations=200, residualThreshold=1e-7
-                )
-            q = np.clip(np.asarray(sol[:7]), ids.lower, ids.upper)
-            for j, qi in zip(ids.arm, q, strict=True):
-                c.resetJointState(ids.robot, j, float(qi))
-            T = self.tip_pose()
-            err = float(np.linalg.norm(T[:3, 3] - T_world_tip[:3, 3]))
-            ang = float(
-                np.linalg.norm(Rotation.from_matrix(T[:3, :3].T @ T_world_tip[:3, :3]).as_rotvec())
-            )
-            err = max(err, 0.1 * ang)  # 0.1 m per rad: 3 deg counts as 5 mm
-            if err < 1e-4:
-                break
-        for j, qi in zip(ids.arm, saved, strict=True):
-            c.resetJointState(ids.robot, j, float(qi))
-        return q, err
+        """Arm angles reaching ``T_world_tip`` and the tip error they leave (see
+        :func:`sawyer_grasp_env.sim.ik.solve_tip_ik`); the arm is left as it was."""
+        return solve_tip_ik(self.client, self.ids, T_world_tip, seed)
 
     def _believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
         cfg = self.cfg
@@ -522,19 +435,8 @@ class GraspSimulator:
         return list(getattr(self, "_frames", None) or [])
 
     def _capture(self, label: str) -> None:
-        if getattr(self, "_frames", None) is None:
-            return
-        c = self.client
-        target = self.T_world_obj0[:3, 3]
-        view = c.computeViewMatrix(
-            cameraEyePosition=(target[0] + 0.55, target[1] - 0.75, target[2] + 0.45),
-            cameraTargetPosition=(target[0], target[1] - 0.05, target[2] + 0.08),
-            cameraUpVector=(0, 0, 1),
-        )
-        proj = c.computeProjectionMatrixFOV(fov=45, aspect=4 / 3, nearVal=0.05, farVal=4.0)
-        _, _, rgba, _, _ = c.getCameraImage(480, 360, view, proj, renderer=c.ER_TINY_RENDERER)
-        image = np.asarray(rgba, dtype=np.uint8).reshape(360, 480, 4)[:, :, :3]
-        self._frames.append((label, image))  # type: ignore[union-attr]
+        if getattr(self, "_frames", None) is not None:
+            self._frames.append((label, side_view(self.client, self.T_world_obj0[:3, 3])))  # type: ignore[union-attr]
 
     def close(self) -> None:
         """Disconnect the physics client."""

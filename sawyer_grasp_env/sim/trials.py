@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sawyer_grasp_env.sim.execute import AttemptOutcome, GraspSimulator
+from sawyer_grasp_env.sim.execute import GraspSimulator
+from sawyer_grasp_env.sim.outcome import AttemptOutcome
 
 
 @dataclass(frozen=True)
