@@ -21,6 +21,8 @@ from sawyer_grasp_env.sim.outcome import AttemptOutcome
 from sawyer_grasp_env.sim.scene import SceneIds, build_scene, set_object_dynamics
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
+#: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
+FINGER_SPEED = 0.15
 
 
 def _pose(position: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -261,15 +263,7 @@ class GraspSimulator:
     def _close(self) -> None:
         cfg = self.cfg
         c = self.client
-        for j in self.ids.fingers:
-            c.setJointMotorControl2(
-                self.ids.robot,
-                j,
-                c.POSITION_CONTROL,
-                targetPosition=0.0,
-                force=self.grip_force,
-                maxVelocity=0.15,
-            )
+        self._drive_fingers(0.0)
         still = 0
         for _ in range(int(cfg.close_time / cfg.time_step)):
             self._hold_arm()
@@ -280,17 +274,22 @@ class GraspSimulator:
                 break
 
     def _open_fingers(self, reset: bool = False) -> None:
+        if reset:
+            for j in self.ids.fingers:
+                self.client.resetJointState(self.ids.robot, j, FINGER_STROKE)
+        self._drive_fingers(FINGER_STROKE)
+
+    def _drive_fingers(self, target: float) -> None:
+        """Position-control both fingers toward ``target`` (m of stroke) with the grip force."""
         c = self.client
         for j in self.ids.fingers:
-            if reset:
-                c.resetJointState(self.ids.robot, j, FINGER_STROKE)
             c.setJointMotorControl2(
                 self.ids.robot,
                 j,
                 c.POSITION_CONTROL,
-                targetPosition=FINGER_STROKE,
+                targetPosition=target,
                 force=self.grip_force,
-                maxVelocity=0.15,
+                maxVelocity=FINGER_SPEED,
             )
 
     def _reset_arm(self, q: np.ndarray) -> None:
@@ -410,15 +409,7 @@ class GraspSimulator:
         the gap reached."""
         q = float(np.clip((width - self._min_gap) / 2, 0.0, FINGER_STROKE))
         c = self.client
-        for j in self.ids.fingers:
-            c.setJointMotorControl2(
-                self.ids.robot,
-                j,
-                c.POSITION_CONTROL,
-                targetPosition=q,
-                force=self.grip_force,
-                maxVelocity=0.15,
-            )
+        self._drive_fingers(q)
         if not hasattr(self, "_target"):
             self._target = self.arm_positions()
         for _ in range(int(duration / self.cfg.time_step)):
