@@ -147,3 +147,11 @@ def test_json_on_stdout_is_clean_in_a_real_process(cube_plan: Path) -> None:
     out = subprocess.run(cmd, capture_output=True, text=True, check=True)
     rows = json.loads(out.stdout)
     assert len(rows) == 2 and "pybullet" not in out.stdout
+
+
+def test_env_command_prints_both_baselines(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["env", "--episodes", "2"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].split()[:3] == ["policy", "episodes", "success"]
+    assert [row.split()[0] for row in lines[1:]] == ["top", "random"]
+    assert main(["env", "--episodes", "0"]) == 2
