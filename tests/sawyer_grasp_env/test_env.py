@@ -181,3 +181,31 @@ def test_async_vector_env_and_sb3_subproc() -> None:
     _, rewards, _dones, infos = sb3.step(np.stack([sb3.action_space.sample() for _ in range(2)]))
     assert rewards.shape == (2,) and all("is_success" in i for i in infos)
     sb3.close()
+
+
+def test_object_sets() -> None:
+    from sawyer_grasp_env.candidates import object_files
+
+    test, train = object_files("random_urdfs:test"), object_files("random_urdfs:train")
+    assert len(test) == 100 and len(train) == 900
+    assert all(f.parent.name.endswith("0") for f in test)
+    assert not {f.parent.name for f in test} & {f.parent.name for f in train}
+    with pytest.raises(ValueError, match="split"):
+        object_files("random_urdfs:val")
+    with pytest.raises(ValueError, match="directory"):
+        object_files("/nonexistent/folder")
+
+
+def test_directory_of_meshes_and_random_urdfs(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import trimesh
+
+    trimesh.creation.box((0.04, 0.05, 0.06)).export(tmp_path / "box.stl")
+    trimesh.creation.cylinder(radius=0.025, height=0.08).export(tmp_path / "can.obj")
+    env = _make(objects=str(tmp_path))
+    names = {env.reset(seed=s)[1]["object"] for s in range(6)}
+    assert names == {"box", "can"}
+    env.close()
+    env = _make(objects="random_urdfs:test", top_k=4)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and info["object"].endswith("0")
+    env.close()
