@@ -233,7 +233,7 @@ def _orient_bodies(bodies: list[trimesh.Trimesh]) -> int:
         inside = sum(
             1
             for j, other in enumerate(bodies)
-            if j != i and other.is_watertight and _contains(other, body.vertices[0])
+            if j != i and other.is_watertight and _encloses(other, body)
         )
         want_positive = inside % 2 == 0
         if (body.volume > 0) != want_positive and abs(body.volume) > 0:
@@ -242,8 +242,14 @@ def _orient_bodies(bodies: list[trimesh.Trimesh]) -> int:
     return inverted
 
 
-def _contains(mesh: trimesh.Trimesh, point: np.ndarray) -> bool:
-    lo, hi = mesh.bounds
-    if np.any(point < lo) or np.any(point > hi):
+def _encloses(outer: trimesh.Trimesh, body: trimesh.Trimesh) -> bool:
+    """Whether ``body`` lies wholly inside ``outer`` (a cavity), not merely overlapping it.
+
+    CAD exports often leave parts as separate, interpenetrating shells; only a shell whose every
+    sampled vertex is inside another is a cavity.
+    """
+    lo, hi = outer.bounds
+    if np.any(body.bounds[0] < lo) or np.any(body.bounds[1] > hi):
         return False
-    return bool(mesh.contains(point[None])[0])
+    step = max(1, len(body.vertices) // 32)
+    return bool(np.all(outer.contains(body.vertices[::step])))

@@ -117,3 +117,16 @@ def test_generator_reproduces_the_bundled_meshes(tmp_path: Path) -> None:
         shipped = meshes.load(name).mesh
         np.testing.assert_allclose(fresh.volume, shipped.volume, rtol=1e-6)
         np.testing.assert_allclose(fresh.bounds, shipped.bounds, atol=1e-6)
+
+
+def test_interpenetrating_shells_are_both_solids() -> None:
+    """Separate, overlapping shells (a CAD export without a boolean union) are not cavities."""
+    block = trimesh.creation.box((0.06, 0.04, 0.04))
+    tube = trimesh.creation.cylinder(radius=0.01, height=0.05)
+    tube.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    tube.apply_translation((0.04, 0.0, 0.0))  # half inside the block, half sticking out
+    tube.invert()  # and wound inside-out
+    both = trimesh.util.concatenate([block, tube])
+    mesh, rep = clean_mesh(both.vertices, both.faces)
+    assert rep.bodies == 2 and rep.inverted_bodies == 1
+    np.testing.assert_allclose(mesh.volume, block.volume + abs(tube.volume), rtol=1e-9)
