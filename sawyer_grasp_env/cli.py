@@ -33,6 +33,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--pose-noise", type=float, default=0.0, help="object position error sigma, m")
     p.add_argument("--yaw-noise", type=float, default=0.0, help="object yaw error sigma, degrees")
     p.add_argument("--no-place", action="store_true", help="stop after the hold (lift test only)")
+    p.add_argument(
+        "--slot",
+        type=int,
+        choices=(2, 3, 4),
+        default=3,
+        help="finger slot of the gripper: 2 opens 1.55-5.72 cm, 3 (default) 3.45-7.62 cm",
+    )
+    p.add_argument("--grip-force", type=float, default=20.0, help="force of each finger, N (20)")
+    p.add_argument("--mu", type=float, default=0.5, help="object friction coefficient (0.5)")
     p.add_argument("--shake", action="store_true", help="shake during the hold")
     p.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -105,6 +114,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         shake=args.shake,
         pose_noise=args.pose_noise,
         yaw_noise=math.radians(args.yaw_noise),
+        finger_slot=args.slot,
+        grip_force=args.grip_force,
+        lateral_friction=args.mu,
     )
     if not same_mesh:
         print(
