@@ -128,7 +128,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     else:
         with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
             if args.frames:
-                _write_frames(sim, poses, widths, Path(args.frames), loaded.name)  # type: ignore[attr-defined]
+                _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)  # type: ignore[attr-defined]
             results = run_trials(
                 sim, poses, widths, args.trials, np.random.default_rng(args.seed), _progress
             )
@@ -184,7 +184,7 @@ def _progress(done: int, total: int) -> None:
 
 
 def _write_frames(
-    sim: object, poses: list[np.ndarray], widths: list[float], folder: Path, name: str
+    sim: object, poses: list[np.ndarray], widths: list[float], folder: Path, name: str, seed: int
 ) -> None:
     import matplotlib
 
@@ -195,7 +195,7 @@ def _write_frames(
     for i, (T, w) in enumerate(zip(poses, widths, strict=True)):
         sim.record_frames(True)  # type: ignore[attr-defined]
         sim.set_planned_width(w)  # type: ignore[attr-defined]
-        outcome = sim.attempt(T, np.random.default_rng(0))  # type: ignore[attr-defined]
+        outcome = sim.attempt(T, np.random.default_rng([seed, i]))  # type: ignore[attr-defined]
         frames = sim.frames()  # type: ignore[attr-defined]
         sim.record_frames(False)  # type: ignore[attr-defined]
         fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 2.8), squeeze=False)
