@@ -7,6 +7,7 @@ the command that needs them.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -43,10 +44,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; bad input gives one line on stderr and exit code 2."""
+    """Run the CLI.
+
+    Bad input (``ValueError``) and file-system errors give one line on stderr and exit code 2;
+    anything else is a bug: one line and exit code 1, with the traceback only when
+    ``SAWYER_GRASP_DEBUG`` is set.
+    """
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:
         print(f"sawyer-grasp {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"sawyer-grasp {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("SAWYER_GRASP_DEBUG"):
+            raise
+        print(
+            f"sawyer-grasp {args.command}: internal error: {type(exc).__name__}: {exc} "
+            "(set SAWYER_GRASP_DEBUG=1 to see the traceback, and please report it)",
+            file=sys.stderr,
+        )
+        return 1

@@ -118,3 +118,12 @@ def test_console_script_reports_errors_without_traceback(tmp_path: Path) -> None
     out = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert out.returncode == 2
     assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
+
+
+def test_unwritable_output_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    out = blocker / "plan.json"  # a path under a regular file cannot be created
+    assert main(["plan", "--object", "cube", "--candidates", "50", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("sawyer-grasp plan: error:") and "Traceback" not in "".join(err)
