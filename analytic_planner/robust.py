@@ -64,8 +64,9 @@ def robust_force_closure(
     ----------
     mesh : trimesh.Trimesh
         The object, outward-wound, object frame (see :func:`meshes.load`).
-    points, normals : (2, 3) or (n, 2, 3) array_like
-        Contacts (metres) and outward normals, object frame.
+    points, normals : (k, 3) or (n, k, 3) array_like
+        Contacts (metres) and outward normals, object frame; ``"pose"`` (closing parallel jaws)
+        needs k = 2, the contact disturbances take any k.
     config : GraspConfig, optional
         Contact model for the force-closure test; ``config.robust`` is the disturbance model.
     rng : numpy.random.Generator
@@ -81,8 +82,9 @@ def robust_force_closure(
     cfg = config or GraspConfig()
     rc = cfg.robust
     g = as_grasps(points, normals)
-    if g.points.shape[1] != 2:
-        raise ValueError(f"robust force closure is for two-contact grasps, got {g.points.shape[1]}")
+    k = g.points.shape[1]
+    if rc.perturbation == "pose" and k != 2:
+        raise ValueError(f"the pose disturbance closes two jaws: it needs 2 contacts, got {k}")
     n, s = g.points.shape[0], rc.n_samples
     if rc.perturbation == "pose":
         T = _tip_poses(tip_poses, g.points)
@@ -90,7 +92,9 @@ def robust_force_closure(
     else:
         P, N = _perturb_contacts(SurfaceProjector(mesh), g.points, g.normals, rc, rng)
         ok = np.ones(P.shape[0], dtype=bool)
-    ok &= np.linalg.norm(P[:, 1] - P[:, 0], axis=-1) > MIN_CONTACT_SEPARATION
+    gaps = np.linalg.norm(P[:, :, None] - P[:, None, :], axis=-1)
+    gaps[:, np.arange(k), np.arange(k)] = np.inf
+    ok &= gaps.min(axis=(1, 2)) > MIN_CONTACT_SEPARATION
     closed = np.zeros(P.shape[0], dtype=bool)
     if np.any(ok):
         closed[ok] = force_closure(P[ok], N[ok], cfg)
@@ -117,13 +121,14 @@ def _perturb_contacts(
     rng: np.random.Generator,
 ) -> tuple[FloatArray, FloatArray]:
     n, s = points.shape[0], rc.n_samples
-    noise = rng.standard_normal((n, s, 2, 3)) * rc.sigma_contact
+    k = points.shape[1]
+    noise = rng.standard_normal((n, s, k, 3)) * rc.sigma_contact
     if rc.perturbation == "tangent":
         nrm = normals[:, None]
         noise -= np.sum(noise * nrm, axis=-1, keepdims=True) * nrm
     moved = (points[:, None] + noise).reshape(-1, 3)
     proj = projector.project(moved)
-    return proj.points.reshape(n * s, 2, 3), proj.normals.reshape(n * s, 2, 3)
+    return proj.points.reshape(n * s, k, 3), proj.normals.reshape(n * s, k, 3)
 
 
 def se3_exp(xi: FloatArray) -> FloatArray:

@@ -92,7 +92,7 @@ def test_se3_exp_matches_matrix_exponential() -> None:
 
 
 def test_bad_arguments_raise() -> None:
-    with pytest.raises(ValueError, match="two-contact"):
+    with pytest.raises(ValueError, match="needs 2 contacts"):
         robust_force_closure(
             CUBE, np.zeros((3, 3)) + np.eye(3), np.eye(3), rng=np.random.default_rng(0)
         )
@@ -133,3 +133,15 @@ def test_pose_disturbance_is_invariant_under_a_rigid_move_of_everything() -> Non
     )
     np.testing.assert_allclose(moved.probability, base.probability, atol=2 / 200)
     assert 0 < base.probability.mean() < 1
+
+
+def test_contact_disturbance_takes_three_contacts() -> None:
+    """Three contacts on the cube's side faces: robust under small noise, none without friction."""
+    P = np.array([[0.025, 0.0, 0.0], [-0.025, 0.01, 0.0], [-0.025, -0.01, 0.0]])
+    N = np.array([[1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]])
+    rc = RobustConfig(perturbation="contacts", n_samples=40, sigma_contact=0.002)
+    res = robust_force_closure(CUBE, P, N, GraspConfig(robust=rc), rng=np.random.default_rng(3))
+    assert res.probability > 0.9
+    frictionless = GraspConfig(mu=0.0, robust=rc)
+    res0 = robust_force_closure(CUBE, P, N, frictionless, rng=np.random.default_rng(3))
+    assert res0.probability == 0.0
