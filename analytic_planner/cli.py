@@ -6,13 +6,13 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
     from analytic_planner.config import GraspConfig
+    from meshes import LoadedMesh
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -35,6 +35,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     score.set_defaults(func=_cmd_score)
     _add_plan_parser(sub)
     _add_show_parser(sub)
+
+
+def mesh_from_args(args: argparse.Namespace) -> LoadedMesh:
+    """The mesh named by ``--object`` or ``--mesh`` (see :func:`add_mesh_args`), loaded."""
+    import meshes
+
+    return meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
 
 
 def add_mesh_args(parser: argparse.ArgumentParser) -> None:
@@ -114,11 +121,10 @@ def _add_show_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
-    import meshes
     from analytic_planner.grasp_data import load_grasp_data
     from analytic_planner.scoring import score_grasps
 
-    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
     cfg = _grasp_config(args)
     if not args.json:
@@ -147,7 +153,6 @@ def _grasp_config(args: argparse.Namespace) -> GraspConfig:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    import meshes
     from analytic_planner.gripper import GripperSpec
     from analytic_planner.planner import PlannerConfig, build_plan, plan_grasps
 
@@ -163,7 +168,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         mc_samples=args.mc_samples,
     )
     gcfg, spec = _grasp_config(args), GripperSpec()
-    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    loaded = mesh_from_args(args)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     result = plan_grasps(
         loaded.mesh,
@@ -215,20 +220,16 @@ def _report_planning(result: object) -> None:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    import meshes
-    from analytic_planner.plan_file import load_plan
+    from analytic_planner.plan_file import load_plan, load_plan_mesh
     from analytic_planner.render import render_plan
 
     if not args.png.lower().endswith(".png"):
         raise ValueError(f"--png must name a .png file, got {args.png!r}")
     plan = load_plan(args.plan)
-    source = args.mesh or plan.mesh_path
-    if not args.mesh and not Path(source).is_file() and plan.object_name in meshes.BUNDLED:
-        source = str(meshes.bundled_path(plan.object_name))
-    loaded = meshes.load(source)
+    loaded = load_plan_mesh(plan, args.mesh)
     if loaded.sha256 != plan.mesh_sha256:
         print(
-            f"warning: {source} is not the mesh the plan was made for (sha256 differs)",
+            f"warning: {loaded.path} is not the mesh the plan was made for (sha256 differs)",
             file=sys.stderr,
         )
     render_plan(plan, loaded.mesh, args.png)

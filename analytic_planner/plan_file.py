@@ -30,11 +30,14 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from analytic_planner._types import FloatArray
+
+if TYPE_CHECKING:
+    from meshes import LoadedMesh
 
 SCHEMA = "sawyer-grasp/plan"
 VERSION = 1
@@ -220,3 +223,19 @@ def _grasp_in(g: dict[str, Any]) -> PlannedGrasp:
     return PlannedGrasp(
         contacts, normals, float(g["width"]), T, float(g["pregrasp_offset"]), scores
     )
+
+
+def load_plan_mesh(plan: Plan, override: str | Path | None = None) -> LoadedMesh:
+    """The mesh a plan was made for: ``override`` when given, else the plan's ``mesh_path``, else
+    (when that file is gone, e.g. on another machine) the bundled object of the plan's name.
+
+    Compare ``.sha256`` with ``plan.mesh_sha256`` to know whether it is the same mesh.
+    """
+    import meshes
+
+    if override is not None:
+        return meshes.load(override)
+    source = Path(plan.mesh_path)
+    if not source.is_file() and plan.object_name in meshes.BUNDLED:
+        source = meshes.bundled_path(plan.object_name)
+    return meshes.load(source)

@@ -72,23 +72,20 @@ def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], li
     if args.plan:
         if args.grasps:
             raise ValueError("give either --plan or --grasps, not both")
-        from analytic_planner.plan_file import load_plan
+        from analytic_planner.plan_file import load_plan, load_plan_mesh
 
         plan = load_plan(args.plan)
-        source = args.mesh or (
-            str(meshes.bundled_path(args.object)) if args.object else plan.mesh_path
-        )
-        if not Path(source).is_file() and plan.object_name in meshes.BUNDLED:
-            source = str(meshes.bundled_path(plan.object_name))
-        loaded = meshes.load(source)
+        override = meshes.bundled_path(args.object) if args.object else args.mesh
+        loaded = load_plan_mesh(plan, override)
         poses = [g.T_obj_tip for g in plan.grasps]
         return loaded, poses, [g.width for g in plan.grasps], loaded.sha256 == plan.mesh_sha256
     if not args.grasps or not (args.mesh or args.object):
         raise ValueError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
+    from analytic_planner.cli import mesh_from_args
     from analytic_planner.grasp_data import load_grasp_data
     from analytic_planner.poses import tip_poses_from_contacts
 
-    loaded = meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
     tips = (
         data.tip_poses
