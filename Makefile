@@ -51,6 +51,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_metrics.py
 	$(PY) bench/bench_planner.py
 	$(PY) bench/bench_sim.py
+	$(PY) bench/bench_fidelity.py
 	@# the peer env needs legacy gym and pkg_resources; only the benchmark installs them
 	-$(PY) -m pip install -qq "gym==0.26.2" "setuptools<81"
 	$(PY) bench/bench_env.py

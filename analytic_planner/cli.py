@@ -102,6 +102,17 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         help="antipodal ray sampler (default) or the handout's random surface pairs",
     )
     plan.add_argument("--approaches", type=int, default=8, help="approach directions tried (8)")
+    plan.add_argument(
+        "--slot",
+        type=int,
+        choices=(2, 3, 4),
+        default=3,
+        help=(
+            "finger slot of the gripper: 2 grasps 1.65-5.52 cm, 3 (default) 3.55-7.42 cm, "
+            "4 5.45-9.32 cm (the closed/open gap with 1 mm squeeze and 2 mm clearance); "
+            "recorded in the plan file for the simulator"
+        ),
+    )
     plan.add_argument("--out", required=True, help="plan file to write (JSON)")
     plan.add_argument("--png", help="also draw the chosen grasps into this PNG")
     _add_model_args(plan)
@@ -167,7 +178,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         top_k=args.top,
         mc_samples=args.mc_samples,
     )
-    gcfg, spec = _grasp_config(args), GripperSpec()
+    gcfg, spec = _grasp_config(args), GripperSpec(slot=args.slot)
     loaded = mesh_from_args(args)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     result = plan_grasps(

@@ -12,7 +12,7 @@ shapes) and the handout's figure; the wrist cylinder is an envelope of Sawyer li
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -22,10 +22,28 @@ import numpy as np
 class GripperSpec:
     """Rethink electric gripper with standard narrow fingers (metres).
 
+    The finger slot sets the inner-pad gap: the fingers are mounted in one of four slots 9.5 mm
+    apart and each travels ``finger_stroke``, so slot 3 closes to 3.45 cm and opens to 7.62 cm
+    (the handout's figure rounds this to 3.0-7.5 cm). The planner's width limits
+    (:attr:`min_opening`, :attr:`max_opening`) follow from the slot, the simulator's URDF from
+    the same fields, so a grasp the planner accepts is one the fingers can close on.
+
     Attributes
     ----------
-    min_opening, max_opening : float
-        Inner-pad gap range; the handout's 3.0 and 7.5 cm (finger slot 3 gives 3.45-7.62 cm).
+    slot : int
+        Finger slot, 2-4.
+    finger_stroke : float
+        Travel of each finger from closed to open (URDF joint limit 0.020833 m).
+    slot_pitch : float
+        Gap change per slot (each finger moves 4.75 mm).
+    slot3_closed_gap : float
+        Inner-pad gap of slot 3 with the fingers closed.
+    squeeze_margin : float
+        The fingers must be able to close at least this much past the contacts to press on
+        them, so the narrowest grasp is ``closed_gap + squeeze_margin``.
+    approach_clearance : float
+        The open pads must clear the contacts by this much in total, so the widest grasp is
+        ``open_gap - approach_clearance``.
     length : float
         Handout's gripper length, palm face to fingertip (10.5 cm); informational.
     pad_size : (3,) float
@@ -47,8 +65,12 @@ class GripperSpec:
         contact plane (tolerates the curvature of the object under a flat pad).
     """
 
-    min_opening: float = 0.030
-    max_opening: float = 0.075
+    slot: int = 3
+    finger_stroke: float = 0.020833
+    slot_pitch: float = 0.0095
+    slot3_closed_gap: float = 0.0345
+    squeeze_margin: float = 0.001
+    approach_clearance: float = 0.002
     length: float = 0.105
     pad_size: tuple[float, float, float] = (0.016, 0.007, 0.037)
     finger_size: tuple[float, float, float] = (0.010, 0.0135, 0.075)
@@ -63,6 +85,8 @@ class GripperSpec:
     closing_clearance: float = 0.002
 
     def __post_init__(self) -> None:
+        if self.slot not in (2, 3, 4):
+            raise ValueError(f"finger slot must be 2, 3 or 4, got {self.slot!r}")
         if not 0 < self.min_opening < self.max_opening:
             raise ValueError(
                 f"need 0 < min_opening < max_opening, got {self.min_opening}, {self.max_opening}"
@@ -70,6 +94,49 @@ class GripperSpec:
         for name in ("body_radius", "body_length", "tip_to_base", "wrist_radius"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    @classmethod
+    def from_settings(cls, settings: dict[str, object]) -> GripperSpec:
+        """The spec recorded in a plan file's ``gripper`` settings. Keys this version does not
+        know (older files' ``min_opening``/``max_opening``, now derived from the slot) are
+        ignored; lists become tuples.
+        """
+        names = {f.name for f in fields(cls)}
+        kwargs = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in settings.items() if k in names
+        }
+        return cls(**kwargs)  # type: ignore[arg-type]
+
+    def settings(self) -> dict[str, object]:
+        """The fields as plain values, with the derived gaps and width limits (m) beside them for
+        a reader of the plan file (:meth:`from_settings` ignores those)."""
+        out: dict[str, object] = {
+            f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+            for f in fields(self)
+        }
+        for name in ("closed_gap", "open_gap", "min_opening", "max_opening"):
+            out[name] = getattr(self, name)
+        return out
+
+    @property
+    def closed_gap(self) -> float:
+        """Inner-pad gap with the fingers closed, m (slot 2: 1.55 cm, 3: 3.45 cm, 4: 5.35 cm)."""
+        return self.slot3_closed_gap + (self.slot - 3) * 2 * self.slot_pitch
+
+    @property
+    def open_gap(self) -> float:
+        """Inner-pad gap with the fingers open, m (slot 3: 7.62 cm)."""
+        return self.closed_gap + 2 * self.finger_stroke
+
+    @property
+    def min_opening(self) -> float:
+        """Narrowest grasp the fingers can squeeze, m."""
+        return self.closed_gap + self.squeeze_margin
+
+    @property
+    def max_opening(self) -> float:
+        """Widest grasp the open fingers can approach, m."""
+        return self.open_gap - self.approach_clearance
 
 
 class Part(NamedTuple):
@@ -120,7 +187,7 @@ def collision_parts(spec: GripperSpec, width: float, travel: float) -> list[Part
     -------
     list of Part
     """
-    o, w = spec.max_opening, width
+    o, w = spec.open_gap, width
     px, py, pz = spec.pad_size
     fx, fy, fz = spec.finger_size
     tip = spec.pad_tip

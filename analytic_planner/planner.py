@@ -167,9 +167,11 @@ def plan_grasps(
     gcfg = grasp_config or GraspConfig()
     spec = gripper or GripperSpec()
     t0 = time.perf_counter()
-    pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
+    width_rejected: dict[str, int] = {}
+    pairs = collect_pairs(mesh, cfg, gcfg, spec, rng, width_rejected)
     t1 = time.perf_counter()
     keep, T, rejected = filter_collisions(mesh, pairs, cfg, gcfg, spec)
+    rejected = {**width_rejected, **rejected}
     t2 = time.perf_counter()
     if not np.any(keep):
         raise ValueError(
@@ -188,14 +190,31 @@ def plan_grasps(
     return PlanResult(chosen, candidates, len(pairs.points), rejected, timings)
 
 
+def _count_width_rejections(w: FloatArray, spec: GripperSpec, rejected: dict[str, int]) -> None:
+    narrow = (
+        f"narrower than slot {spec.slot}'s closed gap + squeeze ({spec.min_opening * 100:.2f} cm)"
+    )
+    wide = f"wider than slot {spec.slot}'s open gap - clearance ({spec.max_opening * 100:.2f} cm)"
+    for reason, count in (
+        (narrow, (w < spec.min_opening).sum()),
+        (wide, (w > spec.max_opening).sum()),
+    ):
+        if count:
+            rejected[reason] = rejected.get(reason, 0) + int(count)
+
+
 def collect_pairs(
     mesh: trimesh.Trimesh,
     cfg: PlannerConfig,
     gcfg: GraspConfig,
     spec: GripperSpec,
     rng: np.random.Generator,
+    rejected: dict[str, int] | None = None,
 ) -> ContactPairs:
-    """Draw contact pairs until ``cfg.candidates`` fit the opening range (or give up)."""
+    """Draw contact pairs until ``cfg.candidates`` fit the opening range (or give up).
+
+    Pairs outside the range are counted in ``rejected`` (when given) under their reason.
+    """
     got_p: list[FloatArray] = []
     got_n: list[FloatArray] = []
     total = 0
@@ -208,6 +227,8 @@ def collect_pairs(
             pairs = surface_pairs(mesh, batch, rng)
         w = pairs.widths
         fit = (w >= spec.min_opening) & (w <= spec.max_opening)
+        if rejected is not None:
+            _count_width_rejections(w, spec, rejected)
         got_p.append(pairs.points[fit])
         got_n.append(pairs.normals[fit])
         total += int(fit.sum())
@@ -426,6 +447,6 @@ def build_plan(
     settings = {
         "planner": config_dict(config),
         "grasp_model": config_dict(grasp_config),
-        "gripper": config_dict(gripper),
+        "gripper": gripper.settings(),
     }
     return Plan(object_name, mesh_path, mesh_sha256, table_z, config.metric, seed, settings, grasps)

@@ -33,7 +33,7 @@ def render_plan(plan: Plan, mesh: trimesh.Trimesh, path: str | Path, columns: in
     rows = int(np.ceil(n / cols))
     fig = plt.figure(figsize=(4.6 * cols, 4.8 * rows), dpi=110)
     tris, shade = _surface(mesh)
-    spec = GripperSpec(**{k: v for k, v in plan.settings.get("gripper", {}).items()})
+    spec = GripperSpec.from_settings(plan.settings.get("gripper", {}))
     for i, grasp in enumerate(plan.grasps):
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         _draw_grasp(ax, tris, shade, mesh, grasp, spec)

@@ -11,16 +11,18 @@ import hashlib
 import json
 import os
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from analytic_planner.config import GraspConfig, RobustConfig
+from analytic_planner.gravity import gravity_resistance
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.planner import PlannerConfig, collect_pairs, collision_free_poses
 from analytic_planner.scoring import score_grasps
+from meshes.mass import center_of_mass
 from sawyer_grasp_env.sim.scene import cache_dir
 
 FIELDS = (
@@ -34,6 +36,7 @@ FIELDS = (
     "robust_force_closure",
     "stable_poses",
     "stable_probs",
+    "pose_gravity_resistance",
 )
 
 
@@ -51,6 +54,11 @@ class ObjectCandidates:
         Transforms that put the object at rest on the plane z = 0 (trimesh's stable poses).
     stable_probs : (p,) float
         Their probabilities, summing to 1.
+    pose_gravity_resistance : (p, n) float
+        Gravity resistance of each grasp with the object resting in each stable pose: gravity
+        along that pose's world -z expressed in the object frame, about the mesh's centre of
+        mass (yaw on the table does not change it). ``gravity_resistance`` is the upright
+        (object -z) value of the course convention.
     """
 
     points: np.ndarray
@@ -63,13 +71,19 @@ class ObjectCandidates:
     robust_force_closure: np.ndarray
     stable_poses: np.ndarray
     stable_probs: np.ndarray
+    pose_gravity_resistance: np.ndarray
 
 
 def _key(mesh: trimesh.Trimesh, pairs: int) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices).tobytes())
     h.update(np.ascontiguousarray(mesh.faces).tobytes())
-    settings = {"pairs": pairs, "planner": asdict(_planner(pairs)), "grasp": asdict(_grasp_model())}
+    settings = {
+        "pairs": pairs,
+        "planner": asdict(_planner(pairs)),
+        "grasp": asdict(_grasp_model(mesh)),
+        "v": 2,
+    }
     h.update(json.dumps(settings, sort_keys=True, default=str).encode())
     return h.hexdigest()[:20]
 
@@ -78,8 +92,10 @@ def _planner(pairs: int) -> PlannerConfig:
     return PlannerConfig(candidates=pairs, table_z=-np.inf, approaches=8, mc_samples=1)
 
 
-def _grasp_model() -> GraspConfig:
-    return GraspConfig(robust=RobustConfig(n_samples=50))
+def _grasp_model(mesh: trimesh.Trimesh) -> GraspConfig:
+    """The metric model of the candidates: course parameters, the mesh's centre of mass."""
+    com = tuple(float(v) for v in center_of_mass(mesh))
+    return GraspConfig(robust=RobustConfig(n_samples=50), center_of_mass=com)  # type: ignore[arg-type]
 
 
 def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidates:
@@ -98,7 +114,7 @@ def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidat
 
 def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
     rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
-    cfg, gcfg, spec = _planner(pairs), _grasp_model(), GripperSpec()
+    cfg, gcfg, spec = _planner(pairs), _grasp_model(mesh), GripperSpec()
     contact_pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
     idx, T, _ = collision_free_poses(mesh, contact_pairs, cfg, gcfg, spec, first_only=False)
     if len(idx) == 0:
@@ -106,6 +122,14 @@ def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
     P, N = contact_pairs.points[idx], contact_pairs.normals[idx]
     s = score_grasps(mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=1)
     poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
+    per_pose = np.array(
+        [
+            gravity_resistance(
+                P, N, replace(gcfg, gravity_direction=tuple(T[:3, :3].T @ (0, 0, -1.0)))
+            )
+            for T in poses
+        ]
+    ).reshape(len(poses), len(P))
     return ObjectCandidates(
         P,
         N,
@@ -117,6 +141,7 @@ def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
         s.robust_force_closure,
         np.asarray(poses),
         np.asarray(probs) / np.sum(probs),
+        per_pose,
     )
 
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analytic_planner.gripper import GripperSpec
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``simulate`` to the ``sawyer-grasp`` parser."""
@@ -37,11 +39,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--slot",
         type=int,
         choices=(2, 3, 4),
-        default=3,
-        help="finger slot of the gripper: 2 opens 1.55-5.72 cm, 3 (default) 3.45-7.62 cm",
+        default=None,
+        help=(
+            "finger slot of the gripper: 2 opens 1.55-5.72 cm, 3 3.45-7.62 cm, 4 5.35-9.52 cm "
+            "(default: the slot the plan was made for; 3 for --grasps)"
+        ),
     )
+    p.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25, the handout's)")
     p.add_argument("--grip-force", type=float, default=20.0, help="force of each finger, N (20)")
-    p.add_argument("--mu", type=float, default=0.5, help="object friction coefficient (0.5)")
+    p.add_argument(
+        "--mu",
+        type=float,
+        default=0.5,
+        help="physical friction coefficient of the object against pads and table (0.5)",
+    )
     p.add_argument("--shake", action="store_true", help="shake during the hold")
     p.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -65,8 +76,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.set_defaults(func=_cmd_env)
 
 
-def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], list[float], bool]:
-    """The mesh, tip poses and widths to simulate, and whether the mesh matches the plan."""
+def _load_grasps(
+    args: argparse.Namespace,
+) -> tuple[object, list[np.ndarray], list[float], bool, GripperSpec]:
+    """The mesh, tip poses and widths to simulate, whether the mesh matches the plan, and the
+    gripper the grasps were planned for (``--slot`` overrides its slot)."""
+    import dataclasses
+
     import meshes
 
     if args.plan:
@@ -78,7 +94,16 @@ def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], li
         override = meshes.bundled_path(args.object) if args.object else args.mesh
         loaded = load_plan_mesh(plan, override)
         poses = [g.T_obj_tip for g in plan.grasps]
-        return loaded, poses, [g.width for g in plan.grasps], loaded.sha256 == plan.mesh_sha256
+        spec = GripperSpec.from_settings(plan.settings.get("gripper", {}))
+        if args.slot is not None and args.slot != spec.slot:
+            print(
+                f"warning: the plan was made for finger slot {spec.slot}, simulating slot "
+                f"{args.slot}",
+                file=sys.stderr,
+            )
+            spec = dataclasses.replace(spec, slot=args.slot)
+        same = loaded.sha256 == plan.mesh_sha256
+        return loaded, poses, [g.width for g in plan.grasps], same, spec
     if not args.grasps or not (args.mesh or args.object):
         raise ValueError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
     from analytic_planner.cli import mesh_from_args
@@ -92,7 +117,7 @@ def _load_grasps(args: argparse.Namespace) -> tuple[object, list[np.ndarray], li
         if data.tip_poses is not None
         else tip_poses_from_contacts(data.grasp_vertices)
     )
-    return loaded, list(tips), list(data.widths), True
+    return loaded, list(tips), list(data.widths), True, GripperSpec(slot=args.slot or 3)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -101,8 +126,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     c_stdout_to_stderr()
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
-    loaded, poses, widths, same_mesh = _load_grasps(args)
+    loaded, poses, widths, same_mesh, gripper = _load_grasps(args)
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+    from sawyer_grasp_env.sim.config import ContactPhysics
     from sawyer_grasp_env.sim.outcome import AttemptOutcome
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
@@ -111,9 +137,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         shake=args.shake,
         pose_noise=args.pose_noise,
         yaw_noise=math.radians(args.yaw_noise),
-        finger_slot=args.slot,
+        gripper=gripper,
         grip_force=args.grip_force,
-        lateral_friction=args.mu,
+        object_mass=args.mass,
+        contact=ContactPhysics(friction=args.mu),
     )
     if not same_mesh:
         print(

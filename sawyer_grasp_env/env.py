@@ -103,6 +103,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._meshes: dict[int, Any] = {}
         self._cands: dict[int, ObjectCandidates] = {}
         self._current: int | None = None
+        self._pose = 0  # stable-pose index of the current episode
         self._slots: list[np.ndarray] = []
         self._slot_info: list[dict[str, float]] = []
 
@@ -130,6 +131,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         )
         self._T_believed = self._belief(T_true, rng)
         self._current = idx
+        self._pose = pose
         self._attempts = 0
         self._select_candidates()
         return self._observation(), {
@@ -220,7 +222,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.pregrasp_offset)
         clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
         downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon
-        order = np.argsort(-_rank_value(c, cfg.metric), kind="stable")
+        gravity = c.pose_gravity_resistance[self._pose]  # for this episode's resting pose
+        order = np.argsort(-_rank_value(c, gravity, cfg.metric), kind="stable")
         self._slots, self._slot_info = [], []
         for i in order:
             if not (clear[i] and downward[i] and c.force_closure[i]):
@@ -232,11 +235,11 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             self._slot_info.append(
                 {
                     "index": int(i),
-                    "gravity_resistance": float(c.gravity_resistance[i]),
+                    "gravity_resistance": float(gravity[i]),
                     "ferrari_canny": float(c.ferrari_canny[i]),
                     "robust_force_closure": float(c.robust_force_closure[i]),
                     "width": float(c.width[i]),
-                    "features": _features(c, int(i), T_world[i], self._T_believed),
+                    "features": _features(c, gravity, int(i), T_world[i], self._T_believed),
                 }
             )
             if len(self._slots) == cfg.top_k:
@@ -319,11 +322,10 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         return np.clip(metric / far, 0.0, 1.0).astype(np.float32)[:, :, None]
 
 
-def _rank_value(c: ObjectCandidates, metric: str) -> np.ndarray:
-    """Higher is better."""
-    grav = np.where(
-        np.isfinite(c.gravity_resistance), WEIGHT_N / np.maximum(c.gravity_resistance, 1e-9), 0.0
-    )
+def _rank_value(c: ObjectCandidates, gravity: np.ndarray, metric: str) -> np.ndarray:
+    """Higher is better; ``gravity`` is each candidate's gravity resistance in the episode's
+    resting pose, N."""
+    grav = np.where(np.isfinite(gravity), WEIGHT_N / np.maximum(gravity, 1e-9), 0.0)
     values = {
         "gravity": grav,
         "ferrari_canny": c.ferrari_canny,
@@ -336,8 +338,10 @@ def _rank_value(c: ObjectCandidates, metric: str) -> np.ndarray:
     return np.asarray(sum(rankdata(v) for v in values.values()), dtype=float)
 
 
-def _features(c: ObjectCandidates, i: int, T_world: np.ndarray, T_obj: np.ndarray) -> np.ndarray:
-    grav = WEIGHT_N / c.gravity_resistance[i] if np.isfinite(c.gravity_resistance[i]) else 0.0
+def _features(
+    c: ObjectCandidates, gravity: np.ndarray, i: int, T_world: np.ndarray, T_obj: np.ndarray
+) -> np.ndarray:
+    grav = WEIGHT_N / gravity[i] if np.isfinite(gravity[i]) else 0.0
     contacts = (c.points[i] @ T_obj[:3, :3].T + T_obj[:3, 3]) - T_obj[:3, 3]
     return np.concatenate(
         [

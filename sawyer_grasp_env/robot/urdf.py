@@ -127,9 +127,8 @@ LINK_RADIUS = {
 }
 NEUTRAL = (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161)
 SHIPPING = (0.0, -1.57, 0.0, 2.79, 0.0, -2.79, 3.3161)
-FINGER_STROKE = 0.020833  # m per finger
-#: inner-pad gap with the fingers closed, by finger slot (m); each finger adds its stroke
-SLOT_MIN_GAP = {1: 0.0155 - 0.019, 2: 0.0155, 3: 0.0345, 4: 0.0535}
+#: Travel of each finger, m (the default gripper's; see GripperSpec.finger_stroke)
+FINGER_STROKE = GripperSpec().finger_stroke
 
 
 @dataclass(frozen=True)
@@ -138,8 +137,6 @@ class GripperGeometry:
 
     Attributes
     ----------
-    slot : int
-        Finger slot 2-4 (slots are 9.5 mm apart); slot 3 opens 3.45-7.62 cm.
     base_offset : float
         right_hand to gripper base along z.
     mass : float
@@ -149,11 +146,11 @@ class GripperGeometry:
     finger_effort : float
         Force limit of each finger (N).
     shape : GripperSpec
-        Pad, finger, body and plate dimensions and the base-to-tip distance: the same
-        description the planner's collision checks use, so the two never disagree.
+        Finger slot and stroke, pad, finger, body and plate dimensions and the base-to-tip
+        distance: the same description the planner's width limits and collision checks use, so
+        the two never disagree.
     """
 
-    slot: int = 3
     base_offset: float = -0.005
     mass: float = 0.47
     finger_mass: float = 0.02
@@ -198,14 +195,17 @@ class GripperGeometry:
     @property
     def min_gap(self) -> float:
         """Inner-pad gap with the fingers closed (m)."""
-        if self.slot not in (2, 3, 4):
-            raise ValueError(f"finger slot must be 2, 3 or 4, got {self.slot}")
-        return SLOT_MIN_GAP[self.slot]
+        return self.shape.closed_gap
 
     @property
     def max_gap(self) -> float:
         """Inner-pad gap with the fingers open (m)."""
-        return self.min_gap + 2 * FINGER_STROKE
+        return self.shape.open_gap
+
+    @property
+    def finger_stroke(self) -> float:
+        """Travel of each finger, m."""
+        return self.shape.finger_stroke
 
 
 Vec = Sequence[float] | np.ndarray
@@ -388,7 +388,7 @@ def _add_gripper(robot: ET.Element, g: GripperGeometry) -> None:
             joint,
             "limit",
             lower="0",
-            upper=f"{FINGER_STROKE}",
+            upper=f"{g.finger_stroke}",
             velocity="5",
             effort=f"{g.finger_effort}",
         )

@@ -2,7 +2,107 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
+
+from analytic_planner.gripper import GripperSpec
+
+Decomposer = Literal["coacd", "vhacd"]
+
+
+@dataclass(frozen=True)
+class ContactPhysics:
+    """Physical contact parameters of the simulated pads, object and table.
+
+    These are properties of the materials, not of the grasp metric: the handout's mu = 0.5 and
+    gamma = 0.1 m (:class:`analytic_planner.config.GraspConfig`) are the planner's model of a
+    contact, chosen for the course, while these are what Bullet simulates. Keep the two apart: a
+    real rubber pad on a printed part has no 10 cm torsional lever.
+
+    Bullet multiplies the coefficients of the two bodies in contact. The pads and the table carry
+    Coulomb coefficient 1, so the object's coefficient (``friction``, what the environment
+    randomizes) is the pair's. Torsion: the object carries ``friction`` as its spinning
+    coefficient and each pad ``2/3 * pad_patch_radius``, so the pair's torsional friction is
+    the uniform-pressure disc law ``(2/3) mu a`` (Howe and Cutkosky, "Practical force-motion
+    models for sliding manipulation", IJRR 1996). Flat pad-on-face contacts add their own
+    torsion through the spread of Bullet's contact points; the disc term covers the one-point
+    contacts of curved surfaces.
+
+    Attributes
+    ----------
+    friction : float
+        Coulomb friction between the object and the pads, and the object and the table. Default
+        0.5, the course's value (no measured value for the printed parts and Rethink pads yet).
+    pad_patch_radius : float
+        Radius of a pad's contact patch on a curved object under the grip force, m. 5 mm: the
+        soft pads (16 mm wide) flatten a few millimetres under 20 N.
+    table_spinning_friction : float
+        Torsional friction coefficient at the table, m (0: the object's base contact already
+        resists turning through its several contact points).
+    """
+
+    friction: float = 0.5
+    pad_patch_radius: float = 0.005
+    table_spinning_friction: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("friction", "pad_patch_radius", "table_spinning_friction"):
+            value = getattr(self, name)
+            if not value >= 0:
+                raise ValueError(f"{name} must be >= 0, got {value!r}")
+
+    @property
+    def pad_spinning_coefficient(self) -> float:
+        """The pads' spinning coefficient, m: ``2/3 * pad_patch_radius`` (times the object's
+        ``friction`` in Bullet's product, the pair's torsional friction)."""
+        return 2.0 * self.pad_patch_radius / 3.0
+
+    def torsional_friction(self, friction: float | None = None) -> float:
+        """Pad-object torsional friction coefficient, m: ``(2/3) mu a``."""
+        mu = self.friction if friction is None else friction
+        return mu * self.pad_spinning_coefficient
+
+
+@dataclass(frozen=True)
+class DecompositionConfig:
+    """How the object's collision compound is made and how well it must fit.
+
+    Attributes
+    ----------
+    method : {"coacd", "vhacd"}
+        CoACD (Wei et al., SIGGRAPH 2022; the ``coacd`` package) or PyBullet's V-HACD. CoACD is
+        the default: on the bundled objects it meets the tolerance with fewer parts (see the
+        simulator benchmark); V-HACD is the fallback when ``coacd`` is not installed.
+    tolerance : float
+        Largest accepted 95th percentile of the compound's distance from the mesh, m.
+    coacd_thresholds : tuple of float
+        CoACD concavity thresholds tried in turn, coarse to fine (relative to the mesh's size).
+    vhacd_resolutions : tuple of int
+        V-HACD voxel resolutions tried in turn (with ``vhacd_concavity`` and 128 vertices per
+        part).
+    vhacd_concavity : float
+        V-HACD concavity limit (relative).
+    fit_samples : int
+        Surface samples of the fit measurement.
+    convex_volume_ratio : float
+        A watertight mesh with at least this fraction of its hull's volume is its own hull.
+    """
+
+    method: Decomposer = "coacd"
+    tolerance: float = 0.001
+    coacd_thresholds: tuple[float, ...] = (0.05, 0.03, 0.02)
+    vhacd_resolutions: tuple[int, ...] = (400_000, 4_000_000)
+    vhacd_concavity: float = 5e-4
+    fit_samples: int = 20_000
+    convex_volume_ratio: float = 0.99
+
+    def __post_init__(self) -> None:
+        if self.method not in ("coacd", "vhacd"):
+            raise ValueError(f"method must be coacd or vhacd, got {self.method!r}")
+        if not self.tolerance > 0:
+            raise ValueError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+        if not self.coacd_thresholds or not self.vhacd_resolutions:
+            raise ValueError("the refinement ladders must not be empty")
 
 
 @dataclass(frozen=True)
@@ -24,20 +124,22 @@ class SimConfig:
         Object yaw about the world z axis, rad.
     object_mass : float
         kg (the handout's 0.25).
-    lateral_friction : float
-        Coulomb friction between object and pads and between object and table (the handout's mu).
-    spinning_friction : float
-        Torsional friction, m: Bullet caps the moment about the contact normal at
-        ``spinning_friction * normal force``, the same law as the soft-finger cone
-        ``|f4| <= gamma f3``, so this is gamma (the handout's 0.1).
+    contact : ContactPhysics
+        Physical friction of pads, object and table (not the metric's mu and gamma).
+    decomposition : DecompositionConfig
+        How the object's collision compound is built and how closely it must fit the mesh.
     grip_force : float
         Force limit of each finger's motor, N (the URDF effort limit is 20 N).
-    finger_slot : int
-        Finger slot 2-4 of the gripper (slot 3 opens 3.45-7.62 cm).
+    gripper : GripperSpec
+        The gripper (finger slot included) the planner planned for; the URDF is built from it.
     pregrasp_offset : float
         Start of the approach, behind the grasp along the tip's z axis, m.
     approach_speed, lift_speed, transport_speed : float
         Cartesian speeds, m/s.
+    path_step : float
+        Spacing of the inverse-kinematics waypoints of the straight approach and lift, m.
+    move_settle_time : float
+        Pause after each motion, s.
     close_time : float
         Longest time the fingers may take to close, s.
     lift_height : float
@@ -56,6 +158,8 @@ class SimConfig:
         Object must stay this far above its start for the whole hold, m.
     upright_tolerance : float
         Placed object's z axis within this angle of its start, rad.
+    rest_height_tolerance : float
+        Placed object's origin within this height of its start, m (on the table, upright).
     pose_noise : float
         Standard deviation of the believed object position error per table axis, m.
     yaw_noise : float
@@ -71,14 +175,16 @@ class SimConfig:
     object_xy: tuple[float, float] = (0.65, 0.0)
     object_yaw: float = 0.0
     object_mass: float = 0.25
-    lateral_friction: float = 0.5
-    spinning_friction: float = 0.1
+    contact: ContactPhysics = field(default_factory=ContactPhysics)
+    decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
     grip_force: float = 20.0
-    finger_slot: int = 3
+    gripper: GripperSpec = field(default_factory=GripperSpec)
     pregrasp_offset: float = 0.10
     approach_speed: float = 0.25
     lift_speed: float = 0.25
     transport_speed: float = 0.3
+    path_step: float = 0.005
+    move_settle_time: float = 0.05
     close_time: float = 0.6
     lift_height: float = 0.15
     hold_time: float = 1.0
@@ -88,24 +194,28 @@ class SimConfig:
     settle_time: float = 0.5
     lift_threshold: float = 0.05
     upright_tolerance: float = 0.17453292519943295
+    rest_height_tolerance: float = 0.01
     pose_noise: float = 0.0
     yaw_noise: float = 0.0
     max_speed: float = 5.0
     ik_tolerance: float = 0.005
 
     def __post_init__(self) -> None:
-        positive = ("time_step", "object_mass", "grip_force", "approach_speed", "lift_speed")
+        positive = (
+            "time_step",
+            "object_mass",
+            "grip_force",
+            "approach_speed",
+            "lift_speed",
+            "path_step",
+        )
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         for name in (
             "pose_noise",
             "yaw_noise",
-            "lateral_friction",
-            "spinning_friction",
             "hold_time",
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if self.finger_slot not in (2, 3, 4):
-            raise ValueError(f"finger_slot must be 2, 3 or 4, got {self.finger_slot!r}")

@@ -13,12 +13,12 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from sawyer_grasp_env.robot.urdf import FINGER_STROKE, NEUTRAL
+from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import side_view
 from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
-from sawyer_grasp_env.sim.outcome import AttemptOutcome
-from sawyer_grasp_env.sim.scene import SceneIds, build_scene, set_object_dynamics
+from sawyer_grasp_env.sim.outcome import AttemptOutcome, judge_lift, judge_upright
+from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
 #: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
@@ -60,13 +60,13 @@ class GraspSimulator:
         self.grip_force = self.cfg.grip_force
         self.p = pybullet
         self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
-        self._com = np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid)
-        from sawyer_grasp_env.robot.urdf import GripperGeometry
-
-        self._min_gap = GripperGeometry(slot=self.cfg.finger_slot).min_gap
+        #: tip positions (world, m) of each physics step of the last approach
+        self.tip_trace: list[np.ndarray] = []
+        self._min_gap = self.cfg.gripper.closed_gap
+        self._stroke = self.cfg.gripper.finger_stroke
         self._open_fingers(reset=True)
         self._steps(int(0.3 / self.cfg.time_step))  # let the object settle
-        self._dynamics = (self.cfg.object_mass, self.cfg.lateral_friction)
+        self._dynamics = (self.cfg.object_mass, self.cfg.contact.friction)
         self.T_world_obj0 = self.object_pose()
         self._reset_world()
 
@@ -94,7 +94,7 @@ class GraspSimulator:
         cfg = self.cfg
         self._dynamics = (
             cfg.object_mass if mass is None else mass,
-            cfg.lateral_friction if lateral_friction is None else lateral_friction,
+            cfg.contact.friction if lateral_friction is None else lateral_friction,
         )
         self.grip_force = cfg.grip_force if grip_force is None else grip_force
         self.T_world_obj0 = np.asarray(T_world_obj, dtype=float)
@@ -113,15 +113,7 @@ class GraspSimulator:
         """
         c, ids = self.client, self.ids
         c.removeBody(ids.obj)
-        body = c.createMultiBody(self._dynamics[0], *ids.obj_shapes)
-        ids.obj = int(body)
-        set_object_dynamics(
-            c, body, self._dynamics[0], self._dynamics[1], self.cfg.spinning_friction
-        )
-        T = self.T_world_obj0
-        centre = T[:3, :3] @ self._com + T[:3, 3]
-        quat = Rotation.from_matrix(T[:3, :3]).as_quat()
-        c.resetBasePositionAndOrientation(body, centre.tolist(), quat.tolist())
+        ids.obj = create_object_body(c, ids.obj_shapes, self.T_world_obj0, *self._dynamics)
         self._reset_arm(np.asarray(NEUTRAL))
         self._open_fingers(reset=True)
 
@@ -129,9 +121,8 @@ class GraspSimulator:
     def object_pose(self) -> np.ndarray:
         """(4, 4) float: pose of the object's mesh frame in the world."""
         pos, quat = self.client.getBasePositionAndOrientation(self.ids.obj)
-        T = _pose(np.asarray(pos), np.asarray(quat))
-        T[:3, 3] -= T[:3, :3] @ self._com
-        return T
+        T_world_body = _pose(np.asarray(pos), np.asarray(quat))
+        return np.asarray(T_world_body @ np.linalg.inv(self.ids.obj_shapes.T_obj_body))
 
     def tip_pose(self) -> np.ndarray:
         """(4, 4) float: pose of the gripper tip frame in the world."""
@@ -156,7 +147,7 @@ class GraspSimulator:
         With ``pose_noise`` or ``yaw_noise`` set, the robot aims at an object pose perturbed by
         draws from ``rng`` (as from an AR-tag calibration), while the object stays where it is.
         """
-        T_believed = self._believed_object_pose(rng)
+        T_believed = self.believed_object_pose(rng)
         return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float))
 
     def execute(self, T_grasp: np.ndarray) -> AttemptOutcome:
@@ -166,14 +157,20 @@ class GraspSimulator:
         T_pre = T_grasp.copy()
         T_pre[:3, 3] -= cfg.pregrasp_offset * T_grasp[:3, 2]
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
-        q_grasp, err_grasp = self.solve_ik(T_grasp, seed=q_pre)
+        approach, err_grasp = self.cartesian_path(T_pre, T_grasp, q_pre)
+        T_lift = T_grasp.copy()
+        T_lift[2, 3] += cfg.lift_height
+        lift, err_lift = self.cartesian_path(T_grasp, T_lift, approach[-1])
         ik_error = max(err_pre, err_grasp)
         if ik_error > cfg.ik_tolerance:
             return AttemptOutcome(False, None, "unreachable", ik_error=ik_error)
         self._reset_arm(q_pre)
         self._open_fingers(reset=True)
         self._capture("pre-grasp")
-        collided = self._move(q_grasp, cfg.pregrasp_offset / cfg.approach_speed, watch_contact=True)
+        self.tip_trace.clear()
+        collided = self._follow(
+            approach, cfg.pregrasp_offset / cfg.approach_speed, watch_contact=True, trace=True
+        )
         unstable = self._unstable()
         if unstable:
             return AttemptOutcome(False, None, "unstable", collided, ik_error)
@@ -185,45 +182,43 @@ class GraspSimulator:
             return AttemptOutcome(
                 False, None, "missed", collided, ik_error, contact_error=contact_error
             )
-        return self._lift_and_hold(T_grasp, q_grasp, collided, ik_error, contact_error)
+        return self._lift_and_hold(T_lift, lift, collided, max(ik_error, err_lift), contact_error)
 
     def _lift_and_hold(
         self,
-        T_grasp: np.ndarray,
-        q_grasp: np.ndarray,
+        T_lift: np.ndarray,
+        lift: np.ndarray,
         collided: bool,
         ik_error: float,
         contact_error: float,
     ) -> AttemptOutcome:
         cfg = self.cfg
         z0 = self.T_world_obj0[2, 3]
-        T_lift = T_grasp.copy()
-        T_lift[2, 3] += cfg.lift_height
-        q_lift, err = self.solve_ik(T_lift, seed=q_grasp)
-        ik_error = max(ik_error, err)
+        q_lift = lift[-1]
         rel0 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
-        self._move(q_lift, cfg.lift_height / cfg.lift_speed)
-        min_height, both = np.inf, True
+        self._follow(lift, cfg.lift_height / cfg.lift_speed)
+        heights: list[float] = []
+        touching: list[bool] = []
         n_hold = round(cfg.hold_time / cfg.time_step)
         for k in range(n_hold):
             if cfg.shake:
                 self._shake_step(q_lift, k)
             self.client.stepSimulation()
             if k % 4 == 0 or k == n_hold - 1:
-                min_height = min(min_height, self.object_pose()[2, 3] - z0)
-                both &= all(len(c) > 0 for c in self._finger_contacts())
+                heights.append(float(self.object_pose()[2, 3] - z0))
+                touching.append(all(len(c) > 0 for c in self._finger_contacts()))
         self._capture("held")
         if self._unstable():
             return AttemptOutcome(False, None, "unstable", collided, ik_error)
         rel1 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
         slip = float(np.linalg.norm(rel1[:3, 3] - rel0[:3, 3]))
         forces = self._grip_forces()
-        lifted = bool(min_height >= cfg.lift_threshold and both)
+        lifted = judge_lift(heights, touching, cfg.lift_threshold)
         common = dict(
             collided_before_closing=collided,
             ik_error=ik_error,
             slip=slip,
-            min_height=float(min_height),
+            min_height=min(heights, default=float("nan")),
             grip_forces=forces,
             contact_error=contact_error,
         )
@@ -255,10 +250,9 @@ class GraspSimulator:
         self._capture("placed")
         if self._unstable():
             return False
-        T = self.object_pose()
-        cos = float(np.clip(T[:3, 2] @ self.T_world_obj0[:3, 2], -1, 1))
-        resting = abs(T[2, 3] - self.T_world_obj0[2, 3]) < 0.01
-        return bool(math.acos(cos) <= cfg.upright_tolerance and resting)
+        return judge_upright(
+            self.T_world_obj0, self.object_pose(), cfg.upright_tolerance, cfg.rest_height_tolerance
+        )
 
     def _close(self) -> None:
         cfg = self.cfg
@@ -276,8 +270,8 @@ class GraspSimulator:
     def _open_fingers(self, reset: bool = False) -> None:
         if reset:
             for j in self.ids.fingers:
-                self.client.resetJointState(self.ids.robot, j, FINGER_STROKE)
-        self._drive_fingers(FINGER_STROKE)
+                self.client.resetJointState(self.ids.robot, j, self._stroke)
+        self._drive_fingers(self._stroke)
 
     def _drive_fingers(self, target: float) -> None:
         """Position-control both fingers toward ``target`` (m of stroke) with the grip force."""
@@ -310,6 +304,51 @@ class GraspSimulator:
             velocityGains=[1.0] * 7,
         )
 
+    def cartesian_path(
+        self, T_start: np.ndarray, T_goal: np.ndarray, q_start: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        """Joint waypoints along the straight tip line from ``T_start`` to ``T_goal`` (same
+        orientation), ``path_step`` apart, each solved from the one before.
+
+        Returns
+        -------
+        path : (m, 7) float, radians; the first row is ``q_start``
+        error : float
+            Largest inverse-kinematics error along the way, m.
+        """
+        length = float(np.linalg.norm(T_goal[:3, 3] - T_start[:3, 3]))
+        n = max(1, math.ceil(length / self.cfg.path_step))
+        path, worst, q = [np.asarray(q_start, dtype=float)], 0.0, np.asarray(q_start, dtype=float)
+        for k in range(1, n + 1):
+            T = T_goal.copy()
+            T[:3, 3] = T_start[:3, 3] + (T_goal[:3, 3] - T_start[:3, 3]) * (k / n)
+            q, err = self.solve_ik(T, seed=q)
+            path.append(q)
+            worst = max(worst, err)
+        return np.asarray(path), worst
+
+    def _follow(
+        self, path: np.ndarray, duration: float, watch_contact: bool = False, trace: bool = False
+    ) -> bool:
+        """Track joint waypoints at a uniform rate over ``duration`` s (joint-linear between
+        them); True if the robot touched the object before the fingers closed (when watched).
+        With ``trace``, the tip position of every step is appended to :attr:`tip_trace`."""
+        n = max(1, round(duration / self.cfg.time_step))
+        segments = len(path) - 1
+        touched = False
+        for k in range(1, n + 1):
+            s = segments * k / n
+            i = min(int(s), segments - 1)
+            self._target = path[i] + (path[i + 1] - path[i]) * (s - i)
+            self._hold_arm()
+            self.client.stepSimulation()
+            if trace:
+                self.tip_trace.append(self.tip_pose()[:3, 3])
+            if watch_contact and k % 4 == 0 and not touched:
+                touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
+        self._steps(int(self.cfg.move_settle_time / self.cfg.time_step))
+        return touched
+
     def _move(self, q_goal: np.ndarray, duration: float, watch_contact: bool = False) -> bool:
         """Joint-space straight line to ``q_goal`` over ``duration`` s; True if the robot touched
         the object before the fingers closed (when watched)."""
@@ -322,7 +361,7 @@ class GraspSimulator:
             self.client.stepSimulation()
             if watch_contact and k % 4 == 0 and not touched:
                 touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
-        self._steps(int(0.05 / self.cfg.time_step))
+        self._steps(int(self.cfg.move_settle_time / self.cfg.time_step))
         return touched
 
     def _shake_step(self, q_lift: np.ndarray, k: int) -> None:
@@ -340,7 +379,9 @@ class GraspSimulator:
         :func:`sawyer_grasp_env.sim.ik.solve_tip_ik`); the arm is left as it was."""
         return solve_tip_ik(self.client, self.ids, T_world_tip, seed)
 
-    def _believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
+    def believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
+        """Where the robot believes the object is: its start pose with the configured
+        calibration error (``pose_noise`` per table axis, ``yaw_noise``) drawn from ``rng``."""
         cfg = self.cfg
         T = self.T_world_obj0.copy()
         if cfg.pose_noise == 0 and cfg.yaw_noise == 0:
@@ -407,7 +448,7 @@ class GraspSimulator:
     def command_width(self, width: float, duration: float = 0.5) -> float:
         """Drive the fingers toward an inner-pad gap of ``width`` (m) for ``duration`` s; returns
         the gap reached."""
-        q = float(np.clip((width - self._min_gap) / 2, 0.0, FINGER_STROKE))
+        q = float(np.clip((width - self._min_gap) / 2, 0.0, self._stroke))
         c = self.client
         self._drive_fingers(q)
         if not hasattr(self, "_target"):

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sawyer_grasp_env.robot.urdf import FINGER_STROKE, NEUTRAL
+from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.scene import SceneIds
 
 #: An orientation error of 1 rad counts as 0.1 m of tip error (3 degrees as 5 mm).
@@ -47,7 +47,7 @@ def solve_tip_ik(
     pos = T_world_tip[:3, 3].tolist()
     quat = Rotation.from_matrix(T_world_tip[:3, :3]).as_quat().tolist()
     lower = [*ids.lower.tolist(), 0.0, 0.0]
-    upper = [*ids.upper.tolist(), FINGER_STROKE, FINGER_STROKE]
+    upper = [*ids.upper.tolist(), ids.finger_stroke, ids.finger_stroke]
     null_space = {
         "lowerLimits": lower,
         "upperLimits": upper,

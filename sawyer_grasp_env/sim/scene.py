@@ -8,6 +8,7 @@ import hashlib
 import os
 import sys
 import tempfile
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,10 +16,15 @@ from typing import Any
 
 import numpy as np
 import trimesh
+from scipy.spatial.transform import Rotation
 
+from meshes.mass import mass_frame
 from sawyer_grasp_env.robot.urdf import NEUTRAL, GripperGeometry, sawyer_urdf
+from sawyer_grasp_env.sim.collision_shape import collision_shape, mesh_digest, read_parts
 from sawyer_grasp_env.sim.config import SimConfig
 
+#: Largest convex part (vertices) for which the separating-axis contact test is switched on.
+SAT_MAX_VERTICES = 64
 ARM_JOINTS = tuple(f"right_j{i}" for i in range(7))
 FINGER_JOINTS = ("right_gripper_l_finger_joint", "right_gripper_r_finger_joint")
 
@@ -112,32 +118,6 @@ def robot_urdf_path(gripper: GripperGeometry) -> Path:
     return path
 
 
-def object_collision_file(mesh: trimesh.Trimesh, client: Any) -> Path:
-    """Convex parts of ``mesh`` as an OBJ PyBullet loads as a compound, cached by mesh hash.
-
-    A convex mesh (volume within 1 % of its hull's) is its own hull; a concave one is split by
-    PyBullet's V-HACD.
-    """
-    digest = hashlib.sha256(
-        np.ascontiguousarray(mesh.vertices).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
-    ).hexdigest()[:16]
-    out = cache_dir() / f"collision-{digest}.obj"
-    if out.exists():
-        return out
-    hull = mesh.convex_hull
-    if mesh.is_watertight and mesh.volume >= 0.99 * hull.volume:
-        _atomic_write(out, trimesh.exchange.obj.export_obj(hull))
-        return out
-    src = cache_dir() / f"source-{digest}.obj"
-    _atomic_write(src, trimesh.exchange.obj.export_obj(mesh))
-    tmp = out.with_name(f".{out.name}.tmp.obj")
-    log = out.with_suffix(".log")
-    with quiet_stdout():  # V-HACD prints its progress from C
-        client.vhacd(str(src), str(tmp), str(log), resolution=200000, maxNumVerticesPerCH=64)
-    os.replace(tmp, out)
-    return out
-
-
 @dataclass
 class SceneIds:
     """PyBullet ids of the scene's bodies, joints and links."""
@@ -151,7 +131,8 @@ class SceneIds:
     tip_link: int
     lower: np.ndarray
     upper: np.ndarray
-    obj_shapes: tuple[int, int]
+    obj_shapes: ObjectModel
+    finger_stroke: float
 
 
 def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
@@ -160,14 +141,20 @@ def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
     c.resetSimulation()
     c.setGravity(0, 0, -9.81)
     c.setTimeStep(cfg.time_step)
-    c.setPhysicsEngineParameter(numSolverIterations=50, enableConeFriction=1)
+    # Bullet orders overlapping pairs by memory address unless told otherwise, so an attempt's
+    # contact order (and at the edge of success its outcome) would depend on what ran before.
+    c.setPhysicsEngineParameter(
+        numSolverIterations=50, enableConeFriction=1, deterministicOverlappingPairs=1
+    )
     half = (0.6, 0.8, 0.05)
     table_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
     table_vis = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=(0.8, 0.7, 0.55, 1))
     table = c.createMultiBody(0, table_shape, table_vis, (0.75, 0.0, cfg.table_height - half[2]))
-    gripper = GripperGeometry(slot=cfg.finger_slot, finger_effort=cfg.grip_force)
+    gripper = GripperGeometry(finger_effort=cfg.grip_force, shape=cfg.gripper)
     robot = c.loadURDF(
-        str(robot_urdf_path(gripper)), useFixedBase=True, flags=c.URDF_USE_INERTIA_FROM_FILE
+        str(robot_urdf_path(gripper)),
+        useFixedBase=True,
+        flags=c.URDF_USE_INERTIA_FROM_FILE | c.URDF_INITIALIZE_SAT_FEATURES,
     )
     names = {c.getJointInfo(robot, i)[1].decode(): i for i in range(c.getNumJoints(robot))}
     links = {c.getJointInfo(robot, i)[12].decode(): i for i in range(c.getNumJoints(robot))}
@@ -178,47 +165,147 @@ def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
     for j, q in zip(arm, NEUTRAL, strict=True):
         c.resetJointState(robot, j, q)
     finger_links = [links["right_gripper_l_finger"], links["right_gripper_r_finger"]]
+    contact = cfg.contact  # see ContactPhysics for how Bullet combines these with the object's
     for link in finger_links:
         c.changeDynamics(
-            robot, link, lateralFriction=1.0, spinningFriction=1.0, rollingFriction=0.0
+            robot,
+            link,
+            lateralFriction=1.0,
+            spinningFriction=contact.pad_spinning_coefficient,
+            rollingFriction=0.0,
         )
-    c.changeDynamics(table, -1, lateralFriction=1.0, spinningFriction=1.0)
+    c.changeDynamics(
+        table, -1, lateralFriction=1.0, spinningFriction=contact.table_spinning_friction
+    )
     obj, shapes = _load_object(c, mesh, cfg)
     tip = links["right_gripper_tip"]
-    return SceneIds(robot, table, obj, arm, fingers, finger_links, tip, lower, upper, shapes)
+    return SceneIds(
+        robot,
+        table,
+        obj,
+        arm,
+        fingers,
+        finger_links,
+        tip,
+        lower,
+        upper,
+        shapes,
+        cfg.gripper.finger_stroke,
+    )
 
 
-def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> tuple[int, tuple[int, int]]:
-    collision = object_collision_file(mesh, c)
-    visual = cache_dir() / f"visual-{collision.stem.split('-', 1)[1]}.obj"
+def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> tuple[int, ObjectModel]:
+    shapes = object_model(c, mesh, cfg)
+    # Bullet's separating-axis test gives a flat pad on a flat face its full contact patch (GJK
+    # adds one point per step), but its cost grows fast with the part size: a 256-vertex part
+    # made one pawn attempt take a minute. So: SAT for objects made of small parts only.
+    c.setPhysicsEngineParameter(enableSAT=int(shapes.max_part_vertices <= SAT_MAX_VERTICES))
+    yaw = cfg.object_yaw
+    T_world_obj = np.eye(4)
+    T_world_obj[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    T_world_obj[:3, 3] = (
+        cfg.object_xy[0],
+        cfg.object_xy[1],
+        cfg.table_height - mesh.bounds[0, 2] + 5e-4,
+    )
+    body = create_object_body(c, shapes, T_world_obj, cfg.object_mass, cfg.contact.friction)
+    return body, shapes
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """The object as PyBullet loads it: a URDF with one collision element per convex part.
+
+    Attributes
+    ----------
+    urdf : Path
+    T_obj_body : (4, 4) float
+        The body (link) frame in the mesh frame: the principal inertia frame, origin at the
+        centre of mass.
+    inertia : (3,) float
+        Principal moments of inertia per kilogram of mass, m^2 (scaled by the mass in use).
+    max_part_vertices : int
+        Vertices of the largest convex part.
+    """
+
+    urdf: Path
+    T_obj_body: np.ndarray
+    inertia: np.ndarray
+    max_part_vertices: int
+
+
+def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
+    """The fitted collision compound and the visual mesh of ``mesh`` in a URDF whose link frame
+    is the mesh's principal inertia frame.
+
+    A URDF rather than ``createCollisionShape``: only URDF loading initializes the polyhedral
+    features Bullet's separating-axis test needs (``enableSAT``), and without them a flat pad
+    on a flat face gets one or two contact points instead of the patch's corners.
+    """
+    shape = collision_shape(mesh, cache_dir(), cfg.decomposition, c)
+    visual = cache_dir() / f"visual-{mesh_digest(mesh)}.obj"
     if not visual.exists():
         _atomic_write(visual, trimesh.exchange.obj.export_obj(mesh))
-    com = np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid)
-    shape = c.createCollisionShape(
-        c.GEOM_MESH, fileName=str(collision), collisionFramePosition=-com
-    )
-    vis = c.createVisualShape(
-        c.GEOM_MESH, fileName=str(visual), visualFramePosition=-com, rgbaColor=(0.2, 0.45, 0.85, 1)
-    )
-    yaw = cfg.object_yaw
-    quat = (0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2))
-    R = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
-    origin = np.array(
-        [cfg.object_xy[0], cfg.object_xy[1], cfg.table_height - mesh.bounds[0, 2] + 5e-4]
-    )
-    body = c.createMultiBody(cfg.object_mass, shape, vis, origin + R @ com, quat)
-    set_object_dynamics(c, body, cfg.object_mass, cfg.lateral_friction, cfg.spinning_friction)
-    return int(body), (int(shape), int(vis))
+    frame = mass_frame(mesh, 1.0)
+    T_body_obj = np.linalg.inv(frame.T_obj_principal)
+    text = object_urdf(shape.part_paths, visual, T_body_obj, frame.inertia)
+    path = cache_dir() / f"object-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not path.exists():
+        _atomic_write(path, text)
+    largest = max(len(part.vertices) for part in read_parts(shape.path))
+    return ObjectModel(path, frame.T_obj_principal, frame.inertia, largest)
 
 
-def set_object_dynamics(c: Any, body: int, mass: float, friction: float, spinning: float) -> None:
-    """Mass (kg), Coulomb and spinning friction of the object body."""
+def object_urdf(
+    parts: list[Path], visual: Path, T_body_obj: np.ndarray, inertia: np.ndarray
+) -> str:
+    """URDF text of a one-link object: unit mass (set at load), principal ``inertia`` (per kg),
+    each part and the visual mesh placed at ``T_body_obj``."""
+    xyz = " ".join(f"{v:.12g}" for v in T_body_obj[:3, 3])
+    rpy = " ".join(f"{v:.12g}" for v in Rotation.from_matrix(T_body_obj[:3, :3]).as_euler("xyz"))
+    robot = ET.Element("robot", name="object")
+    link = ET.SubElement(robot, "link", name="object")
+    inertial = ET.SubElement(link, "inertial")
+    ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value="1")
+    ixx, iyy, izz = (f"{v:.9g}" for v in inertia)
+    ET.SubElement(inertial, "inertia", ixx=ixx, iyy=iyy, izz=izz, ixy="0", ixz="0", iyz="0")
+    for tag, files in (("visual", [visual]), ("collision", parts)):
+        for f in files:
+            node = ET.SubElement(link, tag)
+            ET.SubElement(node, "origin", xyz=xyz, rpy=rpy)
+            ET.SubElement(ET.SubElement(node, "geometry"), "mesh", filename=str(f))
+            if tag == "visual":
+                ET.SubElement(
+                    ET.SubElement(node, "material", name="object"), "color", rgba="0.2 0.45 0.85 1"
+                )
+    ET.indent(robot)
+    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode")
+
+
+def create_object_body(
+    c: Any, model: ObjectModel, T_world_obj: np.ndarray, mass: float, friction: float
+) -> int:
+    """A new object body whose mesh frame is at ``T_world_obj``: ``mass`` kg with the mesh's
+    inertia, Coulomb ``friction`` (see :class:`ContactPhysics`)."""
+    T_world_body = np.asarray(T_world_obj, dtype=float) @ model.T_obj_body
+    quat = Rotation.from_matrix(T_world_body[:3, :3]).as_quat().tolist()
+    body = int(
+        c.loadURDF(
+            str(model.urdf),
+            T_world_body[:3, 3].tolist(),
+            quat,
+            flags=c.URDF_INITIALIZE_SAT_FEATURES,
+        )
+    )
     c.changeDynamics(
         body,
         -1,
         mass=mass,
+        localInertiaDiagonal=(mass * model.inertia).tolist(),
         lateralFriction=friction,
-        spinningFriction=spinning,
+        spinningFriction=friction,
         rollingFriction=0.0,
         restitution=0.0,
     )
+    return body

@@ -26,7 +26,8 @@ def test_plan_file_schema(cube_plan: Path) -> None:
     assert doc["schema"] == SCHEMA and doc["version"] == 1
     assert doc["object"]["name"] == "cube" and len(doc["object"]["mesh_sha256"]) == 64
     assert doc["planner"]["metric"] == doc["metric"] == "ferrari_canny"
-    assert doc["grasp_model"]["mu"] == 0.5 and doc["gripper"]["max_opening"] == 0.075
+    assert doc["grasp_model"]["mu"] == 0.5 and doc["gripper"]["slot"] == 3
+    assert abs(doc["gripper"]["max_opening"] - (0.0345 + 2 * 0.020833 - 0.002)) < 1e-12
     assert len(doc["grasps"]) == 3
     g = doc["grasps"][0]
     assert set(g) == {

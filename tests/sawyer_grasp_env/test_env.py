@@ -209,3 +209,33 @@ def test_directory_of_meshes_and_random_urdfs(tmp_path) -> None:  # type: ignore
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs) and info["object"].endswith("0")
     env.close()
+
+
+def test_gravity_scores_follow_the_episodes_resting_pose() -> None:
+    """The offered candidates' gravity resistance is for gravity along the world -z of this
+    episode's resting pose, about the mesh's centre of mass (recomputed here from the env's
+    public outputs), not the upright value of the course convention."""
+    from analytic_planner.config import GraspConfig
+    from analytic_planner.gravity import gravity_resistance
+    from meshes.mass import center_of_mass
+
+    env = _make(objects="bundled")
+    base = env.unwrapped
+    tilted = 0
+    for seed in range(40):
+        env.reset(seed=seed)
+        T = base._T_believed  # yaw error only: the same gravity direction as the true pose
+        cands = base._cands[base._current]
+        mesh = base._meshes[base._current]
+        g_obj = T[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+        if g_obj[2] > -0.99:
+            tilted += 1
+        cfg = GraspConfig(
+            gravity_direction=tuple(g_obj), center_of_mass=tuple(center_of_mass(mesh))
+        )
+        for info in base._slot_info[:3]:
+            i = info["index"]
+            expected = gravity_resistance(cands.points[i], cands.normals[i], cfg)
+            np.testing.assert_allclose(info["gravity_resistance"], expected, rtol=1e-6)
+    env.close()
+    assert tilted >= 5  # the check covered objects lying on their side

@@ -1,0 +1,240 @@
+"""The object's collision shape: a convex decomposition whose fit to the mesh is measured.
+
+Bullet collides convex parts, not the mesh. A coarse decomposition puts the pads on surfaces
+that are not there, so each decomposition is measured (:func:`meshes.convex_fit.compound_fit`)
+and refined along a ladder of finer settings until the 95th percentile of its distance from the
+mesh is within :attr:`DecompositionConfig.tolerance`. The result is cached under a key of the
+mesh, the decomposer and all its settings, with the fit in a JSON sidecar that is printed the
+first time the shape is built.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from meshes.convex_fit import CompoundFit, compound_fit
+from sawyer_grasp_env.sim.config import DecompositionConfig
+
+
+@dataclass(frozen=True)
+class CollisionShape:
+    """A cached collision compound of one mesh.
+
+    Attributes
+    ----------
+    path : Path
+        OBJ with one ``o`` object per convex part (to look at, or load as one compound).
+    method : str
+        What made it: ``"hull"``, ``"coacd threshold=..."`` or ``"vhacd resolution=..."``.
+    fit : CompoundFit
+    seconds : float
+        Time the decomposition and its measurements took.
+    within_tolerance : bool
+    """
+
+    path: Path
+    method: str
+    fit: CompoundFit
+    seconds: float
+    within_tolerance: bool
+
+    @property
+    def part_paths(self) -> list[Path]:
+        """One OBJ per convex part (a URDF gives each its own collision element)."""
+        return sorted(self.path.parent.glob(f"{self.path.stem}-part*.obj"))
+
+    def describe(self) -> str:
+        """One line for the user."""
+        verdict = "" if self.within_tolerance else " (coarser than the tolerance: best found)"
+        return f"{self.method}: {self.fit.describe()}{verdict}, {self.seconds:.1f} s"
+
+
+def mesh_digest(mesh: trimesh.Trimesh) -> str:
+    """16 hex digits of the mesh's vertices and faces."""
+    h = hashlib.sha256(np.ascontiguousarray(mesh.vertices).tobytes())
+    h.update(np.ascontiguousarray(mesh.faces).tobytes())
+    return h.hexdigest()[:16]
+
+
+#: Bump when the way compounds are built changes, so old cache entries are not reused.
+_RECIPE_VERSION = 2
+
+
+def _cache_key(mesh: trimesh.Trimesh, cfg: DecompositionConfig) -> str:
+    settings = json.dumps({"v": _RECIPE_VERSION, **asdict(cfg)}, sort_keys=True)
+    return hashlib.sha256((mesh_digest(mesh) + settings).encode()).hexdigest()[:16]
+
+
+def collision_shape(
+    mesh: trimesh.Trimesh,
+    folder: Path,
+    config: DecompositionConfig | None = None,
+    client: Any = None,
+    announce: Callable[[str], None] | None = None,
+) -> CollisionShape:
+    """The mesh's fitted collision compound, from ``folder``'s cache or built now.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Outward-wound, metres.
+    folder : Path
+        Cache folder.
+    client : PyBullet client, optional
+        Needed only for V-HACD.
+    announce : callable, optional
+        Receives one line describing a newly built shape (default: print to stderr).
+    """
+    cfg = config or DecompositionConfig()
+    key = _cache_key(mesh, cfg)
+    path, meta = folder / f"collision-{key}.obj", folder / f"collision-{key}.json"
+    if path.exists() and meta.exists():
+        return _read_meta(path, meta)
+    start = time.perf_counter()
+    method, parts, fit = _decompose(mesh, cfg, client)
+    shape = CollisionShape(path, method, fit, time.perf_counter() - start, fit.p95 <= cfg.tolerance)
+    _write_parts(path, parts)
+    for i, part in enumerate(parts):
+        _write_parts(path.with_name(f"{path.stem}-part{i:03d}.obj"), [part])
+    _write_text(meta, json.dumps(_meta_dict(shape), indent=2))
+    (announce or _to_stderr)(f"collision shape built: {shape.describe()}")
+    return shape
+
+
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+def _decompose(
+    mesh: trimesh.Trimesh, cfg: DecompositionConfig, client: Any
+) -> tuple[str, list[trimesh.Trimesh], CompoundFit]:
+    """Coarse to fine until the fit is within tolerance; the best found otherwise."""
+    rng = np.random.default_rng(0)  # the fit is a property of the shape: a fixed sample
+    hull = mesh.convex_hull
+    if mesh.is_watertight and mesh.volume >= cfg.convex_volume_ratio * hull.volume:
+        return "hull", [hull], compound_fit(mesh, [hull], samples=cfg.fit_samples, rng=rng)
+    best: tuple[str, list[trimesh.Trimesh], CompoundFit] | None = None
+    for label, run in _ladder(mesh, cfg, client):
+        parts = run()
+        fit = compound_fit(mesh, parts, samples=cfg.fit_samples, rng=rng)
+        if best is None or fit.p95 < best[2].p95:
+            best = (label, parts, fit)
+        if fit.p95 <= cfg.tolerance:
+            break
+    assert best is not None  # the ladders are not empty (checked by the config)
+    return best
+
+
+def _ladder(
+    mesh: trimesh.Trimesh, cfg: DecompositionConfig, client: Any
+) -> list[tuple[str, Callable[[], list[trimesh.Trimesh]]]]:
+    method = cfg.method
+    if method == "coacd":
+        try:
+            import coacd  # noqa: F401
+        except ImportError:
+            _to_stderr("note: coacd is not installed; using V-HACD (pip install coacd)")
+            method = "vhacd"
+    if method == "coacd":
+        return [
+            (f"coacd threshold={t:g}", partial(_run_coacd, mesh, t)) for t in cfg.coacd_thresholds
+        ]
+    if client is None:
+        raise ValueError("V-HACD needs a PyBullet client")
+    return [
+        (f"vhacd resolution={r:g}", partial(_run_vhacd, mesh, client, r, cfg.vhacd_concavity))
+        for r in cfg.vhacd_resolutions
+    ]
+
+
+def _run_coacd(mesh: trimesh.Trimesh, threshold: float) -> list[trimesh.Trimesh]:
+    import coacd
+
+    coacd.set_log_level("error")
+    result = coacd.run_coacd(
+        coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
+        threshold=threshold,
+        seed=0,
+    )
+    return [trimesh.Trimesh(v, f).convex_hull for v, f in result]
+
+
+def _run_vhacd(
+    mesh: trimesh.Trimesh, client: Any, resolution: int, concavity: float
+) -> list[trimesh.Trimesh]:
+    from sawyer_grasp_env.sim.scene import quiet_stdout
+
+    with tempfile.TemporaryDirectory() as tmp:
+        src, out = Path(tmp) / "source.obj", Path(tmp) / "parts.obj"
+        src.write_text(trimesh.exchange.obj.export_obj(mesh))
+        with quiet_stdout():  # V-HACD prints its progress from C
+            client.vhacd(
+                str(src),
+                str(out),
+                str(Path(tmp) / "log.txt"),
+                resolution=resolution,
+                concavity=concavity,
+                maxNumVerticesPerCH=128,
+            )
+        return read_parts(out)
+
+
+def read_parts(path: Path) -> list[trimesh.Trimesh]:
+    """Convex parts of an OBJ with one ``o`` object per part (V-HACD's and our format)."""
+    groups: list[list[int]] = []
+    vertices: list[list[float]] = []
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("o ") or (line.startswith("v ") and not groups):
+            groups.append([])
+        if line.startswith("v "):
+            vertices.append([float(x) for x in line.split()[1:4]])
+            groups[-1].append(len(vertices) - 1)
+    V = np.asarray(vertices, dtype=np.float64)
+    return [trimesh.Trimesh(V[g]).convex_hull for g in groups if len(g) >= 4]
+
+
+def _write_parts(path: Path, parts: list[trimesh.Trimesh]) -> None:
+    lines, offset = [], 1
+    for i, part in enumerate(parts):
+        lines.append(f"o part_{i}")
+        lines.extend(f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in part.vertices)
+        lines.extend(f"f {a + offset} {b + offset} {c + offset}" for a, b, c in part.faces)
+        offset += len(part.vertices)
+    _write_text(path, "\n".join(lines) + "\n")
+
+
+def _write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def _meta_dict(shape: CollisionShape) -> dict[str, object]:
+    return {
+        "method": shape.method,
+        "fit_m": shape.fit._asdict(),
+        "seconds": shape.seconds,
+        "within_tolerance": shape.within_tolerance,
+    }
+
+
+def _read_meta(path: Path, meta: Path) -> CollisionShape:
+    data = json.loads(meta.read_text())
+    fit = CompoundFit(**data["fit_m"])
+    return CollisionShape(
+        path, data["method"], fit, float(data["seconds"]), bool(data["within_tolerance"])
+    )
