@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -11,6 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    import trimesh
+
     from analytic_planner.config import GraspConfig
     from meshes import LoadedMesh
 
@@ -55,6 +58,15 @@ def _add_model_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mu", type=float, default=0.5, help="friction coefficient (0.5)")
     parser.add_argument("--gamma", type=float, default=0.1, help="torsional friction, m (0.1)")
     parser.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25)")
+    parser.add_argument(
+        "--com",
+        choices=("mesh", "origin"),
+        default="mesh",
+        help=(
+            "centre of mass for gravity resistance: the mesh's at uniform density (default, "
+            "what the simulator uses) or the object origin (the handout's assumption)"
+        ),
+    )
     parser.add_argument("--num-facets", type=int, default=32, help="friction pyramid edges (32)")
     parser.add_argument("--mc-samples", type=int, default=1000, help="Ferrari-Canny MC wrenches")
     parser.add_argument("--robust-samples", type=int, default=100, help="robust FC draws (100)")
@@ -137,7 +149,7 @@ def _cmd_score(args: argparse.Namespace) -> int:
 
     loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
-    cfg = _grasp_config(args)
+    cfg = _with_com(_grasp_config(args), args.com, loaded.mesh)
     if not args.json:
         print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     scores = score_grasps(
@@ -163,6 +175,16 @@ def _grasp_config(args: argparse.Namespace) -> GraspConfig:
     )
 
 
+def _with_com(cfg: GraspConfig, com: str, mesh: trimesh.Trimesh) -> GraspConfig:
+    """``cfg`` with the centre of mass chosen by ``--com``."""
+    if com == "origin":
+        return dataclasses.replace(cfg, center_of_mass=(0.0, 0.0, 0.0))
+    from meshes.mass import center_of_mass
+
+    x, y, z = (float(v) for v in center_of_mass(mesh))
+    return dataclasses.replace(cfg, center_of_mass=(x, y, z))
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     from analytic_planner.gripper import GripperSpec
     from analytic_planner.planner import PlannerConfig, build_plan, plan_grasps
@@ -180,6 +202,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     )
     gcfg, spec = _grasp_config(args), GripperSpec(slot=args.slot)
     loaded = mesh_from_args(args)
+    gcfg = _with_com(gcfg, args.com, loaded.mesh)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     result = plan_grasps(
         loaded.mesh,

@@ -58,6 +58,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
     p.add_argument("--frames", help="write an image strip of each grasp's first attempt here")
+    p.add_argument(
+        "--frames-collision",
+        action="store_true",
+        help="draw the object as the convex parts the simulator collides (with --frames)",
+    )
     p.set_defaults(func=_cmd_simulate)
     e = sub.add_parser(
         "env",
@@ -126,6 +131,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     c_stdout_to_stderr()
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    if args.frames_collision and not args.frames:
+        raise ValueError("--frames-collision draws into the --frames folder: give --frames DIR")
     loaded, poses, widths, same_mesh, gripper = _load_grasps(args)
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
     from sawyer_grasp_env.sim.config import ContactPhysics
@@ -140,6 +147,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         gripper=gripper,
         grip_force=args.grip_force,
         object_mass=args.mass,
+        show_collision=args.frames_collision,
         contact=ContactPhysics(friction=args.mu),
     )
     if not same_mesh:

@@ -168,6 +168,8 @@ class SimConfig:
         An object faster than this (m/s) means the physics blew up.
     ik_tolerance : float
         Largest tip position error accepted from inverse kinematics, m.
+    show_collision : bool
+        Draw the object as its collision parts (one colour each) instead of its mesh.
     """
 
     time_step: float = 1.0 / 240.0
@@ -183,7 +185,7 @@ class SimConfig:
     approach_speed: float = 0.25
     lift_speed: float = 0.25
     transport_speed: float = 0.3
-    path_step: float = 0.005
+    path_step: float = 0.01
     move_settle_time: float = 0.05
     close_time: float = 0.6
     lift_height: float = 0.15
@@ -199,6 +201,7 @@ class SimConfig:
     yaw_noise: float = 0.0
     max_speed: float = 5.0
     ik_tolerance: float = 0.005
+    show_collision: bool = False
 
     def __post_init__(self) -> None:
         positive = (

@@ -322,7 +322,7 @@ class GraspSimulator:
         for k in range(1, n + 1):
             T = T_goal.copy()
             T[:3, 3] = T_start[:3, 3] + (T_goal[:3, 3] - T_start[:3, 3]) * (k / n)
-            q, err = self.solve_ik(T, seed=q)
+            q, err = solve_tip_ik(self.client, self.ids, T, q, null_space=False)
             path.append(q)
             worst = max(worst, err)
         return np.asarray(path), worst

@@ -29,13 +29,19 @@ def _set_arm(client: Any, ids: SceneIds, q: np.ndarray) -> None:
 
 
 def solve_tip_ik(
-    client: Any, ids: SceneIds, T_world_tip: np.ndarray, seed: np.ndarray
+    client: Any,
+    ids: SceneIds,
+    T_world_tip: np.ndarray,
+    seed: np.ndarray,
+    null_space: bool = True,
 ) -> tuple[np.ndarray, float]:
     """Arm angles that put the tip at ``T_world_tip``, and the error they leave.
 
     PyBullet's damped least squares first with the null space pulled toward the neutral pose
     (that picks the arm configuration), then without it from there (that converges tightly);
-    the result is checked by forward kinematics. The arm is put back as it was.
+    the result is checked by forward kinematics. The arm is put back as it was. Without
+    ``null_space`` (a waypoint near ``seed``, whose configuration is already chosen) only the
+    refinement runs.
 
     Returns
     -------
@@ -48,7 +54,7 @@ def solve_tip_ik(
     quat = Rotation.from_matrix(T_world_tip[:3, :3]).as_quat().tolist()
     lower = [*ids.lower.tolist(), 0.0, 0.0]
     upper = [*ids.upper.tolist(), ids.finger_stroke, ids.finger_stroke]
-    null_space = {
+    pull = {
         "lowerLimits": lower,
         "upperLimits": upper,
         "jointRanges": [u - lo for lo, u in zip(lower, upper, strict=True)],
@@ -57,7 +63,7 @@ def solve_tip_ik(
     q, err = np.asarray(seed, dtype=float), np.inf
     for attempt in range(6):
         _set_arm(client, ids, q)
-        extra = null_space if attempt == 0 else {}
+        extra = pull if attempt == 0 and null_space else {}
         sol = client.calculateInverseKinematics(
             ids.robot,
             ids.tip_link,

@@ -199,7 +199,7 @@ def _load_object(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> tuple[int, Ob
     # Bullet's separating-axis test gives a flat pad on a flat face its full contact patch (GJK
     # adds one point per step), but its cost grows fast with the part size: a 256-vertex part
     # made one pawn attempt take a minute. So: SAT for objects made of small parts only.
-    c.setPhysicsEngineParameter(enableSAT=int(shapes.max_part_vertices <= SAT_MAX_VERTICES))
+    c.setPhysicsEngineParameter(enableSAT=int(shapes.use_sat))
     yaw = cfg.object_yaw
     T_world_obj = np.eye(4)
     T_world_obj[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
@@ -233,6 +233,11 @@ class ObjectModel:
     inertia: np.ndarray
     max_part_vertices: int
 
+    @property
+    def use_sat(self) -> bool:
+        """Whether Bullet's separating-axis contact test is used for this object (small parts)."""
+        return self.max_part_vertices <= SAT_MAX_VERTICES
+
 
 def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
     """The fitted collision compound and the visual mesh of ``mesh`` in a URDF whose link frame
@@ -248,7 +253,8 @@ def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
         _atomic_write(visual, trimesh.exchange.obj.export_obj(mesh))
     frame = mass_frame(mesh, 1.0)
     T_body_obj = np.linalg.inv(frame.T_obj_principal)
-    text = object_urdf(shape.part_paths, visual, T_body_obj, frame.inertia)
+    looks = shape.part_paths if cfg.show_collision else [visual]
+    text = object_urdf(shape.part_paths, looks, T_body_obj, frame.inertia)
     path = cache_dir() / f"object-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.exists():
         _atomic_write(path, text)
@@ -256,11 +262,15 @@ def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
     return ObjectModel(path, frame.T_obj_principal, frame.inertia, largest)
 
 
+_PALETTE = ("0.2 0.45 0.85 1", "0.9 0.5 0.1 1", "0.3 0.7 0.3 1", "0.8 0.25 0.3 1", "0.6 0.4 0.8 1")
+
+
 def object_urdf(
-    parts: list[Path], visual: Path, T_body_obj: np.ndarray, inertia: np.ndarray
+    parts: list[Path], visuals: list[Path], T_body_obj: np.ndarray, inertia: np.ndarray
 ) -> str:
     """URDF text of a one-link object: unit mass (set at load), principal ``inertia`` (per kg),
-    each part and the visual mesh placed at ``T_body_obj``."""
+    each collision part and each visual mesh placed at ``T_body_obj``; visual ``i`` gets colour
+    ``i`` of a small palette (so collision parts shown as visuals are told apart)."""
     xyz = " ".join(f"{v:.12g}" for v in T_body_obj[:3, 3])
     rpy = " ".join(f"{v:.12g}" for v in Rotation.from_matrix(T_body_obj[:3, :3]).as_euler("xyz"))
     robot = ET.Element("robot", name="object")
@@ -270,14 +280,16 @@ def object_urdf(
     ET.SubElement(inertial, "mass", value="1")
     ixx, iyy, izz = (f"{v:.9g}" for v in inertia)
     ET.SubElement(inertial, "inertia", ixx=ixx, iyy=iyy, izz=izz, ixy="0", ixz="0", iyz="0")
-    for tag, files in (("visual", [visual]), ("collision", parts)):
-        for f in files:
+    for tag, files in (("visual", visuals), ("collision", parts)):
+        for i, f in enumerate(files):
             node = ET.SubElement(link, tag)
             ET.SubElement(node, "origin", xyz=xyz, rpy=rpy)
             ET.SubElement(ET.SubElement(node, "geometry"), "mesh", filename=str(f))
             if tag == "visual":
                 ET.SubElement(
-                    ET.SubElement(node, "material", name="object"), "color", rgba="0.2 0.45 0.85 1"
+                    ET.SubElement(node, "material", name=f"object{i}"),
+                    "color",
+                    rgba=_PALETTE[i % len(_PALETTE)],
                 )
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode")
@@ -295,7 +307,8 @@ def create_object_body(
             str(model.urdf),
             T_world_body[:3, 3].tolist(),
             quat,
-            flags=c.URDF_INITIALIZE_SAT_FEATURES,
+            # polyhedral features are costly for large parts and only needed by the SAT test
+            flags=c.URDF_INITIALIZE_SAT_FEATURES if model.use_sat else 0,
         )
     )
     c.changeDynamics(

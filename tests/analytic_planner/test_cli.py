@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
 import meshes
 from analytic_planner import ferrari_canny, force_closure, gravity_resistance
@@ -127,3 +128,32 @@ def test_unwritable_output_is_one_line(tmp_path: Path, capsys: pytest.CaptureFix
     assert main(["plan", "--object", "cube", "--candidates", "50", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("sawyer-grasp plan: error:") and "Traceback" not in "".join(err)
+
+
+def test_com_option_moves_the_gravity_wrench_to_the_meshes_centre(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An off-centre block gripped at x = 2 cm: its centre of mass (x = 3 cm) is 1 cm from the
+    grip axis, the origin 2 cm. With little torsional friction (gamma 1 mm) the normal forces
+    must grow with that lever, so `--com mesh` (default) and `--com origin` differ, and each
+    equals the metric called directly with that centre of mass."""
+    from analytic_planner.config import GraspConfig
+
+    block = trimesh.creation.box((0.04, 0.05, 0.04))
+    block.apply_translation((0.03, 0.0, 0.0))
+    mesh_path = tmp_path / "block.obj"
+    mesh_path.write_text(trimesh.exchange.obj.export_obj(block))
+    gv = np.array([[[0.02, -0.025, 0.0], [0.02, 0.025, 0.0]]])
+    nrm = np.array([[[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]]])
+    grasps = tmp_path / "g.npz"
+    np.savez(grasps, grasp_vertices=gv, normals=nrm)
+    got = {}
+    for com in ("mesh", "origin"):
+        args = ["score", "--mesh", str(mesh_path), "--grasps", str(grasps), "--json"]
+        assert main([*args, "--com", com, "--gamma", "0.001", "--mc-samples", "50"]) == 0
+        got[com] = json.loads(capsys.readouterr().out)[0]["gravity_resistance"]
+    at_mesh = gravity_resistance(gv, nrm, GraspConfig(gamma=0.001, center_of_mass=(0.03, 0.0, 0.0)))
+    at_origin = gravity_resistance(gv, nrm, GraspConfig(gamma=0.001))
+    np.testing.assert_allclose(got["mesh"], at_mesh[0], rtol=1e-9)
+    np.testing.assert_allclose(got["origin"], at_origin[0], rtol=1e-9)
+    assert got["origin"] > 1.5 * got["mesh"]  # twice the lever, about twice the squeeze

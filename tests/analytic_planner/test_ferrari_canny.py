@@ -52,7 +52,9 @@ def test_monte_carlo_matches_independent_handout_qp() -> None:
     P, N = random_grasps(np.random.default_rng(12), 30)
     cfg = GraspConfig(num_facets=8)
     chosen = np.flatnonzero(force_closure(P, N, cfg))[:4]
-    wrenches = sample_unit_wrenches(np.random.default_rng(3), 60)
+    # the same Gaussian draws as the sampler, normalized here (not by the code under test)
+    draws = np.random.default_rng(3).standard_normal((60, 6))
+    wrenches = draws / np.linalg.norm(draws, axis=1, keepdims=True)
     fast = ferrari_canny(
         P[chosen], N[chosen], cfg, method="monte_carlo", n_samples=60, rng=np.random.default_rng(3)
     )

@@ -12,6 +12,7 @@ from analytic_planner import GraspConfig, force_closure
 from analytic_planner.config import RobustConfig
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.robust import robust_force_closure, se3_exp
+from meshes.proximity import Projection
 
 CUBE = meshes.load("cube").mesh
 CENTRE = (np.array([[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]), np.array([[0, -1.0, 0], [0, 1.0, 0]]))
@@ -145,3 +146,63 @@ def test_contact_disturbance_takes_three_contacts() -> None:
     frictionless = GraspConfig(mu=0.0, robust=rc)
     res0 = robust_force_closure(CUBE, P, N, frictionless, rng=np.random.default_rng(3))
     assert res0.probability == 0.0
+
+
+class _RecordingProjector:
+    """Stands in for the surface projector and keeps the perturbed points it is asked about."""
+
+    def __init__(self) -> None:
+        self.queries = np.zeros((0, 3))
+
+    def project(self, queries: np.ndarray) -> Projection:
+        self.queries = np.asarray(queries)
+        n = len(self.queries)
+        return Projection(self.queries, np.tile([0.0, 0.0, 1.0], (n, 1)), np.zeros(n))
+
+
+@pytest.mark.parametrize("mode", ["tangent", "contacts"])
+def test_tangent_noise_lies_in_each_contacts_tangent_plane(mode: str) -> None:
+    """Before projection, "tangent" moves each contact only within its tangent plane (with
+    the configured sigma there); "contacts" moves it along the normal as well."""
+    from analytic_planner.robust import _perturb_contacts
+
+    normals = np.array([[[0.0, -1.0, 0.0], [0.6, 0.8, 0.0]]])
+    points = np.array([[[0.0, -0.02, 0.0], [0.012, 0.016, 0.0]]])
+    rc = RobustConfig(perturbation=mode, n_samples=4000, sigma_contact=0.004)  # type: ignore[arg-type]
+    rec = _RecordingProjector()
+    _perturb_contacts(rec, points, normals, rc, np.random.default_rng(0))  # type: ignore[arg-type]
+    moved = rec.queries.reshape(rc.n_samples, 2, 3) - points[0]
+    along = np.einsum("skj,kj->sk", moved, normals[0])
+    across = np.linalg.norm(moved - along[..., None] * normals[0], axis=-1)
+    if mode == "tangent":
+        np.testing.assert_allclose(along, 0.0, atol=1e-15)
+    else:
+        np.testing.assert_allclose(along.std(axis=0), 0.004, rtol=0.05)
+    # in-plane: two axes of sigma each, so E|d|^2 = 2 sigma^2
+    np.testing.assert_allclose(np.sqrt((across**2).mean(axis=0)), np.sqrt(2) * 0.004, rtol=0.05)
+
+
+def _plates(inward: bool) -> trimesh.Trimesh:
+    """Two 4 x 4 cm square plates at y = -+2 cm, their normals toward the centre or away."""
+    quads = []
+    for y in (-0.02, 0.02):
+        v = [[-0.02, y, -0.02], [0.02, y, -0.02], [0.02, y, 0.02], [-0.02, y, 0.02]]
+        faces = [[0, 1, 2], [0, 2, 3]]  # normal -y as written
+        quad = trimesh.Trimesh(v, faces, process=False)
+        if (y > 0) != inward:
+            quad.invert()
+        quads.append(quad)
+    return trimesh.util.concatenate(quads)
+
+
+def test_pose_mode_takes_only_front_faces_as_contacts() -> None:
+    """Fingers closing from 7.5 cm onto two plates: with outward normals the plates' faces are
+    contacts; with the normals turned toward the centre the fingers meet them from behind, and
+    those back-face hits are not contacts."""
+    from analytic_planner.robust import _close_jaws
+
+    T = tip_poses_from_contacts(np.array([[[0.0, -0.02, 0.0], [0.0, 0.02, 0.0]]]))
+    _, N, outward = _close_jaws(_plates(inward=False), T, 0.075)
+    _, _, inward = _close_jaws(_plates(inward=True), T, 0.075)
+    assert outward.all() and not inward.any()
+    np.testing.assert_allclose(N[0], [[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]], atol=1e-12)

@@ -239,3 +239,24 @@ def test_gravity_scores_follow_the_episodes_resting_pose() -> None:
             np.testing.assert_allclose(info["gravity_resistance"], expected, rtol=1e-6)
     env.close()
     assert tilted >= 5  # the check covered objects lying on their side
+
+
+def test_believed_pose_carries_the_configured_calibration_error() -> None:
+    """The robot aims at a believed object pose off the true one by pose_noise per table axis
+    (and yaw_noise about z), as an AR-tag calibration would be."""
+    env = _make(objects="bundled")
+    base = env.unwrapped
+    cfg = base.config
+    shifts, yaws = [], []
+    for seed in range(50):
+        env.reset(seed=seed)
+        T_true = base._sims[base._current].T_world_obj0
+        T_b = base._T_believed
+        shifts.append(T_b[:3, 3] - T_true[:3, 3])
+        R = T_b[:3, :3] @ T_true[:3, :3].T
+        yaws.append(np.arctan2(R[1, 0], R[0, 0]))
+    env.close()
+    shifts = np.asarray(shifts)
+    np.testing.assert_allclose(shifts[:, :2].std(), cfg.pose_noise, rtol=0.25)
+    np.testing.assert_allclose(shifts[:, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.std(yaws), cfg.yaw_noise, rtol=0.3)

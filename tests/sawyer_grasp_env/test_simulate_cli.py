@@ -155,3 +155,31 @@ def test_env_command_prints_both_baselines(capsys: pytest.CaptureFixture[str]) -
     assert lines[0].split()[:3] == ["policy", "episodes", "success"]
     assert [row.split()[0] for row in lines[1:]] == ["top", "random"]
     assert main(["env", "--episodes", "0"]) == 2
+
+
+def test_frames_can_show_the_collision_parts(tmp_path: Path) -> None:
+    """With --frames-collision the object is drawn as its convex parts: the object URDF's
+    visuals are the collision part files (a compound of two boxes here)."""
+    import xml.etree.ElementTree as ET
+
+    import trimesh
+
+    from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+
+    a = trimesh.creation.box((0.06, 0.05, 0.02))
+    b = trimesh.creation.box((0.02, 0.05, 0.05))
+    b.apply_translation((0.02, 0.0, 0.03))
+    ell = trimesh.boolean.union([a, b], engine="manifold")
+    for show in (False, True):
+        with GraspSimulator(ell, SimConfig(show_collision=show)) as sim:
+            root = ET.parse(sim.ids.obj_shapes.urdf).getroot()
+        parts = [m.get("filename") for m in root.iterfind(".//collision/geometry/mesh")]
+        visuals = [m.get("filename") for m in root.iterfind(".//visual/geometry/mesh")]
+        assert len(parts) >= 2
+        assert (visuals == parts) == show and len(visuals) == (len(parts) if show else 1)
+
+
+def test_frames_collision_needs_frames(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["simulate", "--object", "cube", "--grasps", "x.npz", "--frames-collision"]
+    assert main(args) == 2
+    assert "--frames DIR" in capsys.readouterr().err
