@@ -12,6 +12,7 @@ from typing import Literal
 import numpy as np
 
 from analytic_planner._types import FloatArray
+from analytic_planner.gripper import GripperSpec
 
 #: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
 #: we use 9.81.
@@ -37,7 +38,9 @@ class RobustConfig:
     sigma_rotation : float
         Standard deviation of tip-pose rotation noise per axis, radians (``"pose"``).
     jaw_opening : float
-        Opening the fingers close from, metres (``"pose"``; the handout's 7.5 cm).
+        Opening the fingers close from, metres (``"pose"``): the default gripper's open gap
+        (slot 3, 7.62 cm; the handout rounds it to 7.5 cm). The planner sets it from the
+        gripper it plans for.
     """
 
     perturbation: Perturbation = "pose"
@@ -45,7 +48,7 @@ class RobustConfig:
     sigma_contact: float = 0.005
     sigma_translation: float = 0.005
     sigma_rotation: float = 0.05
-    jaw_opening: float = 0.075
+    jaw_opening: float = GripperSpec().open_gap
 
     def __post_init__(self) -> None:
         if self.perturbation not in ("contacts", "tangent", "pose"):

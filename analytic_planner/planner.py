@@ -8,7 +8,7 @@ remaining grasp with all three metrics, and keep the best by the chosen metric.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -166,6 +166,8 @@ def plan_grasps(
     cfg = config or PlannerConfig()
     gcfg = grasp_config or GraspConfig()
     spec = gripper or GripperSpec()
+    # the pose disturbance re-closes the jaws from this gripper's open gap
+    gcfg = replace(gcfg, robust=replace(gcfg.robust, jaw_opening=spec.open_gap))
     t0 = time.perf_counter()
     width_rejected: dict[str, int] = {}
     pairs = collect_pairs(mesh, cfg, gcfg, spec, rng, width_rejected)
