@@ -1,7 +1,7 @@
 """Benchmark of simulated grasp attempts (PyBullet, 240 Hz, one process).
 
 Attempts per second from restoring the settled scene to the end of the hold (the lift test), and
-with the full place sequence; on the cube (one convex hull) and the pawn (V-HACD parts). Target:
+with the full place sequence; on the cube (one convex hull) and the pawn (CoACD parts). Target:
 at least 10 lift attempts per second. Medians of repeated batches.
 """
 

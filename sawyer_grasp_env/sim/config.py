@@ -170,6 +170,8 @@ class SimConfig:
         Largest tip position error accepted from inverse kinematics, m.
     show_collision : bool
         Draw the object as its collision parts (one colour each) instead of its mesh.
+    record_tip_trace : bool
+        Keep the tip position of every step of the approach (``GraspSimulator.tip_trace``).
     """
 
     time_step: float = 1.0 / 240.0
@@ -202,6 +204,7 @@ class SimConfig:
     max_speed: float = 5.0
     ik_tolerance: float = 0.005
     show_collision: bool = False
+    record_tip_trace: bool = False
 
     def __post_init__(self) -> None:
         positive = (

@@ -60,7 +60,8 @@ class GraspSimulator:
         self.grip_force = self.cfg.grip_force
         self.p = pybullet
         self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
-        #: tip positions (world, m) of each physics step of the last approach
+        #: tip positions (world, m) of each physics step of the last approach (when
+        #: ``record_tip_trace`` is set)
         self.tip_trace: list[np.ndarray] = []
         self._min_gap = self.cfg.gripper.closed_gap
         self._stroke = self.cfg.gripper.finger_stroke
@@ -169,7 +170,10 @@ class GraspSimulator:
         self._capture("pre-grasp")
         self.tip_trace.clear()
         collided = self._follow(
-            approach, cfg.pregrasp_offset / cfg.approach_speed, watch_contact=True, trace=True
+            approach,
+            cfg.pregrasp_offset / cfg.approach_speed,
+            watch_contact=True,
+            trace=cfg.record_tip_trace,
         )
         unstable = self._unstable()
         if unstable:

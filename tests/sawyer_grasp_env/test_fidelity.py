@@ -101,7 +101,7 @@ def test_the_approach_follows_the_straight_line_the_planner_checked(tilt_deg: fl
     cube = meshes.load("cube").mesh
     T = _grasp_at(0.0, 0.025)
     T[:3, :3] = Rotation.from_euler("y", tilt_deg, degrees=True).as_matrix() @ T[:3, :3]
-    cfg = SimConfig()
+    cfg = SimConfig(record_tip_trace=True)
     with GraspSimulator(cube, cfg) as sim:
         out = sim.attempt(T)
         trace = np.asarray(sim.tip_trace)
@@ -159,9 +159,10 @@ def _bar_with_apexes(d: float) -> trimesh.Trimesh:
 
 
 KNOWN_TORSION_GAP = (
-    "Bullet resists torsion at these point contacts far beyond its spinning-friction law: the "
-    "bar held at 10x the predicted capacity, and with the pads' spinning coefficient at 0 or "
-    "10x (open in issue 8; strict, so it fails once the simulator agrees)"
+    "PyBullet 3.2.7 ignores the spinning-friction coefficient at pad (multibody link) contacts: "
+    "with cone friction on (our setting) a two-point grip holds 10x the predicted torque whatever "
+    "the coefficient (0, 1x, 10x); with it off the bar turns at any torque. Open in issue 8; "
+    "strict, so it fails once the simulator follows the law"
 )
 
 
