@@ -44,6 +44,9 @@ class EnvConfig:
         thinks versus where the object is (the observation carries the belief).
     friction_range, mass_range, grip_force_range : (2,) float
         Uniform ranges of the object's friction, its mass (kg) and the finger force (N).
+    eager_check_limit : int
+        Object sets this small are checked for graspable objects when the env is built (a set
+        with none is a ValueError then); larger ones object by object on first draw.
     candidate_pairs : int
         Contact pairs sampled per object when building its cached candidates.
     render_size : (2,) int
@@ -71,6 +74,7 @@ class EnvConfig:
     mass_range: tuple[float, float] = (0.2, 0.3)
     grip_force_range: tuple[float, float] = (18.0, 20.0)
     candidate_pairs: int = 300
+    eager_check_limit: int = 16
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
     sim: SimConfig = field(default_factory=SimConfig)
@@ -82,6 +86,8 @@ class EnvConfig:
             )
         if self.obs_mode not in ("state", "depth"):
             raise ValueError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+        if self.eager_check_limit < 0:
+            raise ValueError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
         for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size"):
             value = getattr(self, name)
             if int(value) != value or value < 1:

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -106,6 +107,12 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._pose = 0  # stable-pose index of the current episode
         self._slots: list[np.ndarray] = []
         self._slot_info: list[dict[str, float]] = []
+        #: objects of the set the gripper cannot grasp at all, by index, with the reason
+        self.excluded: dict[int, str] = {}
+        if len(self._files) <= self.config.eager_check_limit:
+            for idx in range(len(self._files)):
+                self._graspable(idx)
+            self._require_some_graspable()
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(
@@ -114,7 +121,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         super().reset(seed=seed)
         rng = self.np_random
         cfg = self.config
-        idx = int(rng.integers(len(self._files)))
+        idx = self._draw_object(rng)
         sim = self._simulator(idx)
         cands = self._cands[idx]
         pose = int(rng.choice(len(cands.stable_probs), p=cands.stable_probs))
@@ -186,19 +193,53 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._sims.clear()
 
     # ------------------------------------------------------------------ internals
+    def _draw_object(self, rng: np.random.Generator) -> int:
+        """An object index drawn uniformly from the whole set, drawn again while the object is
+        ungraspable: the draws an episode consumes do not depend on which objects earlier
+        episodes happened to check, so a seeded reset is the same after any history."""
+        while True:
+            idx = int(rng.integers(len(self._files)))
+            if self._graspable(idx):
+                return idx
+            self._require_some_graspable()
+
+    def _graspable(self, idx: int) -> bool:
+        """Whether the object has any collision-free candidate; the first check computes (or
+        loads) its candidates and warns once, naming it, when it has none."""
+        if idx in self.excluded:
+            return False
+        if idx in self._cands:
+            return True
+        mesh = _load_mesh(self._files[idx])
+        try:
+            self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
+        except ValueError as err:  # too large, too small, or no collision-free approach
+            self.excluded[idx] = str(err)
+            warnings.warn(f"SawyerGrasp-v0: leaving out {self._files[idx]}: {err}", stacklevel=3)
+            return False
+        self._meshes[idx] = mesh
+        return True
+
+    def _require_some_graspable(self) -> None:
+        if len(self.excluded) == len(self._files):
+            reasons = "; ".join(f"{self._files[i].name}: {r}" for i, r in self.excluded.items())
+            raise ValueError(
+                f"no object of {self.config.objects!r} can be grasped by the gripper ({reasons})"
+            )
+
     def _simulator(self, idx: int) -> Any:
         if idx not in self._sims:
             import dataclasses
 
             from sawyer_grasp_env.sim import GraspSimulator
 
-            mesh = _load_mesh(self._files[idx])
-            self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
+            if not self._graspable(idx):
+                raise ValueError(f"{self._files[idx]} cannot be grasped: {self.excluded[idx]}")
+            mesh = self._meshes[idx]
             sim_cfg = dataclasses.replace(self.config.sim, place=self.config.place)
             # "human" opens the PyBullet window where there is a display to open it on
             gui = self.render_mode == "human" and bool(os.environ.get("DISPLAY"))
             self._sims[idx] = GraspSimulator(mesh, sim_cfg, gui=gui)
-            self._meshes[idx] = mesh
         return self._sims[idx]
 
     def _belief(self, T_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:

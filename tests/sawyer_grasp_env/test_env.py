@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -260,3 +261,47 @@ def test_believed_pose_carries_the_configured_calibration_error() -> None:
     np.testing.assert_allclose(shifts[:, :2].std(), cfg.pose_noise, rtol=0.25)
     np.testing.assert_allclose(shifts[:, 2], 0.0, atol=1e-12)
     np.testing.assert_allclose(np.std(yaws), cfg.yaw_noise, rtol=0.3)
+
+
+def _object_folder(tmp_path: Path, sizes: dict[str, float]) -> Path:
+    import trimesh
+
+    for name, edge in sizes.items():
+        box = trimesh.creation.box((edge, edge, edge))
+        (tmp_path / f"{name}.obj").write_text(trimesh.exchange.obj.export_obj(box))
+    return tmp_path
+
+
+def test_ungraspable_objects_are_left_out_with_one_warning(tmp_path: Path) -> None:
+    folder = _object_folder(tmp_path, {"cube": 0.05, "huge": 0.4, "tiny": 0.005})
+    with pytest.warns(UserWarning) as caught:
+        env = _make(objects=str(folder))
+    named = " ".join(str(w.message) for w in caught)
+    assert "huge.obj" in named and "tiny.obj" in named and "cube.obj" not in named
+    assert len(caught) == 2
+    seen = {env.reset(seed=s)[1]["object"] for s in range(12)}
+    assert seen == {"cube"}
+    env.close()
+
+
+def test_lazy_check_draws_the_same_objects_whatever_ran_before(tmp_path: Path) -> None:
+    """Large sets are checked object by object on first draw; a seeded reset after a history
+    that already found the ungraspable ones equals a fresh env's."""
+    folder = _object_folder(tmp_path, {"a": 0.05, "b": 0.045, "huge": 0.4})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        used = _make(objects=str(folder), eager_check_limit=0)
+        for s in range(10):
+            used.reset(seed=s)
+        fresh = _make(objects=str(folder), eager_check_limit=0)
+        for s in (3, 7, 11):
+            assert used.reset(seed=s)[1]["object"] == fresh.reset(seed=s)[1]["object"]
+    assert "huge" not in {used.reset(seed=s)[1]["object"] for s in range(10)}
+    used.close()
+    fresh.close()
+
+
+def test_a_set_with_nothing_graspable_is_an_error(tmp_path: Path) -> None:
+    folder = _object_folder(tmp_path, {"huge": 0.4})
+    with pytest.warns(UserWarning), pytest.raises(ValueError, match=r"no object of .* grasped"):
+        _make(objects=str(folder))
