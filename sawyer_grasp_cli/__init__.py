@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import TextIO
 
 _DESCRIPTION = """\
 Plan, score, simulate and execute parallel-jaw grasps for a Rethink Sawyer.
@@ -43,6 +45,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Warnings reach a CLI user as one ``warning: ...`` line, without file and line."""
+    print(f"warning: {message}", file=file or sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI.
 
@@ -52,7 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        with warnings.catch_warnings():  # restores the warning hook afterwards
+            warnings.showwarning = _one_line_warning
+            return int(args.func(args))
     except (ValueError, OSError) as exc:
         print(f"sawyer-grasp {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -183,3 +183,18 @@ def test_frames_collision_needs_frames(capsys: pytest.CaptureFixture[str]) -> No
     args = ["simulate", "--object", "cube", "--grasps", "x.npz", "--frames-collision"]
     assert main(args) == 2
     assert "--frames DIR" in capsys.readouterr().err
+
+
+def test_env_command_names_left_out_objects_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import trimesh
+
+    for name, edge in (("cube", 0.05), ("huge", 0.4)):
+        box = trimesh.creation.box((edge, edge, edge))
+        (tmp_path / f"{name}.obj").write_text(trimesh.exchange.obj.export_obj(box))
+    assert main(["env", "--objects", str(tmp_path), "--episodes", "1"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    notes = [line for line in err if "leaving out" in line]
+    assert len(notes) == 1 and notes[0].startswith("warning: SawyerGrasp-v0: leaving out")
+    assert "huge.obj" in notes[0] and "too large or too small" in notes[0]
