@@ -164,7 +164,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             terms["lift"] = 1.0 if outcome.lifted else 0.0
             terms["place"] = 0.5 if outcome.placed_upright else 0.0
             terms["unreachable"] = -0.1 if outcome.failure == "unreachable" else 0.0
-            terms["collision"] = -0.05 if outcome.collided_before_closing else 0.0
+            hit = outcome.collided_before_closing or outcome.failure == "blocked"
+            terms["collision"] = -0.05 if hit else 0.0
             success = bool(outcome.lifted and (outcome.placed_upright or not self.config.sim.place))
             info.update(
                 failure=outcome.failure,
@@ -210,10 +211,10 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             return False
         if idx in self._cands:
             return True
-        mesh = _load_mesh(self._files[idx])
         try:
+            mesh = _load_mesh(self._files[idx])
             self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
-        except ValueError as err:  # too large, too small, or no collision-free approach
+        except ValueError as err:  # unreadable, too large or small, no collision-free approach
             self.excluded[idx] = str(err)
             warnings.warn(f"SawyerGrasp-v0: leaving out {self._files[idx]}: {err}", stacklevel=3)
             return False

@@ -168,6 +168,9 @@ class SimConfig:
         An object faster than this (m/s) means the physics blew up.
     ik_tolerance : float
         Largest tip position error accepted from inverse kinematics, m.
+    reach_tolerance : float
+        After the approach the tip must be this close to the grasp pose, m; farther means the
+        arm was blocked (by the table, or the object) and the attempt fails as ``"blocked"``.
     show_collision : bool
         Draw the object as its collision parts (one colour each) instead of its mesh.
     record_tip_trace : bool
@@ -203,6 +206,7 @@ class SimConfig:
     yaw_noise: float = 0.0
     max_speed: float = 5.0
     ik_tolerance: float = 0.005
+    reach_tolerance: float = 0.01
     show_collision: bool = False
     record_tip_trace: bool = False
 

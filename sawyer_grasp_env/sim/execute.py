@@ -178,6 +178,11 @@ class GraspSimulator:
         unstable = self._unstable()
         if unstable:
             return AttemptOutcome(False, None, "unstable", collided, ik_error)
+        shortfall = float(np.linalg.norm(self.tip_pose()[:3, 3] - T_grasp[:3, 3]))
+        if shortfall > cfg.reach_tolerance:  # the arm ran into the table or the object
+            return AttemptOutcome(
+                False, None, "blocked", collided, ik_error, extra={"shortfall": shortfall}
+            )
         self._close()
         self._capture("closed")
         contacts = self._finger_contacts()

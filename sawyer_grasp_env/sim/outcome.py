@@ -22,8 +22,10 @@ class AttemptOutcome:
         After transport and release it rests on the table within ``upright_tolerance`` of its
         start orientation (None when the place phase is off or never reached).
     failure : str or None
-        First thing that went wrong: ``"unreachable"``, ``"missed"`` (the fingers closed on
-        nothing), ``"dropped"``, ``"toppled"``, ``"unstable"`` (physics blew up).
+        First thing that went wrong: ``"unreachable"``, ``"blocked"`` (the approach stopped
+        short of the grasp: the arm hit the table or the object; ``extra["shortfall"]`` in m),
+        ``"missed"`` (the fingers closed on nothing), ``"dropped"``, ``"toppled"``,
+        ``"unstable"`` (physics blew up).
     collided_before_closing : bool
         The open gripper touched the object during the approach.
     ik_error : float

@@ -305,3 +305,12 @@ def test_a_set_with_nothing_graspable_is_an_error(tmp_path: Path) -> None:
     folder = _object_folder(tmp_path, {"huge": 0.4})
     with pytest.warns(UserWarning), pytest.raises(ValueError, match=r"no object of .* grasped"):
         _make(objects=str(folder))
+
+
+def test_an_unreadable_mesh_in_the_set_is_left_out_too(tmp_path: Path) -> None:
+    folder = _object_folder(tmp_path, {"cube": 0.05})
+    (folder / "broken.obj").write_text("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.warns(UserWarning, match="broken.obj"):
+        env = _make(objects=str(folder))
+    assert env.reset(seed=0)[1]["object"] == "cube"
+    env.close()

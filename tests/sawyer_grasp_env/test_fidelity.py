@@ -230,3 +230,17 @@ def test_believed_pose_noise_moves_the_aim_by_the_configured_sigma() -> None:
         shifts -= sim.T_world_obj0[:3, 3]
     np.testing.assert_allclose(shifts[:, :2].std(axis=0), sigma, rtol=0.15)
     np.testing.assert_allclose(shifts[:, 2], 0.0, atol=1e-12)
+
+
+def test_an_approach_the_table_stops_is_blocked_not_missed() -> None:
+    """A level approach along +y at the cube's mid-height: the wrist meets the table before the
+    tip reaches the grasp. That is reported as "blocked" with the shortfall, not as a miss."""
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2] = (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+    with GraspSimulator(meshes.load("cube").mesh) as sim:
+        out = sim.attempt(T)
+    assert out.failure == "blocked", out
+    assert out.extra["shortfall"] > SimConfig().reach_tolerance
+    # a top-down grasp of the same cube reaches
+    with GraspSimulator(meshes.load("cube").mesh) as sim:
+        assert sim.attempt(_grasp_at(0.0, 0.025)).lifted
