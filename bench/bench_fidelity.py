@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sawyer_g
 
 import meshes
 from analytic_planner.config import STANDARD_GRAVITY
-from meshes.convex_fit import compound_fit
+from meshes.convex_fit import CompoundFit, compound_fit
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.collision_shape import _run_vhacd, collision_shape
 from sawyer_grasp_env.sim.config import ContactPhysics, DecompositionConfig
@@ -73,11 +74,10 @@ def decomposition_table() -> None:
         pybullet.disconnect(client)
 
 
-def _row(name: str, recipe: str, fit: object, seconds: float) -> None:
-    f = fit  # CompoundFit
+def _row(name: str, recipe: str, f: CompoundFit, seconds: float) -> None:
     print(
-        f"{name:<14} {recipe:<28} {1e3 * f.median:>7.2f} {1e3 * f.p95:>7.2f} "  # type: ignore[attr-defined]
-        f"{1e3 * f.max:>7.2f} {f.parts:>6d} {seconds:>6.1f}"  # type: ignore[attr-defined]
+        f"{name:<14} {recipe:<28} {1e3 * f.median:>7.2f} {1e3 * f.p95:>7.2f} "
+        f"{1e3 * f.max:>7.2f} {f.parts:>6d} {seconds:>6.1f}"
     )
 
 
@@ -86,10 +86,10 @@ def _lifts(mesh: trimesh.Trimesh, T: np.ndarray, mass: float) -> bool:
         return sim.attempt(T).lifted
 
 
-def _bisect(predicate: object, lo: float, hi: float, steps: int = 8) -> float:
+def _bisect(predicate: Callable[[float], bool], lo: float, hi: float, steps: int = 8) -> float:
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        if predicate(mid):  # type: ignore[operator]
+        if predicate(mid):
             lo = mid
         else:
             hi = mid
