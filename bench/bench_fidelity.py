@@ -126,11 +126,11 @@ def torsion_limit() -> None:
             rel = np.linalg.inv(sim.tip_pose()) @ sim.object_pose()
         return out.lifted and float(rel[:3, 0] @ T[:3, 0]) > np.cos(np.radians(10))
 
-    masses = [predicted * k for k in (0.5, 1, 2, 5, 10)]
-    verdicts = ", ".join(f"{m:.3f} kg {'held' if holds_level(m) else 'turned'}" for m in masses)
+    found = _bisect(holds_level, 0.2 * predicted, 3.0 * predicted)
     print(
         f"torsional slip (gamma {1e3 * contact.torsional_friction():.2f} mm, N1+N2 {forces:.1f} N,"
-        f" d {1e3 * lever:.0f} mm): predicted {predicted:.3f} kg; simulated: {verdicts}"
+        f" d {1e3 * lever:.0f} mm): simulated {found:.3f} kg, predicted gamma (N1 + N2) / (g d)"
+        f" = {predicted:.3f} kg (ratio {found / predicted:.2f})"
     )
 
 

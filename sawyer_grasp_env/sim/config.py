@@ -16,17 +16,19 @@ class ContactPhysics:
 
     These are properties of the materials, not of the grasp metric: the handout's mu = 0.5 and
     gamma = 0.1 m (:class:`analytic_planner.config.GraspConfig`) are the planner's model of a
-    contact, chosen for the course, while these are what Bullet simulates. Keep the two apart: a
-    real rubber pad on a printed part has no 10 cm torsional lever.
+    contact, chosen for the course, while these are what the simulator uses. Keep the two apart:
+    a real rubber pad on a printed part has no 10 cm torsional lever.
 
-    Bullet multiplies the coefficients of the two bodies in contact. The pads and the table carry
-    Coulomb coefficient 1, so the object's coefficient (``friction``, what the environment
-    randomizes) is the pair's. Torsion: the object carries ``friction`` as its spinning
-    coefficient and each pad ``2/3 * pad_patch_radius``, so the pair's torsional friction is
-    the uniform-pressure disc law ``(2/3) mu a`` (Howe and Cutkosky, "Practical force-motion
-    models for sliding manipulation", IJRR 1996). Flat pad-on-face contacts add their own
-    torsion through the spread of Bullet's contact points; the disc term covers the one-point
-    contacts of curved surfaces.
+    Bullet multiplies the Coulomb coefficients of the two bodies in contact. The pads and the
+    table carry 1, so the object's coefficient (``friction``, what the environment randomizes)
+    is the pair's. Bullet runs with its pyramid friction model (two friction directions, each
+    limited to ``mu N``; its implicit cone resists any twist at a one-point contact).
+
+    Torsion: Bullet 3.2.7 ignores spinning-friction coefficients at multibody contacts, so the
+    simulator applies the patch law ``gamma = (2/3) mu a`` itself (uniform pressure on a disc
+    of radius ``a``; Howe and Cutkosky, "Practical force-motion models for sliding
+    manipulation", IJRR 1996) at pads in point contact; see :mod:`sawyer_grasp_env.sim.torsion`.
+    Flat pad-on-face contacts resist twist through the spread of Bullet's contact points.
 
     Attributes
     ----------
@@ -36,31 +38,31 @@ class ContactPhysics:
     pad_patch_radius : float
         Radius of a pad's contact patch on a curved object under the grip force, m. 5 mm: the
         soft pads (16 mm wide) flatten a few millimetres under 20 N.
-    table_spinning_friction : float
-        Torsional friction coefficient at the table, m (0: the object's base contact already
-        resists turning through its several contact points).
+    torsion_stiffness_ratio : float
+        Numerical, not physical: the sticking patch's torsional spring as a fraction of the
+        stiffest stable one, ``k = ratio * I / dt^2`` (stable below 4). 0.5 holds a twist
+        within a degree on the bundled objects.
     """
 
     friction: float = 0.5
     pad_patch_radius: float = 0.005
-    table_spinning_friction: float = 0.0
+    torsion_stiffness_ratio: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("friction", "pad_patch_radius", "table_spinning_friction"):
+        for name in ("friction", "pad_patch_radius"):
             value = getattr(self, name)
             if not value >= 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
-
-    @property
-    def pad_spinning_coefficient(self) -> float:
-        """The pads' spinning coefficient, m: ``2/3 * pad_patch_radius`` (times the object's
-        ``friction`` in Bullet's product, the pair's torsional friction)."""
-        return 2.0 * self.pad_patch_radius / 3.0
+        if not 0 < self.torsion_stiffness_ratio < 4:
+            raise ValueError(
+                f"torsion_stiffness_ratio must be in (0, 4), got {self.torsion_stiffness_ratio!r}"
+            )
 
     def torsional_friction(self, friction: float | None = None) -> float:
-        """Pad-object torsional friction coefficient, m: ``(2/3) mu a``."""
+        """Pad-object torsional friction coefficient, m: ``(2/3) mu a`` (``mu`` defaults to
+        ``friction``)."""
         mu = self.friction if friction is None else friction
-        return mu * self.pad_spinning_coefficient
+        return 2.0 * mu * self.pad_patch_radius / 3.0
 
 
 @dataclass(frozen=True)

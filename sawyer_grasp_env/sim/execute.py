@@ -19,6 +19,7 @@ from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
 from sawyer_grasp_env.sim.outcome import AttemptOutcome, judge_lift, judge_upright
 from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
+from sawyer_grasp_env.sim.torsion import PadTorsion
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
 #: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
@@ -60,6 +61,13 @@ class GraspSimulator:
         self.grip_force = self.cfg.grip_force
         self.p = pybullet
         self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
+        ids = self.ids
+        self._torsion = PadTorsion(
+            self.client, ids.robot, ids.finger_links, self.cfg.contact, self.cfg.time_step
+        )
+        self._torsion.reset(
+            ids.obj, self.cfg.object_mass * ids.obj_shapes.inertia, self.cfg.contact.friction
+        )
         #: tip positions (world, m) of each physics step of the last approach (when
         #: ``record_tip_trace`` is set)
         self.tip_trace: list[np.ndarray] = []
@@ -115,6 +123,8 @@ class GraspSimulator:
         c, ids = self.client, self.ids
         c.removeBody(ids.obj)
         ids.obj = create_object_body(c, ids.obj_shapes, self.T_world_obj0, *self._dynamics)
+        mass, friction = self._dynamics
+        self._torsion.reset(ids.obj, mass * ids.obj_shapes.inertia, friction)
         self._reset_arm(np.asarray(NEUTRAL))
         self._open_fingers(reset=True)
 
@@ -212,7 +222,7 @@ class GraspSimulator:
         for k in range(n_hold):
             if cfg.shake:
                 self._shake_step(q_lift, k)
-            self.client.stepSimulation()
+            self._step()
             if k % 4 == 0 or k == n_hold - 1:
                 heights.append(float(self.object_pose()[2, 3] - z0))
                 touching.append(all(len(c) > 0 for c in self._finger_contacts()))
@@ -270,7 +280,7 @@ class GraspSimulator:
         still = 0
         for _ in range(int(cfg.close_time / cfg.time_step)):
             self._hold_arm()
-            c.stepSimulation()
+            self._step()
             v = [abs(s[1]) for s in c.getJointStates(self.ids.robot, self.ids.fingers)]
             still = still + 1 if max(v) < 2e-3 else 0
             if still >= 10:
@@ -350,7 +360,7 @@ class GraspSimulator:
             i = min(int(s), segments - 1)
             self._target = path[i] + (path[i + 1] - path[i]) * (s - i)
             self._hold_arm()
-            self.client.stepSimulation()
+            self._step()
             if trace:
                 self.tip_trace.append(self.tip_pose()[:3, 3])
             if watch_contact and k % 4 == 0 and not touched:
@@ -367,7 +377,7 @@ class GraspSimulator:
         for k in range(1, n + 1):
             self._target = start + (q_goal - start) * (k / n)
             self._hold_arm()
-            self.client.stepSimulation()
+            self._step()
             if watch_contact and k % 4 == 0 and not touched:
                 touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
         self._steps(int(self.cfg.move_settle_time / self.cfg.time_step))
@@ -380,7 +390,12 @@ class GraspSimulator:
 
     def _steps(self, n: int) -> None:
         for _ in range(n):
-            self.client.stepSimulation()
+            self._step()
+
+    def _step(self) -> None:
+        """One physics step, with the pads' torsional friction (Bullet lacks it)."""
+        self._torsion.apply()
+        self.client.stepSimulation()
 
     # ----------------------------------------------------------------- helpers
     def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
@@ -458,13 +473,12 @@ class GraspSimulator:
         """Drive the fingers toward an inner-pad gap of ``width`` (m) for ``duration`` s; returns
         the gap reached."""
         q = float(np.clip((width - self._min_gap) / 2, 0.0, self._stroke))
-        c = self.client
         self._drive_fingers(q)
         if not hasattr(self, "_target"):
             self._target = self.arm_positions()
         for _ in range(int(duration / self.cfg.time_step)):
             self._hold_arm()
-            c.stepSimulation()
+            self._step()
         return self.gripper_width()
 
     def record_frames(self, enabled: bool = True) -> None:

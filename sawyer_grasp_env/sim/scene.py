@@ -143,8 +143,10 @@ def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
     c.setTimeStep(cfg.time_step)
     # Bullet orders overlapping pairs by memory address unless told otherwise, so an attempt's
     # contact order (and at the edge of success its outcome) would depend on what ran before.
+    # Pyramid friction: Bullet's implicit cone resists any twist at a one-point contact, so
+    # torsion could never slip (ContactPhysics, sim.torsion).
     c.setPhysicsEngineParameter(
-        numSolverIterations=50, enableConeFriction=1, deterministicOverlappingPairs=1
+        numSolverIterations=50, enableConeFriction=0, deterministicOverlappingPairs=1
     )
     half = (0.6, 0.8, 0.05)
     table_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
@@ -165,18 +167,13 @@ def build_scene(client: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> SceneIds:
     for j, q in zip(arm, NEUTRAL, strict=True):
         c.resetJointState(robot, j, q)
     finger_links = [links["right_gripper_l_finger"], links["right_gripper_r_finger"]]
-    contact = cfg.contact  # see ContactPhysics for how Bullet combines these with the object's
+    # Coulomb 1 at pads and table, so the object's coefficient is the pair's (ContactPhysics);
+    # spinning friction stays 0: Bullet ignores it at multibody contacts (sim.torsion)
     for link in finger_links:
         c.changeDynamics(
-            robot,
-            link,
-            lateralFriction=1.0,
-            spinningFriction=contact.pad_spinning_coefficient,
-            rollingFriction=0.0,
+            robot, link, lateralFriction=1.0, spinningFriction=0.0, rollingFriction=0.0
         )
-    c.changeDynamics(
-        table, -1, lateralFriction=1.0, spinningFriction=contact.table_spinning_friction
-    )
+    c.changeDynamics(table, -1, lateralFriction=1.0, spinningFriction=0.0)
     obj, shapes = _load_object(c, mesh, cfg)
     tip = links["right_gripper_tip"]
     return SceneIds(
@@ -317,7 +314,7 @@ def create_object_body(
         mass=mass,
         localInertiaDiagonal=(mass * model.inertia).tolist(),
         lateralFriction=friction,
-        spinningFriction=friction,
+        spinningFriction=0.0,
         rollingFriction=0.0,
         restitution=0.0,
     )

@@ -158,24 +158,16 @@ def _bar_with_apexes(d: float) -> trimesh.Trimesh:
     return trimesh.boolean.union([bar, octa], engine="manifold")
 
 
-KNOWN_TORSION_GAP = (
-    "PyBullet 3.2.7 ignores the spinning-friction coefficient at pad (multibody link) contacts: "
-    "with cone friction on (our setting) a two-point grip holds 10x the predicted torque whatever "
-    "the coefficient (0, 1x, 10x); with it off the bar turns at any torque. Open in issue 8; "
-    "strict, so it fails once the simulator follows the law"
-)
-
-
 @pytest.mark.parametrize(
-    ("fraction", "turns"),
-    [
-        (0.5, False),
-        pytest.param(2.0, True, marks=pytest.mark.xfail(strict=True, reason=KNOWN_TORSION_GAP)),
-    ],
+    ("fraction", "friction_scale", "turns"),
+    [(0.7, 1.0, False), (1.4, 1.0, True), (1.4, 2.0, False)],
 )
-def test_torsional_slip_about_the_grip_axis(fraction: float, turns: bool) -> None:
+def test_torsional_slip_about_the_grip_axis(
+    fraction: float, friction_scale: float, turns: bool
+) -> None:
     """Gripped at lever arm d from its centre of mass, the bar turns in the grip once m g d
-    exceeds the two point contacts' torsional capacity gamma (N1 + N2), gamma = (2/3) mu a.
+    exceeds the two point contacts' torsional capacity gamma (N1 + N2), gamma = (2/3) mu a;
+    doubling the object's friction (as domain randomization does) doubles the capacity.
 
     The normal forces N1, N2 are measured by a probe lift of a light bar (point contacts press
     with less than the motor's limit)."""
@@ -189,10 +181,12 @@ def test_torsional_slip_about_the_grip_axis(fraction: float, turns: bool) -> Non
     capacity = contact.torsional_friction() * sum(probe.grip_forces)
     mass = fraction * capacity / (G * lever)
     with GraspSimulator(mesh, SimConfig(object_mass=mass, contact=contact)) as sim:
+        sim.place_object(sim.T_world_obj0, lateral_friction=friction_scale * contact.friction)
         out = sim.attempt(grasp)
         rel = np.linalg.inv(sim.tip_pose()) @ sim.object_pose()
     assert out.failure != "missed", out
-    turned = np.degrees(np.arccos(np.clip(rel[:3, 0] @ grasp[:3, 0], -1, 1)))
+    R_turn = np.linalg.inv(grasp)[:3, :3].T @ rel[:3, :3]  # the object's turn in the grip
+    turned = np.degrees(np.linalg.norm(Rotation.from_matrix(R_turn).as_rotvec()))
     assert (turned > 10.0) == turns, (turned, out)
 
 
