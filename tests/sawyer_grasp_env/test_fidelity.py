@@ -178,7 +178,8 @@ def test_torsional_slip_about_the_grip_axis(
     with GraspSimulator(mesh, SimConfig(object_mass=0.05, contact=contact)) as sim:
         probe = sim.attempt(grasp)
     assert probe.lifted, probe
-    capacity = contact.torsional_friction() * sum(probe.grip_forces)
+    gamma = 2.0 / 3.0 * contact.friction * contact.pad_patch_radius  # uniform-pressure disc
+    capacity = gamma * sum(probe.grip_forces)
     mass = fraction * capacity / (G * lever)
     with GraspSimulator(mesh, SimConfig(object_mass=mass, contact=contact)) as sim:
         sim.place_object(sim.T_world_obj0, lateral_friction=friction_scale * contact.friction)
