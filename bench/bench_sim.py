@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -51,6 +52,24 @@ def main() -> None:
                 r = rate(sim, poses)
             phase = "lift + hold 1 s" if not place else "lift, hold, transport, place"
             print(f"| {name} | {phase} | {r:.1f} | {lifted:.0%} |")
+        if name == "pawn":
+            torsion_cost(mesh, poses)
+
+
+def torsion_cost(mesh: trimesh.Trimesh, poses: list[np.ndarray]) -> None:
+    """Lift attempts per second with the pads' torsion law against Bullet alone, same process."""
+
+    cfg = SimConfig(place=False, pose_noise=0.003, yaw_noise=np.radians(2))
+    with GraspSimulator(mesh, cfg) as sim:
+        law = sim._torsion.apply
+        with_law = rate(sim, poses)
+        sim._torsion.apply = lambda: None  # type: ignore[method-assign]
+        without = rate(sim, poses)
+        sim._torsion.apply = law  # type: ignore[method-assign]
+    print(
+        f"(pawn lift: {with_law:.1f} attempts/s with the pads' torsion law, {without:.1f} with "
+        f"Bullet alone: ratio {with_law / without:.2f})"
+    )
 
 
 if __name__ == "__main__":

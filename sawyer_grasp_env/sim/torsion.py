@@ -19,12 +19,16 @@ the patch slides at the limit and the anchor follows.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sawyer_grasp_env.sim.config import ContactPhysics
+
+Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -86,13 +90,17 @@ def twist_step(
     stretched = twist + rate * dt
     trial = -stiffness * stretched - damping * rate
     if abs(trial) <= limit:
-        return TwistStep(float(trial), float(stretched), False)
-    torque = float(np.copysign(limit, trial))
+        return TwistStep(trial, stretched, False)
+    torque = math.copysign(limit, trial)
     return TwistStep(torque, -torque / stiffness, True)
 
 
-def point_contact(points: np.ndarray, normal: np.ndarray, patch_radius: float) -> bool:
+def point_contact(
+    points: Sequence[Sequence[float]], normal: Sequence[float], patch_radius: float
+) -> bool:
     """Whether contact points on one pad form a point contact (span under the patch radius).
+
+    Plain Python: it runs every physics step on Bullet's one to four points.
 
     Parameters
     ----------
@@ -105,16 +113,19 @@ def point_contact(points: np.ndarray, normal: np.ndarray, patch_radius: float) -
 
     Examples
     --------
-    >>> n = np.array([0.0, 1.0, 0.0])
-    >>> point_contact(np.array([[0.0, 0, 0], [0.001, 0.01, 0]]), n, 0.005)
+    >>> point_contact([(0.0, 0, 0), (0.001, 0.01, 0)], (0.0, 1.0, 0.0), 0.005)
     True
-    >>> point_contact(np.array([[-0.01, 0, 0], [0.01, 0, 0]]), n, 0.005)
+    >>> point_contact([(-0.01, 0, 0), (0.01, 0, 0)], (0.0, 1.0, 0.0), 0.005)
     False
     """
-    p = np.asarray(points, dtype=float)
-    offsets = p - p.mean(axis=0)
-    in_plane = offsets - np.outer(offsets @ normal, normal)
-    return bool(np.linalg.norm(in_plane, axis=1).max() < patch_radius)
+    m = len(points)
+    centre = [sum(p[j] for p in points) / m for j in range(3)]
+    for p in points:
+        d = [p[j] - centre[j] for j in range(3)]
+        along = d[0] * normal[0] + d[1] * normal[1] + d[2] * normal[2]
+        if sum((d[j] - along * normal[j]) ** 2 for j in range(3)) >= patch_radius**2:
+            return False
+    return True
 
 
 def spring_constants(inertia: float, dt: float, ratio: float) -> tuple[float, float]:
@@ -128,7 +139,7 @@ def spring_constants(inertia: float, dt: float, ratio: float) -> tuple[float, fl
     (1.0, 0.01)
     """
     k = ratio * inertia / dt**2
-    return float(k), float(np.sqrt(k * inertia))
+    return k, math.sqrt(k * inertia)
 
 
 class PadTorsion:
@@ -148,48 +159,70 @@ class PadTorsion:
     def __init__(
         self, client: Any, robot: int, finger_links: list[int], contact: ContactPhysics, dt: float
     ) -> None:
-        self.client, self.robot, self.links = client, robot, list(finger_links)
+        self.robot, self.links = robot, list(finger_links)
         self.contact, self.dt = contact, dt
-        self.body, self.inertia, self.gamma = -1, np.zeros(3), 0.0
-        self.twists = [0.0 for _ in self.links]
+        self.body, self.inertia, self.gamma = -1, (0.0, 0.0, 0.0), 0.0
+        self.twists = dict.fromkeys(self.links, 0.0)
+        # bound once: BulletClient builds a new partial on every attribute access, and this
+        # runs every physics step
+        self._contacts = client.getContactPoints
+        self._velocity = client.getBaseVelocity
+        self._pose = client.getBasePositionAndOrientation
+        self._link_state = client.getLinkState
+        self._matrix = client.getMatrixFromQuaternion
+        self._torque = client.applyExternalTorque
+        self._world = client.WORLD_FRAME
 
     def reset(self, body: int, inertia: np.ndarray, friction: float) -> None:
         """A new object ``body`` with principal moments ``inertia`` (kg m^2, body frame) and
         Coulomb ``friction``; the patches start unstretched."""
-        self.body, self.inertia = body, np.asarray(inertia, dtype=float)
+        i1, i2, i3 = (float(x) for x in inertia)
+        self.body, self.inertia = body, (i1, i2, i3)
         self.gamma = self.contact.torsional_friction(friction)
-        self.twists = [0.0 for _ in self.links]
+        self.twists = dict.fromkeys(self.links, 0.0)
 
     def apply(self) -> None:
-        """Read each pad's contacts with the object and apply the patch torque (object and pad)."""
-        c = self.client
+        """Read the pads' contacts with the object and apply each point contact's patch torque
+        (on the object and, opposite, on the pad).
+
+        Runs every physics step, so it works on Bullet's tuples in plain Python (a numpy
+        version cost a quarter of the simulation time).
+        """
         if self.body < 0:  # no object yet (-1 would match every body)
             return
-        for i, link in enumerate(self.links):
-            points = c.getContactPoints(self.robot, self.body, linkIndexA=link)
-            normal_force = sum(pt[9] for pt in points)
-            if not points or normal_force <= 0:
-                self.twists[i] = 0.0
-                continue
+        by_link: dict[int, list[tuple]] = {link: [] for link in self.links}  # type: ignore[type-arg]
+        for pt in self._contacts(self.robot, self.body):
+            if pt[3] in by_link and pt[9] > 0:
+                by_link[pt[3]].append(pt)
+        motion = None
+        for link, points in by_link.items():
             # contactNormalOnB points from the object (B) to the pad (A)
-            normal = np.asarray(points[0][7], dtype=float)
-            xyz = np.array([pt[6] for pt in points])
-            if not point_contact(xyz, normal, self.contact.pad_patch_radius):
-                self.twists[i] = 0.0
+            if not points or not point_contact(
+                [pt[6] for pt in points], points[0][7], self.contact.pad_patch_radius
+            ):
+                self.twists[link] = 0.0
                 continue
-            self._twist(i, link, normal, normal_force)
+            motion = motion or self._motion(link)
+            self._twist(link, points[0][7], sum(pt[9] for pt in points), *motion)
 
-    def _twist(self, i: int, link: int, normal: np.ndarray, normal_force: float) -> None:
-        c = self.client
-        _, w_obj = c.getBaseVelocity(self.body)
-        w_pad = c.getLinkState(self.robot, link, computeLinkVelocity=1)[7]
-        rate = float((np.asarray(w_obj) - np.asarray(w_pad)) @ normal)
-        quat = c.getBasePositionAndOrientation(self.body)[1]
-        R = np.asarray(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
-        inertia_n = float(normal @ (R * self.inertia) @ R.T @ normal)
+    def _motion(self, link: int) -> tuple[Vec3, tuple[float, ...]]:
+        """The object's angular velocity relative to the pads (the fingers slide, so both pads
+        turn with the hand), world frame, and its rotation matrix (row-major)."""
+        w_obj = self._velocity(self.body)[1]
+        w_pad = self._link_state(self.robot, link, computeLinkVelocity=1)[7]
+        w_rel = (w_obj[0] - w_pad[0], w_obj[1] - w_pad[1], w_obj[2] - w_pad[2])
+        return w_rel, tuple(self._matrix(self._pose(self.body)[1]))
+
+    def _twist(self, link: int, n: Vec3, force: float, w_rel: Vec3, R: tuple[float, ...]) -> None:
+        # inertia about the normal: sum over principal axes (the columns of R) of I_i (axis.n)^2
+        inertia_n = sum(
+            self.inertia[i] * (R[i] * n[0] + R[3 + i] * n[1] + R[6 + i] * n[2]) ** 2
+            for i in range(3)
+        )
         k, damping = spring_constants(inertia_n, self.dt, self.contact.torsion_stiffness_ratio)
-        step = twist_step(self.twists[i], rate, self.gamma * normal_force, k, damping, self.dt)
-        self.twists[i] = step.twist
-        torque = step.torque * normal
-        c.applyExternalTorque(self.body, -1, torque.tolist(), c.WORLD_FRAME)
-        c.applyExternalTorque(self.robot, link, (-torque).tolist(), c.WORLD_FRAME)
+        rate = w_rel[0] * n[0] + w_rel[1] * n[1] + w_rel[2] * n[2]
+        step = twist_step(self.twists[link], rate, self.gamma * force, k, damping, self.dt)
+        self.twists[link] = step.twist
+        torque = [step.torque * x for x in n]
+        self._torque(self.body, -1, torque, self._world)
+        self._torque(self.robot, link, [-t for t in torque], self._world)
