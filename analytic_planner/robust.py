@@ -32,6 +32,7 @@ from analytic_planner.config import GraspConfig, RobustConfig
 from analytic_planner.contacts import MIN_CONTACT_SEPARATION, as_grasps
 from analytic_planner.poses import tip_poses_from_contacts
 from meshes.proximity import SurfaceProjector
+from meshes.rays import first_hits
 
 
 class RobustResult(NamedTuple):
@@ -171,10 +172,10 @@ def _close_jaws(
     for finger, sign in enumerate((-1.0, 1.0)):
         origins = centre + sign * 0.5 * opening * y
         dirs = -sign * y
-        hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
-        found = np.zeros(len(T), dtype=bool)
-        found[ray] = True
-        P[ray, finger], N[ray, finger] = hit, mesh.face_normals[tri]
+        hits = first_hits(mesh, origins, dirs)
+        found = hits.hit
+        P[found, finger] = hits.points[found]
+        N[found, finger] = mesh.face_normals[hits.faces[found]]
         along = np.einsum("ni,ni->n", P[:, finger] - origins, dirs)
         front = np.einsum("ni,ni->n", N[:, finger], dirs) < 0
         ok &= found & front & (along <= opening)

@@ -8,6 +8,7 @@ import numpy as np
 import trimesh
 
 from analytic_planner._types import FloatArray
+from meshes.rays import first_hits
 
 
 class ContactPairs(NamedTuple):
@@ -101,10 +102,9 @@ def _first_hits(
     mesh: trimesh.Trimesh, origins: FloatArray, directions: FloatArray
 ) -> tuple[FloatArray, FloatArray, np.ndarray]:
     """First front-face hit of each ray: points, outward normals, hit flags."""
-    locations, rays, tris = mesh.ray.intersects_location(origins, directions, multiple_hits=False)
-    pts = np.zeros_like(origins)
-    nrm = np.zeros_like(origins)
-    found = np.zeros(len(origins), dtype=bool)
-    pts[rays], nrm[rays], found[rays] = locations, mesh.face_normals[tris], True
+    hits = first_hits(mesh, origins, directions)
+    found = hits.hit
+    nrm = np.zeros_like(hits.points)
+    nrm[found] = mesh.face_normals[hits.faces[found]]
     found &= np.einsum("ij,ij->i", nrm, directions) < 0
-    return pts, nrm, found
+    return hits.points, nrm, found
