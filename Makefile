@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	# the CPU build of torch first: a bare "torch" requirement would pull a multi-GB CUDA build
 	$(PY) -m pip install -qq "torch==$(TORCH_VERSION)"
-	$(PY) -m pip install -qq -e ".[test,fast]"
+	$(PY) -m pip install -qq -e ".[test]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -50,6 +50,7 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/bench_metrics.py
 	$(PY) bench/bench_planner.py
+	$(PY) bench/bench_rays.py
 	$(PY) bench/bench_sim.py
 	$(PY) bench/bench_fidelity.py
 	@# the peer env needs legacy gym and pkg_resources; only the benchmark installs them
