@@ -7,9 +7,19 @@ import dataclasses
 import json
 import math
 import sys
+import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from analytic_planner.cli_args import (
+    int_at_least,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
+from meshes.errors import InputError
 
 if TYPE_CHECKING:
     import trimesh
@@ -41,23 +51,72 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def mesh_from_args(args: argparse.Namespace) -> LoadedMesh:
-    """The mesh named by ``--object`` or ``--mesh`` (see :func:`add_mesh_args`), loaded."""
+    """The mesh named by ``--object`` or ``--mesh`` (see :func:`add_mesh_args`), loaded at
+    ``--units`` times ``--scale`` (holes refused under ``--strict``) and checked to be 1-50 cm
+    across."""
     import meshes
+    from meshes.units import check_size
 
-    return meshes.load(meshes.bundled_path(args.object) if args.object else args.mesh)
+    source = meshes.bundled_path(args.object) if args.object else args.mesh
+    loaded = meshes.load(source, scale=mesh_scale(args), strict=args.strict)
+    check_size(float(loaded.mesh.extents.max()), loaded.scale, str(source))
+    return loaded
+
+
+def mesh_scale(args: argparse.Namespace) -> float:
+    """Metres per mesh-file unit from ``--units`` and ``--scale``."""
+    from meshes.units import UNITS
+
+    return float(UNITS[args.units or "m"] * (1.0 if args.scale is None else args.scale))
+
+
+def given_scale(args: argparse.Namespace) -> float | None:
+    """The scale of ``--units``/``--scale`` when either was given, else None (a plan's own)."""
+    return None if args.units is None and args.scale is None else mesh_scale(args)
 
 
 def add_mesh_args(parser: argparse.ArgumentParser) -> None:
+    """``--mesh`` or ``--object`` (one required), with the mesh options."""
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--mesh", help="mesh file (OBJ/STL/PLY), metres, object frame")
+    src.add_argument("--mesh", help="mesh file (OBJ/STL/PLY/OFF/glTF), object frame")
     src.add_argument("--object", help="bundled object: pawn, nozzle or cube")
+    add_mesh_options(parser)
+
+
+def add_mesh_options(parser: argparse.ArgumentParser) -> None:
+    """``--units``, ``--scale`` and ``--strict`` for a command that reads a mesh."""
+    from meshes.units import UNITS
+
+    parser.add_argument(
+        "--units",
+        choices=tuple(UNITS),
+        default=None,
+        help="length unit of the mesh file (default m, as course meshes; a plan's own unit)",
+    )
+    parser.add_argument(
+        "--scale",
+        type=positive_float,
+        default=None,
+        help="multiply the mesh's coordinates by this, after --units (default 1)",
+    )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse an open mesh instead of filling its small holes",
+    )
 
 
 def _add_model_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
-    parser.add_argument("--mu", type=float, default=0.5, help="friction coefficient (0.5)")
-    parser.add_argument("--gamma", type=float, default=0.1, help="torsional friction, m (0.1)")
-    parser.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25)")
+    parser.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)"
+    )
+    parser.add_argument(
+        "--mu", type=nonnegative_float, default=0.5, help="friction coefficient (0.5)"
+    )
+    parser.add_argument(
+        "--gamma", type=nonnegative_float, default=0.1, help="torsional friction, m (0.1)"
+    )
+    parser.add_argument("--mass", type=positive_float, default=0.25, help="object mass, kg (0.25)")
     parser.add_argument(
         "--com",
         choices=("mesh", "origin"),
@@ -67,9 +126,15 @@ def _add_model_args(parser: argparse.ArgumentParser) -> None:
             "what the simulator uses) or the object origin (the handout's assumption)"
         ),
     )
-    parser.add_argument("--num-facets", type=int, default=32, help="friction pyramid edges (32)")
-    parser.add_argument("--mc-samples", type=int, default=1000, help="Ferrari-Canny MC wrenches")
-    parser.add_argument("--robust-samples", type=int, default=100, help="robust FC draws (100)")
+    parser.add_argument(
+        "--num-facets", type=int_at_least(3), default=32, help="friction pyramid edges (32)"
+    )
+    parser.add_argument(
+        "--mc-samples", type=positive_int, default=1000, help="Ferrari-Canny MC wrenches"
+    )
+    parser.add_argument(
+        "--robust-samples", type=positive_int, default=100, help="robust FC draws (100)"
+    )
     parser.add_argument(
         "--perturbation",
         choices=("pose", "contacts", "tangent"),
@@ -99,21 +164,25 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     )
     plan.add_argument(
         "--weights",
-        type=float,
+        type=nonnegative_float,
         nargs=3,
         default=(1.0, 1.0, 1.0),
         metavar=("G", "FC", "RFC"),
         help="weights of gravity, Ferrari-Canny and robust FC for --metric combined (1 1 1)",
     )
-    plan.add_argument("--top", type=int, default=3, help="number of grasps to keep (3)")
-    plan.add_argument("--candidates", type=int, default=1000, help="contact pairs sampled (1000)")
+    plan.add_argument("--top", type=positive_int, default=3, help="number of grasps to keep (3)")
+    plan.add_argument(
+        "--candidates", type=positive_int, default=1000, help="contact pairs sampled (1000)"
+    )
     plan.add_argument(
         "--sampler",
         choices=("antipodal", "surface_pairs"),
         default="antipodal",
         help="antipodal ray sampler (default) or the handout's random surface pairs",
     )
-    plan.add_argument("--approaches", type=int, default=8, help="approach directions tried (8)")
+    plan.add_argument(
+        "--approaches", type=positive_int, default=8, help="approach directions tried (8)"
+    )
     plan.add_argument(
         "--slot",
         type=int,
@@ -135,16 +204,19 @@ def _add_show_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     show = sub.add_parser(
         "show",
         help="print and draw an existing plan file",
-        description="Print a plan's grasps and draw them on the plan's mesh into a PNG.",
+        description=(
+            "Print a plan's grasps as a table and, with --png, draw them on the plan's mesh "
+            "(at the plan's mesh scale) into a picture."
+        ),
     )
     show.add_argument("plan", help="plan file (JSON)")
-    show.add_argument("--png", required=True, help="picture to write")
+    show.add_argument("--png", help="also draw the grasps into this PNG")
     show.add_argument("--mesh", help="mesh to draw on (default: the plan's mesh_path)")
     show.set_defaults(func=_cmd_show)
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
-    from analytic_planner.grasp_data import load_grasp_data
+    from analytic_planner.grasp_data import load_grasp_data, off_surface
     from analytic_planner.scoring import score_grasps
 
     loaded = mesh_from_args(args)
@@ -152,6 +224,8 @@ def _cmd_score(args: argparse.Namespace) -> int:
     cfg = _with_com(_grasp_config(args), args.com, loaded.mesh)
     if not args.json:
         print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
+    if far := off_surface(data, loaded.mesh):
+        warnings.warn(far, stacklevel=1)
     scores = score_grasps(
         loaded.mesh,
         data.grasp_vertices,
@@ -187,10 +261,14 @@ def _with_com(cfg: GraspConfig, com: str, mesh: trimesh.Trimesh) -> GraspConfig:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from analytic_planner.gripper import GripperSpec
-    from analytic_planner.planner import PlannerConfig, build_plan, plan_grasps
+    from analytic_planner.outputs import atomic_outputs, check_writable
+    from analytic_planner.plan_file import plan_text
+    from analytic_planner.planner import PLAN_STAGES, PlannerConfig, build_plan, plan_grasps
+    from analytic_planner.progress import stage_bar
 
     if args.png and not args.png.lower().endswith(".png"):
-        raise ValueError(f"--png must name a .png file, got {args.png!r}")
+        raise InputError(f"--png must name a .png file, got {args.png!r}")
+    check_writable({"--out": args.out, "--png": args.png})
     cfg = PlannerConfig(
         sampler=args.sampler,
         candidates=args.candidates,
@@ -204,39 +282,41 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     loaded = mesh_from_args(args)
     gcfg = _with_com(gcfg, args.com, loaded.mesh)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
-    result = plan_grasps(
-        loaded.mesh,
-        rng=np.random.default_rng(args.seed),
-        config=cfg,
-        grasp_config=gcfg,
-        gripper=spec,
-    )
+    with stage_bar(PLAN_STAGES, f"planning {loaded.name}") as say:
+        result = plan_grasps(
+            loaded.mesh,
+            rng=np.random.default_rng(args.seed),
+            config=cfg,
+            grasp_config=gcfg,
+            gripper=spec,
+            stage=say,
+        )
     plan = build_plan(
         result,
         object_name=loaded.name,
-        mesh_path=str(loaded.path),
+        mesh_path=str(loaded.path.resolve()),
         mesh_sha256=loaded.sha256,
+        mesh_scale=loaded.scale,
         table_z=float(loaded.mesh.bounds[0, 2]),
         seed=args.seed,
         config=cfg,
         grasp_config=gcfg,
         gripper=spec,
     )
-    _report_planning(result)
-    if args.png:
-        from analytic_planner.render import render_plan
+    _report_planning(result, args.top)
+    with atomic_outputs() as out:  # the plan and its picture together, or neither
+        out.write_text(args.out, plan_text(plan))
+        if args.png:
+            from analytic_planner.render import render_plan
 
-        render_plan(plan, loaded.mesh, args.png)
-    from analytic_planner.plan_file import save_plan
-
-    save_plan(plan, args.out)
+            render_plan(plan, loaded.mesh, out.path(args.png))
     print(_score_table(_plan_rows(plan)))
     written = f"{args.out} and {args.png}" if args.png else args.out
     print(f"wrote {written}", file=sys.stderr)
     return 0
 
 
-def _report_planning(result: object) -> None:
+def _report_planning(result: object, top: int) -> None:
     from analytic_planner.planner import PlanResult
 
     assert isinstance(result, PlanResult)
@@ -249,25 +329,36 @@ def _report_planning(result: object) -> None:
         f"scoring {t['scoring']:.2f} s",
         file=sys.stderr,
     )
-    if len(result.chosen.points) == 0:
-        raise ValueError("no candidate grasp is in force closure; try more --candidates")
+    found = len(result.chosen.points)
+    if found == 0:
+        raise InputError("no candidate grasp is in force closure; try more --candidates")
+    if found < top:
+        warnings.warn(
+            f"--top {top}: only {found} distinct grasps in force closure were found; "
+            "try more --candidates",
+            stacklevel=2,
+        )
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
+    from analytic_planner.outputs import atomic_outputs, check_writable
     from analytic_planner.plan_file import load_plan, load_plan_mesh
     from analytic_planner.render import render_plan
 
-    if not args.png.lower().endswith(".png"):
-        raise ValueError(f"--png must name a .png file, got {args.png!r}")
+    if args.png and not args.png.lower().endswith(".png"):
+        raise InputError(f"--png must name a .png file, got {args.png!r}")
+    check_writable({"--png": args.png})
     plan = load_plan(args.plan)
+    print(_score_table(_plan_rows(plan)))
+    if not args.png:
+        return 0
     loaded = load_plan_mesh(plan, args.mesh)
     if loaded.sha256 != plan.mesh_sha256:
-        print(
-            f"warning: {loaded.path} is not the mesh the plan was made for (sha256 differs)",
-            file=sys.stderr,
+        warnings.warn(
+            f"{loaded.path} is not the mesh the plan was made for (sha256 differs)", stacklevel=1
         )
-    render_plan(plan, loaded.mesh, args.png)
-    print(_score_table(_plan_rows(plan)))
+    with atomic_outputs() as out:
+        render_plan(plan, loaded.mesh, out.path(args.png))
     print(f"wrote {args.png}", file=sys.stderr)
     return 0
 

@@ -23,6 +23,7 @@ from analytic_planner.contacts import (
     contact_frames,
     grasp_map,
 )
+from meshes.errors import InputError
 
 Method = Literal["auto", "closed_form", "lp", "socp"]
 
@@ -71,7 +72,7 @@ def force_closure(
         method = "closed_form" if k == 2 else "lp"
     if method == "closed_form":
         if k != 2:
-            raise ValueError(f"method='closed_form' needs exactly 2 contacts, got {k}")
+            raise InputError(f"method='closed_form' needs exactly 2 contacts, got {k}")
         out = _closed_form_two(g.points, g.normals, cfg)
     elif method == "lp":
         out = np.array([_lp_one(p, n, cfg) for p, n in zip(g.points, g.normals, strict=True)])
@@ -82,7 +83,7 @@ def force_closure(
             [force_closure_socp(p, n, cfg) for p, n in zip(g.points, g.normals, strict=True)]
         )
     else:
-        raise ValueError(f"method must be auto, closed_form, lp or socp, got {method!r}")
+        raise InputError(f"method must be auto, closed_form, lp or socp, got {method!r}")
     return out if g.batched else out[0]
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
+from meshes.errors import InputError
 
 #: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
 #: we use 9.81.
@@ -52,21 +53,21 @@ class RobustConfig:
 
     def __post_init__(self) -> None:
         if self.perturbation not in ("contacts", "tangent", "pose"):
-            raise ValueError(
+            raise InputError(
                 f"perturbation must be contacts, tangent or pose, got {self.perturbation!r}"
             )
         if int(self.n_samples) != self.n_samples or self.n_samples < 1:
-            raise ValueError(f"n_samples must be a positive integer, got {self.n_samples!r}")
+            raise InputError(f"n_samples must be a positive integer, got {self.n_samples!r}")
         for name in ("sigma_contact", "sigma_translation", "sigma_rotation", "jaw_opening"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 def _vec3(value: object, name: str) -> tuple[float, float, float]:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+        raise InputError(f"{name} must be 3 finite numbers, got {value!r}")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -116,15 +117,15 @@ class GraspConfig:
         for name in ("mu", "gamma", "mass", "gravity", "torque_scale"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
         if self.torque_scale == 0:
-            raise ValueError("torque_scale must be > 0, got 0")
+            raise InputError("torque_scale must be > 0, got 0")
         if int(self.num_facets) != self.num_facets or self.num_facets < 3:
-            raise ValueError(f"num_facets must be an integer >= 3, got {self.num_facets!r}")
+            raise InputError(f"num_facets must be an integer >= 3, got {self.num_facets!r}")
         direction = np.asarray(_vec3(self.gravity_direction, "gravity_direction"))
         norm = float(np.linalg.norm(direction))
         if norm < 1e-12:
-            raise ValueError("gravity_direction must be a non-zero vector, got (0, 0, 0)")
+            raise InputError("gravity_direction must be a non-zero vector, got (0, 0, 0)")
         object.__setattr__(self, "gravity_direction", tuple(float(x) for x in direction / norm))
         object.__setattr__(self, "center_of_mass", _vec3(self.center_of_mass, "center_of_mass"))
         object.__setattr__(

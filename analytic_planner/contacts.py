@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from analytic_planner._types import FloatArray
+from meshes.errors import InputError
 
 #: Contacts closer than this (metres) are coincident.
 MIN_CONTACT_SEPARATION = 1e-6
@@ -72,24 +73,24 @@ def as_grasps(points: object, normals: object) -> Grasps:
     p = np.asarray(points, dtype=np.float64)
     n = np.asarray(normals, dtype=np.float64)
     if p.ndim not in (2, 3) or p.shape[-1] != 3:
-        raise ValueError(f"points must have shape (k, 3) or (n, k, 3), got {p.shape}")
+        raise InputError(f"points must have shape (k, 3) or (n, k, 3), got {p.shape}")
     if n.shape != p.shape:
-        raise ValueError(f"normals must have the shape of points {p.shape}, got {n.shape}")
+        raise InputError(f"normals must have the shape of points {p.shape}, got {n.shape}")
     batched = p.ndim == 3
     if not batched:
         p, n = p[None], n[None]
     if p.shape[1] < 2:
-        raise ValueError(f"a grasp needs at least 2 contacts, got {p.shape[1]}")
+        raise InputError(f"a grasp needs at least 2 contacts, got {p.shape[1]}")
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(n))):
-        raise ValueError("points and normals must be finite, got NaN or inf")
+        raise InputError("points and normals must be finite, got NaN or inf")
     length = np.linalg.norm(n, axis=-1)
     if np.any(length < 1e-12):
-        raise ValueError("normals must be non-zero vectors, got a zero normal")
+        raise InputError("normals must be non-zero vectors, got a zero normal")
     gaps = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=-1)
     k = p.shape[1]
     gaps[:, np.arange(k), np.arange(k)] = np.inf
     if np.any(gaps < MIN_CONTACT_SEPARATION):
-        raise ValueError(
+        raise InputError(
             f"contacts of a grasp must be at least {MIN_CONTACT_SEPARATION} m apart, "
             "got coincident contacts"
         )

@@ -31,6 +31,7 @@ from analytic_planner.closure import (
 )
 from analytic_planner.config import GraspConfig
 from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+from meshes.errors import InputError
 
 Method = Literal["exact", "qhull", "monte_carlo"]
 _CHUNK = 16  # grasps per vectorized block: small enough to stay in cache
@@ -95,12 +96,12 @@ def ferrari_canny(
         )
     elif method == "monte_carlo":
         if rng is None:
-            raise ValueError("method='monte_carlo' needs rng=np.random.default_rng(seed), got None")
+            raise InputError("method='monte_carlo' needs rng=np.random.default_rng(seed), got None")
         if int(n_samples) != n_samples or n_samples < 1:
-            raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}")
+            raise InputError(f"n_samples must be a positive integer, got {n_samples!r}")
         out = _monte_carlo(g.points, g.normals, cfg, sample_unit_wrenches(rng, int(n_samples)))
     else:
-        raise ValueError(f"method must be exact, qhull or monte_carlo, got {method!r}")
+        raise InputError(f"method must be exact, qhull or monte_carlo, got {method!r}")
     return out if g.batched else out[0]
 
 

@@ -12,8 +12,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from analytic_planner._types import FloatArray
+from analytic_planner.poses import check_rigid
+from meshes.errors import InputError
+
+#: Contacts farther than this from the mesh surface (m) are reported: the file and the mesh (or
+#: its units) probably do not belong together.
+SURFACE_TOLERANCE = 0.002
 
 
 @dataclass(frozen=True)
@@ -47,31 +54,41 @@ def load_grasp_data(path: str | Path) -> GraspData:
     """
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"grasp file not found: {path}")
+        raise InputError(f"grasp file not found: {path}")
+    if not zipfile.is_zipfile(path):  # np.load would try it as a pickle
+        raise InputError(f"{path}: not an .npz archive (expected arrays saved by numpy.savez)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: np.asarray(data[key]) for key in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{path}: not a readable .npz grasp file ({exc})") from None
+    except ValueError as exc:
+        if "pickle" in str(exc):
+            raise InputError(
+                f"{path}: holds pickled Python objects, which are never loaded (unsafe); "
+                "expected plain numeric arrays"
+            ) from None
+        raise InputError(f"{path}: not a readable .npz grasp file ({exc})") from None
+    except (OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise InputError(f"{path}: not a readable .npz grasp file ({exc})") from None
     for key in ("grasp_vertices", "normals"):
         if key not in arrays:
-            raise ValueError(f"{path}: missing key {key!r}; found {sorted(arrays)}")
+            raise InputError(f"{path}: missing key {key!r}; found {sorted(arrays)}")
     gv = _float(arrays["grasp_vertices"], "grasp_vertices", path)
     n = gv.shape[0]
     if gv.shape != (n, 2, 3) or n == 0:
-        raise ValueError(f"{path}: grasp_vertices must have shape (n, 2, 3), got {gv.shape}")
+        raise InputError(f"{path}: grasp_vertices must have shape (n, 2, 3), got {gv.shape}")
     normals = _float(arrays["normals"], "normals", path)
     if normals.shape != gv.shape:
-        raise ValueError(f"{path}: normals must have shape {gv.shape}, got {normals.shape}")
+        raise InputError(f"{path}: normals must have shape {gv.shape}, got {normals.shape}")
     tips = arrays.get("tip_poses")
     if tips is not None:
         tips = _float(tips, "tip_poses", path)
         if tips.shape != (n, 4, 4):
-            raise ValueError(f"{path}: tip_poses must have shape ({n}, 4, 4), got {tips.shape}")
+            raise InputError(f"{path}: tip_poses must have shape ({n}, 4, 4), got {tips.shape}")
+        check_rigid(tips, f"{path}: tip_poses")
     results = arrays.get("results")
     if results is not None:
         if results.ndim != 2 or results.shape[0] != n or not np.isin(results, (0, 1)).all():
-            raise ValueError(f"{path}: results must be ({n}, t) of 0/1, got shape {results.shape}")
+            raise InputError(f"{path}: results must be ({n}, t) of 0/1, got shape {results.shape}")
         results = results.astype(np.int64)
     return GraspData(gv, normals, tips, results)
 
@@ -80,7 +97,37 @@ def _float(array: np.ndarray, key: str, path: Path) -> FloatArray:
     try:
         out = np.asarray(array, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{path}: {key} must be numeric, got dtype {array.dtype}") from None
+        raise InputError(f"{path}: {key} must be numeric, got dtype {array.dtype}") from None
     if not np.all(np.isfinite(out)):
-        raise ValueError(f"{path}: {key} contains NaN or inf")
+        raise InputError(f"{path}: {key} contains NaN or inf")
     return out
+
+
+def off_surface(
+    data: GraspData, mesh: trimesh.Trimesh, tolerance: float = SURFACE_TOLERANCE
+) -> str:
+    """A sentence naming the grasps whose contacts lie more than ``tolerance`` (m) from the
+    mesh surface, or ``""`` when all are on it.
+
+    Examples
+    --------
+    >>> box = trimesh.creation.box((0.05, 0.05, 0.05))
+    >>> on = np.array([[[-0.025, 0, 0], [0.025, 0, 0]]])
+    >>> g = GraspData(np.concatenate([on, on + 1.0]), np.zeros((2, 2, 3)), None, None)
+    >>> off_surface(g, box)
+    'the contacts of grasp(s) 1 lie up to 1703.3 mm from the mesh surface (more than 2 mm): \
+are the grasps and the mesh (and its --units) from the same object?'
+    """
+    from meshes.proximity import SurfaceProjector
+
+    points = data.grasp_vertices.reshape(-1, 3)
+    distance = SurfaceProjector(mesh).project(points).distances.reshape(-1, 2).max(axis=1)
+    far = np.flatnonzero(distance > tolerance)
+    if len(far) == 0:
+        return ""
+    names = ", ".join(str(i) for i in far[:10]) + (" ..." if len(far) > 10 else "")
+    return (
+        f"the contacts of grasp(s) {names} lie up to {1e3 * distance.max():.1f} mm from the mesh "
+        f"surface (more than {1e3 * tolerance:.0f} mm): are the grasps and the mesh (and its "
+        "--units) from the same object?"
+    )

@@ -21,6 +21,7 @@ from analytic_planner._linalg import (
 from analytic_planner._types import FloatArray
 from analytic_planner.config import GraspConfig
 from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+from meshes.errors import InputError
 
 Cone = Literal["discretized", "exact"]
 
@@ -94,7 +95,7 @@ def gravity_forces(
     elif cone == "exact":
         solved = [min_norm_force(Gi, w, cfg.mu, cfg.gamma) for Gi in G]
     else:
-        raise ValueError(f"cone must be 'discretized' or 'exact', got {cone!r}")
+        raise InputError(f"cone must be 'discretized' or 'exact', got {cone!r}")
     out = np.array([np.full(G.shape[2], np.inf) if f is None else f for f in solved])
     return out if g.batched else out[0]
 

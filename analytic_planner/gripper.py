@@ -11,11 +11,14 @@ shapes) and the handout's figure; the wrist cylinder is an envelope of Sawyer li
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Literal, NamedTuple
 
 import numpy as np
+
+from meshes.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -86,25 +89,37 @@ class GripperSpec:
 
     def __post_init__(self) -> None:
         if self.slot not in (2, 3, 4):
-            raise ValueError(f"finger slot must be 2, 3 or 4, got {self.slot!r}")
+            raise InputError(f"finger slot must be 2, 3 or 4, got {self.slot!r}")
         if not 0 < self.min_opening < self.max_opening:
-            raise ValueError(
+            raise InputError(
                 f"need 0 < min_opening < max_opening, got {self.min_opening}, {self.max_opening}"
             )
         for name in ("body_radius", "body_length", "tip_to_base", "wrist_radius"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise InputError(f"{name} must be > 0, got {getattr(self, name)}")
 
     @classmethod
     def from_settings(cls, settings: dict[str, object]) -> GripperSpec:
-        """The spec recorded in a plan file's ``gripper`` settings. Keys this version does not
-        know (older files' ``min_opening``/``max_opening``, now derived from the slot) are
-        ignored; lists become tuples.
+        """The spec recorded in a plan file's ``gripper`` settings.
+
+        The derived values :meth:`settings` writes beside the fields (the gaps and width limits,
+        which follow from the slot) are ignored; lists become tuples.
+
+        Raises
+        ------
+        InputError
+            An unknown key, or a value that is not a finite number (three for the sizes).
         """
+        if not isinstance(settings, dict):
+            raise InputError(f"gripper settings must be a JSON object, got {settings!r}")
         names = {f.name for f in fields(cls)}
-        kwargs = {
-            k: tuple(v) if isinstance(v, list) else v for k, v in settings.items() if k in names
-        }
+        unknown = sorted(set(settings) - names - set(_DERIVED))
+        if unknown:
+            raise InputError(
+                f"unknown gripper setting(s) {', '.join(map(repr, unknown))}; "
+                f"expected some of {', '.join(sorted(names))}"
+            )
+        kwargs = {k: _setting(k, v) for k, v in settings.items() if k in names}
         return cls(**kwargs)  # type: ignore[arg-type]
 
     def settings(self) -> dict[str, object]:
@@ -218,3 +233,22 @@ def collision_parts(spec: GripperSpec, width: float, travel: float) -> list[Part
     wrist_back = plate_back - spec.wrist_length
     parts.append(_cylinder("wrist", spec.wrist_radius, wrist_back - travel, plate_back))
     return parts
+
+
+#: Values :meth:`GripperSpec.settings` writes for a reader; derived from the fields.
+_DERIVED = ("closed_gap", "open_gap", "min_opening", "max_opening")
+
+
+def _setting(name: str, value: object) -> object:
+    """A plan file's gripper value checked: finite numbers (a list of three for the sizes)."""
+
+    def number(x: object) -> bool:
+        return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+    if isinstance(value, list):
+        if len(value) != 3 or not all(number(x) for x in value):
+            raise InputError(f"gripper setting {name!r} must be 3 finite numbers, got {value!r}")
+        return tuple(float(x) for x in value)
+    if not number(value):
+        raise InputError(f"gripper setting {name!r} must be a finite number, got {value!r}")
+    return value

@@ -7,7 +7,9 @@ remaining grasp with all three metrics, and keep the best by the chosen metric.
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -22,6 +24,7 @@ from analytic_planner.plan_file import SCORE_KEYS, Plan, PlannedGrasp, config_di
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
 from analytic_planner.scoring import Scores, score_grasps
+from meshes.errors import InputError
 
 Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
 METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
@@ -81,19 +84,20 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         if self.sampler not in ("antipodal", "surface_pairs"):
-            raise ValueError(f"sampler must be antipodal or surface_pairs, got {self.sampler!r}")
+            raise InputError(f"sampler must be antipodal or surface_pairs, got {self.sampler!r}")
         if self.metric not in METRICS:
-            raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
+            raise InputError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
         for name in ("candidates", "approaches", "top_k", "mc_samples"):
             value = getattr(self, name)
             if int(value) != value or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if len(self.weights) != 3 or min(self.weights) < 0 or sum(self.weights) <= 0:
-            raise ValueError(
+                raise InputError(f"{name} must be a positive integer, got {value!r}")
+        finite = all(math.isfinite(w) and w >= 0 for w in self.weights)
+        if len(self.weights) != 3 or not finite or sum(self.weights) <= 0:
+            raise InputError(
                 f"weights must be 3 non-negative numbers, not all 0, got {self.weights}"
             )
-        if self.pregrasp_offset < 0 or self.table_margin < 0:
-            raise ValueError("pregrasp_offset and table_margin must be >= 0")
+        if not (0 <= self.pregrasp_offset < math.inf and 0 <= self.table_margin < math.inf):
+            raise InputError("pregrasp_offset and table_margin must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -140,6 +144,18 @@ class PlanResult:
     timings: dict[str, float] = field(default_factory=dict)
 
 
+#: The steps :func:`plan_grasps` reports to its ``stage`` hook, in order.
+PLAN_STAGES = (
+    "sampling",
+    "collision checks",
+    "robust force closure",
+    "force closure",
+    "gravity resistance",
+    "Ferrari-Canny",
+    "Ferrari-Canny Monte Carlo",
+)
+
+
 def plan_grasps(
     mesh: trimesh.Trimesh,
     *,
@@ -147,6 +163,7 @@ def plan_grasps(
     config: PlannerConfig | None = None,
     grasp_config: GraspConfig | None = None,
     gripper: GripperSpec | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> PlanResult:
     """Plan the best ``top_k`` parallel-jaw grasps on ``mesh``.
 
@@ -157,12 +174,16 @@ def plan_grasps(
         table unless ``config.table_z`` says otherwise; gravity along ``grasp_config``'s direction.
     rng : numpy.random.Generator
         Source of every random draw.
+    stage : callable, optional
+        Called with the name of each step (sampling, collision checks, each metric) as it
+        starts: :data:`PLAN_STAGES` in order.
 
     Raises
     ------
-    ValueError
+    InputError
         When no candidate fits the gripper, or none has a collision-free approach.
     """
+    say = stage or (lambda name: None)
     cfg = config or PlannerConfig()
     gcfg = grasp_config or GraspConfig()
     spec = gripper or GripperSpec()
@@ -170,19 +191,28 @@ def plan_grasps(
     gcfg = replace(gcfg, robust=replace(gcfg.robust, jaw_opening=spec.open_gap))
     t0 = time.perf_counter()
     width_rejected: dict[str, int] = {}
+    say("sampling")
     pairs = collect_pairs(mesh, cfg, gcfg, spec, rng, width_rejected)
     t1 = time.perf_counter()
+    say("collision checks")
     keep, T, rejected = filter_collisions(mesh, pairs, cfg, gcfg, spec)
     rejected = {**width_rejected, **rejected}
     t2 = time.perf_counter()
     if not np.any(keep):
-        raise ValueError(
+        raise InputError(
             f"no collision-free approach for any of {len(pairs.points)} candidate grasps "
             f"(rejected: {_reasons(rejected)})"
         )
     P, N = pairs.points[keep], pairs.normals[keep]
     scores = score_grasps(
-        mesh, P, N, rng=rng, config=gcfg, tip_poses=T[keep], mc_samples=cfg.mc_samples
+        mesh,
+        P,
+        N,
+        rng=rng,
+        config=gcfg,
+        tip_poses=T[keep],
+        mc_samples=cfg.mc_samples,
+        stage=say,
     )
     t3 = time.perf_counter()
     candidates = Candidates(P, N, T[keep], scores)
@@ -238,7 +268,7 @@ def collect_pairs(
             break
     if total == 0:
         lo, hi = mesh.extents.min(), mesh.extents.max()
-        raise ValueError(
+        raise InputError(
             f"no feasible candidates: no contact pair is {spec.min_opening * 100:.1f}-"
             f"{spec.max_opening * 100:.1f} cm apart (object extents {lo * 100:.1f}-"
             f"{hi * 100:.1f} cm); the object is too large or too small for the gripper"
@@ -429,6 +459,7 @@ def build_plan(
     config: PlannerConfig,
     grasp_config: GraspConfig,
     gripper: GripperSpec,
+    mesh_scale: float = 1.0,
 ) -> Plan:
     """The plan-file content of a planning result (see :mod:`analytic_planner.plan_file`)."""
     c = result.chosen
@@ -451,4 +482,14 @@ def build_plan(
         "grasp_model": config_dict(grasp_config),
         "gripper": gripper.settings(),
     }
-    return Plan(object_name, mesh_path, mesh_sha256, table_z, config.metric, seed, settings, grasps)
+    return Plan(
+        object_name,
+        mesh_path,
+        mesh_sha256,
+        table_z,
+        config.metric,
+        seed,
+        settings,
+        grasps,
+        mesh_scale,
+    )

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from analytic_planner._types import FloatArray
+from meshes.errors import InputError
 
 
 def tip_poses_from_contacts(
@@ -48,3 +49,41 @@ def tip_poses_from_contacts(
     T[:, :3, 0], T[:, :3, 1], T[:, :3, 2] = x, y, z
     T[:, :3, 3] = p.mean(axis=1)
     return T
+
+
+def check_rigid(T: FloatArray, name: str = "pose", tol: float = 1e-6) -> None:
+    """Refuse a pose (or a stack of poses) that is not a rigid transform: finite, rotation
+    orthonormal with determinant 1 (to ``tol``), last row ``0 0 0 1``.
+
+    Parameters
+    ----------
+    T : (4, 4) or (n, 4, 4) float
+    name : str
+        What to call it in the message.
+
+    Raises
+    ------
+    InputError
+
+    Examples
+    --------
+    >>> check_rigid(np.eye(4))
+    >>> check_rigid(np.diag([1.0, 1.0, -1.0, 1.0]), "T_obj_tip")
+    Traceback (most recent call last):
+    ...
+    meshes.errors.InputError: T_obj_tip must be a rigid transform (orthonormal rotation, det 1, \
+last row 0 0 0 1)
+    """
+    T = np.asarray(T, dtype=np.float64)
+    if T.shape[-2:] != (4, 4) or not np.isfinite(T).all():
+        raise InputError(f"{name} must be 4x4 matrices of finite numbers")
+    R = T[..., :3, :3]
+    gram = np.swapaxes(R, -1, -2) @ R
+    if (
+        np.abs(gram - np.eye(3)).max(initial=0.0) > tol
+        or np.abs(np.linalg.det(R) - 1).max(initial=0.0) > tol
+        or np.abs(T[..., 3, :] - [0, 0, 0, 1]).max(initial=0.0) > tol
+    ):
+        raise InputError(
+            f"{name} must be a rigid transform (orthonormal rotation, det 1, last row 0 0 0 1)"
+        )

@@ -10,6 +10,7 @@ import trimesh
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.plan_file import Plan, PlannedGrasp
+from meshes.errors import InputError
 
 _MAX_FACES = 20000
 
@@ -28,7 +29,7 @@ def render_plan(plan: Plan, mesh: trimesh.Trimesh, path: str | Path, columns: in
 
     n = len(plan.grasps)
     if n == 0:
-        raise ValueError("plan has no grasps to draw")
+        raise InputError("plan has no grasps to draw")
     cols = min(columns, n)
     rows = int(np.ceil(n / cols))
     fig = plt.figure(figsize=(4.6 * cols, 4.8 * rows), dpi=110)
@@ -44,8 +45,10 @@ def render_plan(plan: Plan, mesh: trimesh.Trimesh, path: str | Path, columns: in
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        fig.savefig(path, format="png")
+    finally:
+        plt.close(fig)
 
 
 def _surface(mesh: trimesh.Trimesh) -> tuple[FloatArray, FloatArray]:
@@ -63,7 +66,7 @@ def _title(rank: int, g: PlannedGrasp, metric: str) -> str:
     grav = s["gravity_resistance"]
     grav_text = "inf" if grav is None or not np.isfinite(grav) else f"{grav:.2f} N"
     return (
-        f"#{rank + 1}  width {g.width * 100:.1f} cm  FC {'yes' if s['force_closure'] else 'no'}\n"
+        f"#{rank}  width {g.width * 100:.1f} cm  FC {'yes' if s['force_closure'] else 'no'}\n"
         f"gravity {grav_text}  eps {s['ferrari_canny']:.4f}  MC {s['ferrari_canny_mc']:.4f}\n"
         f"robust FC {s['robust_force_closure']:.2f} ± {s['robust_force_closure_stderr']:.2f}"
     )

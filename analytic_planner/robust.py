@@ -31,6 +31,7 @@ from analytic_planner.closure import force_closure
 from analytic_planner.config import GraspConfig, RobustConfig
 from analytic_planner.contacts import MIN_CONTACT_SEPARATION, as_grasps
 from analytic_planner.poses import tip_poses_from_contacts
+from meshes.errors import InputError
 from meshes.proximity import SurfaceProjector
 from meshes.rays import first_hits
 
@@ -85,7 +86,7 @@ def robust_force_closure(
     g = as_grasps(points, normals)
     k = g.points.shape[1]
     if rc.perturbation == "pose" and k != 2:
-        raise ValueError(f"the pose disturbance closes two jaws: it needs 2 contacts, got {k}")
+        raise InputError(f"the pose disturbance closes two jaws: it needs 2 contacts, got {k}")
     n, s = g.points.shape[0], rc.n_samples
     if rc.perturbation == "pose":
         T = _tip_poses(tip_poses, g.points)
@@ -110,7 +111,7 @@ def _tip_poses(tip_poses: object | None, points: FloatArray) -> FloatArray:
     T = np.asarray(tip_poses, dtype=np.float64)
     T = T[None] if T.ndim == 2 else T
     if T.shape != (points.shape[0], 4, 4) or not np.all(np.isfinite(T)):
-        raise ValueError(f"tip_poses must be finite ({points.shape[0]}, 4, 4), got {T.shape}")
+        raise InputError(f"tip_poses must be finite ({points.shape[0]}, 4, 4), got {T.shape}")
     return T
 
 

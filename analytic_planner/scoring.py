@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,7 @@ def score_grasps(
     config: GraspConfig | None = None,
     tip_poses: FloatArray | None = None,
     mc_samples: int = 1000,
+    stage: Callable[[str], None] | None = None,
 ) -> Scores:
     """Every metric of every grasp; random draws (Monte Carlo, robust) come from ``rng``.
 
@@ -58,18 +60,30 @@ def score_grasps(
         Contacts and outward normals, object frame.
     tip_poses : (n, 4, 4) float, optional
         Used by the ``"pose"`` robust disturbance.
+    stage : callable, optional
+        Called with each metric's name before it is computed (a progress bar's hook).
     """
     cfg = config or GraspConfig()
+    say = stage or (lambda name: None)
     mc_rng, robust_rng = rng.spawn(2)
+    say("robust force closure")
     rfc = robust_force_closure(mesh, points, normals, cfg, rng=robust_rng, tip_poses=tip_poses)
+    say("force closure")
+    closure = force_closure(points, normals, cfg)
+    say("gravity resistance")
+    gravity = gravity_resistance(points, normals, cfg)
+    say("Ferrari-Canny")
+    epsilon = ferrari_canny(points, normals, cfg)
+    say("Ferrari-Canny Monte Carlo")
+    epsilon_mc = ferrari_canny(
+        points, normals, cfg, method="monte_carlo", n_samples=mc_samples, rng=mc_rng
+    )
     return Scores(
         width=np.linalg.norm(points[:, 1] - points[:, 0], axis=-1),
-        force_closure=force_closure(points, normals, cfg),
-        gravity_resistance=gravity_resistance(points, normals, cfg),
-        ferrari_canny=ferrari_canny(points, normals, cfg),
-        ferrari_canny_mc=ferrari_canny(
-            points, normals, cfg, method="monte_carlo", n_samples=mc_samples, rng=mc_rng
-        ),
+        force_closure=closure,
+        gravity_resistance=gravity,
+        ferrari_canny=epsilon,
+        ferrari_canny_mc=epsilon_mc,
         robust_force_closure=rfc.probability,
         robust_force_closure_stderr=rfc.stderr,
     )

@@ -15,6 +15,8 @@ from typing import NamedTuple
 import numpy as np
 import trimesh
 
+from meshes.errors import InputError
+
 
 class CompoundFit(NamedTuple):
     """Distances of the compound's outer surface from the mesh surface, metres.
@@ -116,7 +118,7 @@ def compound_fit(
     """
     points = outer_surface_samples(parts, samples, rng=rng)
     if len(points) == 0:
-        raise ValueError("the compound has no outer surface to measure (no parts?)")
+        raise InputError("the compound has no outer surface to measure (no parts?)")
     _, distances, _ = trimesh.proximity.closest_point(mesh, points)
     d = np.asarray(distances)
     return CompoundFit(

@@ -10,16 +10,27 @@ components, makes each body's winding consistent, and orients each body by its s
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from meshes.errors import InputError
+
 #: Names of the bundled objects, loadable with ``load(name)``.
 BUNDLED = ("pawn", "nozzle", "cube")
 _DATA = Path(__file__).resolve().parent / "data"
 _SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+_FORMATS = {
+    ".obj": "Wavefront OBJ mesh",
+    ".stl": "STL mesh (neither binary STL with a matching triangle count nor ASCII STL)",
+    ".ply": "PLY mesh",
+    ".off": "OFF mesh",
+    ".glb": "binary glTF mesh",
+    ".gltf": "glTF mesh",
+}
 
 
 @dataclass(frozen=True)
@@ -61,6 +72,9 @@ class RepairReport:
         Bodies kept.
     watertight : bool
         Whether the cleaned mesh is watertight.
+    filled_holes : tuple of (3,) tuple
+        Centres (metres, mesh frame) of the holes that were closed: trimesh fills holes of three
+        or four edges, and a lid closed that way is a surface the object may not have.
     """
 
     vertices_in: int
@@ -71,6 +85,7 @@ class RepairReport:
     inverted_bodies: int
     bodies: int
     watertight: bool
+    filled_holes: tuple[tuple[float, float, float], ...] = ()
 
     def summary(self) -> str:
         """One line for a person: what was repaired."""
@@ -83,10 +98,19 @@ class RepairReport:
             if self.dropped_components
             else "",
             f"{self.inverted_bodies} inside-out bodies inverted" if self.inverted_bodies else "",
+            _holes_text(self.filled_holes),
         ]
         done = ", ".join(p for p in parts if p) or "no repairs needed"
         tight = "watertight" if self.watertight else "NOT watertight"
         return f"{done}; {self.bodies} body(ies), {tight}"
+
+
+def _holes_text(centres: tuple[tuple[float, float, float], ...]) -> str:
+    if not centres:
+        return ""
+    where = "; ".join("(" + ", ".join(f"{c:.3f}" for c in x) + ")" for x in centres[:3])
+    more = f" and {len(centres) - 3} more" if len(centres) > 3 else ""
+    return f"{len(centres)} hole(s) filled at {where}{more} m"
 
 
 @dataclass(frozen=True)
@@ -103,6 +127,8 @@ class LoadedMesh:
     path : pathlib.Path
     sha256 : str
         Hash of the file's bytes (plan files record it).
+    scale : float
+        Factor the file's coordinates were multiplied by to give metres.
     """
 
     mesh: trimesh.Trimesh
@@ -110,23 +136,34 @@ class LoadedMesh:
     name: str
     path: Path
     sha256: str
+    scale: float = 1.0
 
 
 def bundled_path(name: str) -> Path:
     """Path of a bundled object's OBJ file."""
     if name not in BUNDLED:
-        raise ValueError(f"unknown bundled object {name!r}; expected one of {', '.join(BUNDLED)}")
+        raise InputError(f"unknown bundled object {name!r}; expected one of {', '.join(BUNDLED)}")
     return _DATA / f"{name}.obj"
 
 
-def load(source: str | Path, tolerances: CleanTolerances | None = None) -> LoadedMesh:
+def load(
+    source: str | Path,
+    tolerances: CleanTolerances | None = None,
+    *,
+    scale: float = 1.0,
+    strict: bool = False,
+) -> LoadedMesh:
     """Load a bundled object by name or a mesh file by path, and clean it.
 
     Parameters
     ----------
     source : str or Path
-        ``"pawn"``, ``"nozzle"``, ``"cube"`` or a path to an OBJ/STL/PLY/OFF/glTF file (metres).
+        ``"pawn"``, ``"nozzle"``, ``"cube"`` or a path to an OBJ/STL/PLY/OFF/glTF file.
     tolerances : CleanTolerances, optional
+    scale : float
+        Multiplies the file's coordinates to give metres (0.001 for a file in millimetres).
+    strict : bool
+        Refuse a mesh with holes instead of filling them.
 
     Returns
     -------
@@ -134,32 +171,43 @@ def load(source: str | Path, tolerances: CleanTolerances | None = None) -> Loade
 
     Raises
     ------
-    ValueError
-        Missing file, unreadable or empty mesh, NaN/inf coordinates, or nothing left after
-        clean-up.
+    InputError
+        Missing file, unreadable or empty mesh, NaN/inf coordinates, nothing left after
+        clean-up, a scale that is not a positive number, or (``strict``) a hole.
     """
+    if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
+        raise InputError(f"scale must be a positive number, got {scale!r}")
     is_name = isinstance(source, str) and source in BUNDLED
     path = bundled_path(str(source)) if is_name else Path(source)
     if not path.is_file():
-        raise ValueError(f"mesh file not found: {path}")
+        raise InputError(f"mesh file not found: {path}")
     data = path.read_bytes()
     raw = _read(path)
-    mesh, report = clean_mesh(raw.vertices, raw.faces, tolerances)
+    mesh, report = clean_mesh(np.asarray(raw.vertices) * scale, raw.faces, tolerances)
+    if strict and report.filled_holes:
+        raise InputError(
+            f"{path}: the mesh is open: {_holes_text(report.filled_holes)} "
+            "(without --strict they are filled)"
+        )
     name = str(source) if is_name else path.stem
-    return LoadedMesh(mesh, report, name, path, hashlib.sha256(data).hexdigest())
+    return LoadedMesh(mesh, report, name, path, hashlib.sha256(data).hexdigest(), float(scale))
 
 
 def _read(path: Path) -> trimesh.Trimesh:
     if path.suffix.lower() not in _SUFFIXES:
-        raise ValueError(
+        raise InputError(
             f"{path}: expected a mesh file ({', '.join(_SUFFIXES)}), got {path.suffix!r}"
         )
     try:
         loaded = trimesh.load(path, force="mesh", process=False)
+    except ImportError:  # a parser's optional module: the file did not parse as the format
+        raise InputError(f"{path}: not a readable {_FORMATS.get(path.suffix.lower())}") from None
     except Exception as exc:  # trimesh raises many types for malformed files
-        raise ValueError(f"{path}: not a readable mesh ({type(exc).__name__}: {exc})") from None
+        raise InputError(
+            f"{path}: not a readable {_FORMATS.get(path.suffix.lower())} ({exc})"
+        ) from None
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
-        raise ValueError(f"{path}: no triangles found; expected a surface mesh")
+        raise InputError(f"{path}: no triangles found; expected a surface mesh")
     return loaded
 
 
@@ -182,11 +230,11 @@ def clean_mesh(
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
-        raise ValueError(f"expected (v, 3) vertices and (f, 3) faces, got {v.shape} and {f.shape}")
+        raise InputError(f"expected (v, 3) vertices and (f, 3) faces, got {v.shape} and {f.shape}")
     if not np.all(np.isfinite(v)):
-        raise ValueError("mesh has NaN or inf vertex coordinates")
+        raise InputError("mesh has NaN or inf vertex coordinates")
     if f.min() < 0 or f.max() >= len(v):
-        raise ValueError(f"faces index vertices 0..{len(v) - 1}, got {f.min()}..{f.max()}")
+        raise InputError(f"faces index vertices 0..{len(v) - 1}, got {f.min()}..{f.max()}")
     mesh = trimesh.Trimesh(v, f, process=False)
     mesh.merge_vertices(merge_tex=True, merge_norm=True, digits_vertex=tol.merge_digits)
     merged = len(v) - len(mesh.vertices)
@@ -196,8 +244,10 @@ def clean_mesh(
     mesh.remove_unreferenced_vertices()
     removed = faces_before - len(mesh.faces)
     if len(mesh.faces) == 0:
-        raise ValueError("mesh has no non-degenerate faces")
-    bodies, dropped = _drop_slivers(mesh.split(only_watertight=False), tol)
+        raise InputError("mesh has no non-degenerate faces")
+    # no silent repair in split: holes are filled below, and reported
+    bodies, dropped = _drop_slivers(mesh.split(only_watertight=False, repair=False), tol)
+    filled = [c for body in bodies for c in _fill_holes(body)]
     inverted = _orient_bodies(bodies)
     joined = trimesh.util.concatenate(bodies) if len(bodies) > 1 else bodies[0]
     # a fresh mesh: trimesh's repair steps can leave cached face normals of the old winding
@@ -211,8 +261,30 @@ def clean_mesh(
         inverted_bodies=inverted,
         bodies=len(bodies),
         watertight=bool(out.is_watertight),
+        filled_holes=tuple(filled),
     )
     return out, report
+
+
+def _hole_centres(mesh: trimesh.Trimesh) -> list[tuple[float, float, float]]:
+    """Centres of the boundary loops (edges used by one face only), metres."""
+    boundary = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    if len(boundary) == 0:
+        return []
+    edges = mesh.edges_sorted[boundary]
+    loops = trimesh.graph.connected_components(edges, nodes=np.unique(edges))
+    return [tuple(float(x) for x in mesh.vertices[loop].mean(axis=0)) for loop in loops]  # type: ignore[misc]
+
+
+def _fill_holes(body: trimesh.Trimesh) -> list[tuple[float, float, float]]:
+    """Close the body's small holes (trimesh: three or four edges); the centres of those
+    closed."""
+    before = _hole_centres(body)
+    if not before:
+        return []
+    trimesh.repair.fill_holes(body)
+    after = _hole_centres(body)
+    return [c for c in before if not any(np.allclose(c, a, atol=1e-9) for a in after)]
 
 
 def _drop_slivers(
@@ -226,6 +298,11 @@ def _drop_slivers(
 
 def _orient_bodies(bodies: list[trimesh.Trimesh]) -> int:
     """Make winding consistent per body; solids get positive volume, cavities negative."""
+    with np.errstate(invalid="ignore", divide="ignore"):  # a flat body's centre of mass is 0/0
+        return _orient(bodies)
+
+
+def _orient(bodies: list[trimesh.Trimesh]) -> int:
     inverted = 0
     for body in bodies:
         trimesh.repair.fix_winding(body)

@@ -11,6 +11,8 @@ from typing import NamedTuple
 import numpy as np
 import trimesh
 
+from meshes.errors import InputError
+
 
 class MassFrame(NamedTuple):
     """Where the mass of an object is, in its mesh frame.
@@ -36,9 +38,28 @@ class MassFrame(NamedTuple):
         return np.asarray(self.T_obj_principal[:3, 3])
 
 
+def require_solid(mesh: trimesh.Trimesh) -> None:
+    """Refuse a mesh that cannot bound a solid: fewer than 4 vertices, or all in one plane (a
+    single triangle, a flat sheet).
+
+    Raises
+    ------
+    InputError
+    """
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    spread = np.linalg.svd(v - v.mean(axis=0), compute_uv=False) if len(v) >= 4 else np.zeros(1)
+    if len(v) < 4 or spread[-1] <= 1e-9 * max(float(spread[0]), 1e-12):
+        raise InputError(
+            f"the mesh encloses no volume ({len(mesh.faces)} face(s), all in one plane): "
+            "a solid object is needed"
+        )
+
+
 def _solid(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, bool]:
+    """The mesh when it is a closed solid, else its convex hull."""
     if mesh.is_watertight and mesh.volume > 0:
         return mesh, True
+    require_solid(mesh)
     return mesh.convex_hull, False
 
 
@@ -90,7 +111,7 @@ def mass_frame(mesh: trimesh.Trimesh, mass: float) -> MassFrame:
     [2.5, 8.5, 10.0]
     """
     if not mass > 0:
-        raise ValueError(f"mass must be > 0 kg, got {mass!r}")
+        raise InputError(f"mass must be > 0 kg, got {mass!r}")
     solid, exact = _solid(mesh)
     scale = mass / float(solid.mass)
     moments = np.asarray(solid.principal_inertia_components, dtype=np.float64) * scale

@@ -11,35 +11,35 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import TextIO
+from typing import NoReturn, TextIO
 
 _DESCRIPTION = """\
 Plan, score, simulate and execute parallel-jaw grasps for a Rethink Sawyer.
-
-Subcommands:
-  plan      plan grasps on a mesh (analytic-only mode): sample, place the gripper, reject
-            collisions, score with every metric, rank, write a plan file and a picture
-  show      draw an existing plan file
-  score     score grasps in the course .npz format with every analytic metric
-  simulate  execute a plan's grasps (or course grasp data) on the simulated Sawyer:
-            lift, and place without toppling
-  env       run the SawyerGrasp-v0 Gymnasium environment with scripted baseline policies
-
-Run "sawyer-grasp COMMAND --help" for the options of each.
+Run "sawyer-grasp COMMAND --help" for the options of each command.
 """
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: ``sawyer-grasp plan: error: ... (see
+    sawyer-grasp plan --help)``, exit code 2. Subcommand parsers inherit the class."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sawyer-grasp`` and all its subcommands."""
+    from analytic_planner import __version__
     from analytic_planner import cli as analytic_cli
     from sawyer_grasp_env import cli as sim_cli
 
-    parser = argparse.ArgumentParser(
+    parser: argparse.ArgumentParser = _Parser(
         prog="sawyer-grasp",
         description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    parser.add_argument("--version", action="version", version=f"sawyer-grasp {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, title="commands")
     analytic_cli.register(sub)
     sim_cli.register(sub)
     return parser
@@ -60,17 +60,25 @@ def _one_line_warning(
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI.
 
-    Bad input (``ValueError``) and file-system errors give one line on stderr and exit code 2;
-    anything else is a bug: one line and exit code 1, with the traceback only when
-    ``SAWYER_GRASP_DEBUG`` is set.
+    Bad input (:class:`meshes.errors.InputError`) and file-system errors give one line on stderr
+    and exit code 2; anything else is a bug: one line and exit code 1, with the traceback only
+    when ``SAWYER_GRASP_DEBUG`` is set.
     """
-    args = build_parser().parse_args(argv)
+    from meshes.errors import InputError
+
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help, --version, or a usage error already printed
+        return int(done.code or 0)
     try:
         with warnings.catch_warnings():  # restores the warning hook afterwards
             warnings.showwarning = _one_line_warning
             return int(args.func(args))
-    except (ValueError, OSError) as exc:
+    except InputError as exc:
         print(f"sawyer-grasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"sawyer-grasp {args.command}: error: {_os_error_text(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"sawyer-grasp {args.command}: interrupted", file=sys.stderr)
@@ -84,3 +92,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def _os_error_text(exc: OSError) -> str:
+    """``cannot write out.json: Permission denied`` rather than errno's tuple."""
+    if exc.filename is not None and exc.strerror:
+        return f"{exc.filename}: {exc.strerror}"
+    return str(exc)

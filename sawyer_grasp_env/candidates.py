@@ -11,6 +11,7 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -20,8 +21,15 @@ import trimesh
 from analytic_planner.config import GraspConfig, RobustConfig
 from analytic_planner.gravity import gravity_resistance
 from analytic_planner.gripper import GripperSpec
-from analytic_planner.planner import PlannerConfig, collect_pairs, collision_free_poses
+from analytic_planner.planner import (
+    PLAN_STAGES,
+    PlannerConfig,
+    collect_pairs,
+    collision_free_poses,
+)
+from analytic_planner.progress import stage_bar
 from analytic_planner.scoring import score_grasps
+from meshes.errors import InputError
 from meshes.mass import center_of_mass
 from sawyer_grasp_env.sim.scene import cache_dir
 
@@ -113,14 +121,24 @@ def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidat
 
 
 def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
+    """The object's candidates (first use; a progress bar on a terminal)."""
+    with stage_bar(PLAN_STAGES, "SawyerGrasp-v0: grasp candidates (first use)") as say:
+        return _plan_candidates(mesh, pairs, say)
+
+
+def _plan_candidates(
+    mesh: trimesh.Trimesh, pairs: int, say: Callable[[str], None]
+) -> ObjectCandidates:
     rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
     cfg, gcfg, spec = _planner(pairs), _grasp_model(mesh), GripperSpec()
+    say("sampling")
     contact_pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
+    say("collision checks")
     idx, T, _ = collision_free_poses(mesh, contact_pairs, cfg, gcfg, spec, first_only=False)
     if len(idx) == 0:
-        raise ValueError("no collision-free grasp candidate on this object")
+        raise InputError("no collision-free grasp candidate on this object")
     P, N = contact_pairs.points[idx], contact_pairs.normals[idx]
-    s = score_grasps(mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=1)
+    s = score_grasps(mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=1, stage=say)
     poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
     per_pose = np.array(
         [
@@ -156,7 +174,7 @@ def object_files(spec: str) -> list[Path]:
 
         split = spec.partition(":")[2] or "all"
         if split not in ("all", "train", "test"):
-            raise ValueError(f"random_urdfs split must be train or test, got {split!r}")
+            raise InputError(f"random_urdfs split must be train or test, got {split!r}")
         root = Path(pybullet_data.getDataPath()) / "random_urdfs"
         files = sorted(root.glob("*/*.obj"))
         files = [f for f in files if not f.stem.endswith("_coll")]
@@ -167,12 +185,12 @@ def object_files(spec: str) -> list[Path]:
         return files
     folder = Path(spec)
     if not folder.is_dir():
-        raise ValueError(
+        raise InputError(
             f"objects must be 'bundled', 'random_urdfs[:train|:test]' or a directory, got {spec!r}"
         )
     files = sorted(
         p for p in folder.iterdir() if p.suffix.lower() in (".obj", ".stl", ".ply", ".off")
     )
     if not files:
-        raise ValueError(f"no mesh files (.obj/.stl/.ply/.off) in {folder}")
+        raise InputError(f"no mesh files (.obj/.stl/.ply/.off) in {folder}")
     return files

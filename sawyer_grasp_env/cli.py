@@ -6,11 +6,23 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from analytic_planner.cli import add_mesh_options, given_scale
+from analytic_planner.cli_args import (
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 from analytic_planner.gripper import GripperSpec
+from analytic_planner.outputs import atomic_outputs, check_writable
+from analytic_planner.progress import progress_bar
+from meshes.errors import InputError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -31,9 +43,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--mesh", help="mesh file (with --grasps, or to check a plan's mesh)")
     p.add_argument("--object", help="bundled object (with --grasps)")
     p.add_argument("--grasps", help="course grasp file (.npz) with tip_poses")
-    p.add_argument("--trials", type=int, default=1, help="attempts per grasp (1)")
-    p.add_argument("--pose-noise", type=float, default=0.0, help="object position error sigma, m")
-    p.add_argument("--yaw-noise", type=float, default=0.0, help="object yaw error sigma, degrees")
+    add_mesh_options(p)
+    p.add_argument("--trials", type=positive_int, default=1, help="attempts per grasp (1)")
+    p.add_argument(
+        "--pose-noise", type=nonnegative_float, default=0.0, help="object position error sigma, m"
+    )
+    p.add_argument(
+        "--yaw-noise", type=nonnegative_float, default=0.0, help="object yaw error sigma, degrees"
+    )
     p.add_argument("--no-place", action="store_true", help="stop after the hold (lift test only)")
     p.add_argument(
         "--slot",
@@ -45,16 +62,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "(default: the slot the plan was made for; 3 for --grasps)"
         ),
     )
-    p.add_argument("--mass", type=float, default=0.25, help="object mass, kg (0.25, the handout's)")
-    p.add_argument("--grip-force", type=float, default=20.0, help="force of each finger, N (20)")
+    p.add_argument(
+        "--mass", type=positive_float, default=0.25, help="object mass, kg (0.25, the handout's)"
+    )
+    p.add_argument(
+        "--grip-force", type=positive_float, default=20.0, help="force of each finger, N (20)"
+    )
     p.add_argument(
         "--mu",
-        type=float,
+        type=nonnegative_float,
         default=0.5,
         help="physical friction coefficient of the object against pads and table (0.5)",
     )
     p.add_argument("--shake", action="store_true", help="shake during the hold")
-    p.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
     p.add_argument("--frames", help="write an image strip of each grasp's first attempt here")
@@ -74,30 +95,36 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "episodes per second: the baselines a learned policy has to beat."
         ),
     )
-    e.add_argument("--episodes", type=int, default=20, help="episodes per policy (20)")
+    e.add_argument("--episodes", type=positive_int, default=20, help="episodes per policy (20)")
     e.add_argument("--objects", default="bundled", help="bundled, random_urdfs[:test], or a folder")
     e.add_argument("--place", action="store_true", help="also place (success needs upright)")
-    e.add_argument("--seed", type=int, default=0, help="seed of the first episode (0)")
+    e.add_argument(
+        "--skip-bad",
+        action="store_true",
+        help="leave unreadable mesh files of the object set out (default: stop, naming the file)",
+    )
+    e.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the first episode (0)")
     e.set_defaults(func=_cmd_env)
 
 
 def _load_grasps(
     args: argparse.Namespace,
-) -> tuple[object, list[np.ndarray], list[float], bool, GripperSpec]:
-    """The mesh, tip poses and widths to simulate, whether the mesh matches the plan, and the
-    gripper the grasps were planned for (``--slot`` overrides its slot)."""
+) -> tuple[object, list[np.ndarray], list[float], str, GripperSpec]:
+    """The mesh, tip poses and widths to simulate, how the mesh differs from the plan's (""
+    when it is the same), and the gripper the grasps were planned for (``--slot`` overrides
+    its slot)."""
     import dataclasses
 
     import meshes
 
     if args.plan:
         if args.grasps:
-            raise ValueError("give either --plan or --grasps, not both")
+            raise InputError("give either --plan or --grasps, not both")
         from analytic_planner.plan_file import load_plan, load_plan_mesh
 
         plan = load_plan(args.plan)
         override = meshes.bundled_path(args.object) if args.object else args.mesh
-        loaded = load_plan_mesh(plan, override)
+        loaded = load_plan_mesh(plan, override, given_scale(args))
         poses = [g.T_obj_tip for g in plan.grasps]
         spec = GripperSpec.from_settings(plan.settings.get("gripper", {}))
         if args.slot is not None and args.slot != spec.slot:
@@ -107,33 +134,42 @@ def _load_grasps(
                 file=sys.stderr,
             )
             spec = dataclasses.replace(spec, slot=args.slot)
-        same = loaded.sha256 == plan.mesh_sha256
-        return loaded, poses, [g.width for g in plan.grasps], same, spec
+        if loaded.sha256 != plan.mesh_sha256:
+            mismatch = "sha256 differs"
+        elif not math.isclose(loaded.scale, plan.mesh_scale):
+            mismatch = f"scale {loaded.scale:g} instead of the plan's {plan.mesh_scale:g}"
+        else:
+            mismatch = ""
+        return loaded, poses, [g.width for g in plan.grasps], mismatch, spec
     if not args.grasps or not (args.mesh or args.object):
-        raise ValueError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
+        raise InputError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
     from analytic_planner.cli import mesh_from_args
-    from analytic_planner.grasp_data import load_grasp_data
+    from analytic_planner.grasp_data import load_grasp_data, off_surface
     from analytic_planner.poses import tip_poses_from_contacts
 
     loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
+    if far := off_surface(data, loaded.mesh):
+        warnings.warn(far, stacklevel=1)
     tips = (
         data.tip_poses
         if data.tip_poses is not None
         else tip_poses_from_contacts(data.grasp_vertices)
     )
-    return loaded, list(tips), list(data.widths), True, GripperSpec(slot=args.slot or 3)
+    return loaded, list(tips), list(data.widths), "", GripperSpec(slot=args.slot or 3)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
 
     c_stdout_to_stderr()
-    if args.trials < 1:
-        raise ValueError(f"--trials must be >= 1, got {args.trials}")
     if args.frames_collision and not args.frames:
-        raise ValueError("--frames-collision draws into the --frames folder: give --frames DIR")
-    loaded, poses, widths, same_mesh, gripper = _load_grasps(args)
+        raise InputError("--frames-collision draws into the --frames folder: give --frames DIR")
+    if args.frames:
+        check_writable({"--frames": Path(args.frames) / "probe.png"})
+    loaded, poses, widths, mismatch, gripper = _load_grasps(args)
+    if not poses:
+        raise InputError("no grasps to simulate")
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
     from sawyer_grasp_env.sim.config import ContactPhysics
     from sawyer_grasp_env.sim.outcome import AttemptOutcome
@@ -150,23 +186,26 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         show_collision=args.frames_collision,
         contact=ContactPhysics(friction=args.mu),
     )
-    if not same_mesh:
-        print(
-            "warning: the mesh is not the one the plan was made for (sha256 differs)",
-            file=sys.stderr,
-        )
-        mismatch = [AttemptOutcome(False, None, "mesh mismatch")] * args.trials
-        results = [GraspTrials(i, mismatch, cfg.place) for i in range(len(poses))]
-    else:
-        with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
-            if args.frames:
-                _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)  # type: ignore[attr-defined]
+    if mismatch:
+        warnings.warn(f"the mesh is not the one the plan was made for ({mismatch})", stacklevel=1)
+        none = [AttemptOutcome(False, None, "mesh mismatch")] * args.trials
+        results = [GraspTrials(i, none, cfg.place) for i in range(len(poses))]
+        print(_results_text(results, args.json, cfg.place))
+        return 0
+    with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
+        with progress_bar(len(poses) * args.trials, "simulating") as advance:
             results = run_trials(
-                sim, poses, widths, args.trials, np.random.default_rng(args.seed), _progress
+                sim, poses, widths, args.trials, np.random.default_rng(args.seed), advance
             )
-    rows = [r.summary() for r in results]
-    print(json.dumps(rows, indent=2) if args.json else _table(rows, cfg.place))
+        print(_results_text(results, args.json, cfg.place))  # before drawing: never lost
+        if args.frames:
+            _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)  # type: ignore[attr-defined]
     return 0
+
+
+def _results_text(results: list[Any], as_json: bool, place: bool) -> str:
+    rows = [r.summary() for r in results]
+    return json.dumps(rows, indent=2) if as_json else _table(rows, place)
 
 
 def _cmd_env(args: argparse.Namespace) -> int:
@@ -179,9 +218,9 @@ def _cmd_env(args: argparse.Namespace) -> int:
 
     c_stdout_to_stderr()
 
-    if args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-    env = gym.make("SawyerGrasp-v0", objects=args.objects, place=args.place)
+    env = gym.make(
+        "SawyerGrasp-v0", objects=args.objects, place=args.place, skip_unreadable=args.skip_bad
+    )
     k = env.unwrapped.config.top_k  # type: ignore[attr-defined]
     top = np.zeros(k + 6, dtype=np.float32)
     top[0] = 1.0
@@ -189,13 +228,14 @@ def _cmd_env(args: argparse.Namespace) -> int:
     print(f"{'policy':<8} {'episodes':>8} {'success':>8} {'reward':>8} {'episodes/s':>11}")
     for name in ("top", "random"):
         wins, total, start = 0, 0.0, time.perf_counter()
-        for ep in range(args.episodes):
-            env.reset(seed=args.seed + ep)
-            action = top if name == "top" else env.action_space.sample()
-            _, reward, _, _, info = env.step(action)
-            wins += int(info["is_success"])
-            total += float(reward)
-            _progress(ep + 1, args.episodes)
+        with progress_bar(args.episodes, f"{name} policy") as advance:
+            for ep in range(args.episodes):
+                env.reset(seed=args.seed + ep)
+                action = top if name == "top" else env.action_space.sample()
+                _, reward, _, _, info = env.step(action)
+                wins += int(info["is_success"])
+                total += float(reward)
+                advance(ep + 1, args.episodes)
         rate = args.episodes / (time.perf_counter() - start)
         print(
             f"{name:<8} {args.episodes:>8} {wins / args.episodes:>8.2f} "
@@ -205,40 +245,52 @@ def _cmd_env(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress(done: int, total: int) -> None:
-    if sys.stderr.isatty():
-        bar = "#" * int(30 * done / total)
-        print(
-            f"\rsimulating [{bar:<30}] {done}/{total}",
-            end="" if done < total else "\n",
-            file=sys.stderr,
-        )
-
-
 def _write_frames(
     sim: object, poses: list[np.ndarray], widths: list[float], folder: Path, name: str, seed: int
 ) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    folder.mkdir(parents=True, exist_ok=True)
+    """One image strip per grasp (its first attempt replayed with the camera on)."""
     for i, (T, w) in enumerate(zip(poses, widths, strict=True)):
         sim.record_frames(True)  # type: ignore[attr-defined]
         sim.set_planned_width(w)  # type: ignore[attr-defined]
         outcome = sim.attempt(T, np.random.default_rng([seed, i]))  # type: ignore[attr-defined]
         frames = sim.frames()  # type: ignore[attr-defined]
         sim.record_frames(False)  # type: ignore[attr-defined]
-        fig, axes = plt.subplots(1, len(frames), figsize=(3.2 * len(frames), 2.8), squeeze=False)
-        for ax, (label, image) in zip(axes[0], frames, strict=True):
+        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure}"
+        with atomic_outputs() as out:
+            _draw_strip(
+                frames, f"{name} grasp {i}: {verdict}", out.path(folder / f"{name}-grasp{i}.png")
+            )
+    print(f"wrote {len(poses)} frame strips to {folder}", file=sys.stderr)
+
+
+def _draw_strip(frames: list[tuple[str, np.ndarray]], title: str, path: Path) -> None:
+    """The frames side by side; an attempt that stopped before its first frame (unreachable)
+    gets a panel saying so."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = max(1, len(frames))
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 2.8), squeeze=False)
+    try:
+        for ax, (label, image) in zip(axes[0], frames, strict=False):
             ax.imshow(image)
             ax.set_title(label, fontsize=9)
+        if not frames:
+            axes[0][0].text(
+                0.5,
+                0.5,
+                "no frames: the attempt stopped\nbefore the pre-grasp",
+                ha="center",
+                va="center",
+            )
+        for ax in axes[0]:
             ax.axis("off")
-        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure}"
-        fig.suptitle(f"{name} grasp {i}: {verdict}", fontsize=10)
+        fig.suptitle(title, fontsize=10)
         fig.tight_layout()
-        fig.savefig(folder / f"{name}-grasp{i}.png", dpi=90)
+        fig.savefig(path, dpi=90, format="png")
+    finally:
         plt.close(fig)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from meshes.errors import InputError
 from sawyer_grasp_env.sim.config import SimConfig
 
 ActionMode = Literal["select_residual", "select", "residual"]
@@ -49,6 +50,9 @@ class EnvConfig:
         with none is a ValueError then); larger ones object by object on first draw.
     candidate_pairs : int
         Contact pairs sampled per object when building its cached candidates.
+    skip_unreadable : bool
+        Leave an unreadable mesh file of the set out with a warning naming it (default), or
+        raise a ValueError naming it.
     render_size : (2,) int
         Width and height of ``render()`` images, pixels.
     depth_size : int
@@ -75,23 +79,24 @@ class EnvConfig:
     grip_force_range: tuple[float, float] = (18.0, 20.0)
     candidate_pairs: int = 300
     eager_check_limit: int = 16
+    skip_unreadable: bool = True
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
     sim: SimConfig = field(default_factory=SimConfig)
 
     def __post_init__(self) -> None:
         if self.action_mode not in ("select_residual", "select", "residual"):
-            raise ValueError(
+            raise InputError(
                 f"action_mode must be select_residual, select or residual, got {self.action_mode!r}"
             )
         if self.obs_mode not in ("state", "depth"):
-            raise ValueError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+            raise InputError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
         if self.eager_check_limit < 0:
-            raise ValueError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
+            raise InputError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
         for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size"):
             value = getattr(self, name)
             if int(value) != value or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+                raise InputError(f"{name} must be a positive integer, got {value!r}")
         for name in (
             "friction_range",
             "mass_range",
@@ -101,4 +106,4 @@ class EnvConfig:
         ):
             lo, hi = getattr(self, name)
             if not lo <= hi:
-                raise ValueError(f"{name} must be (low, high) with low <= high, got {(lo, hi)}")
+                raise InputError(f"{name} must be (low, high) with low <= high, got {(lo, hi)}")

@@ -53,6 +53,7 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
+from meshes.errors import InputError
 from sawyer_grasp_env.candidates import ObjectCandidates, object_candidates, object_files
 from sawyer_grasp_env.config import EnvConfig
 
@@ -82,7 +83,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         base = config or EnvConfig()
         self.config = dataclasses.replace(base, **overrides) if overrides else base
         if render_mode not in (None, "rgb_array", "human"):
-            raise ValueError(f"render_mode must be None, rgb_array or human, got {render_mode!r}")
+            raise InputError(f"render_mode must be None, rgb_array or human, got {render_mode!r}")
         self.render_mode = render_mode
         self._files = object_files(self.config.objects)
         k = self.config.top_k
@@ -213,18 +214,29 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             return True
         try:
             mesh = _load_mesh(self._files[idx])
+        except ValueError as err:  # unreadable
+            if not self.config.skip_unreadable:
+                raise InputError(
+                    f"{err} (an unreadable mesh of the object set: --skip-bad, or "
+                    "EnvConfig(skip_unreadable=True), leaves such files out)"
+                ) from None
+            return self._exclude(idx, err)
+        try:
             self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
-        except ValueError as err:  # unreadable, too large or small, no collision-free approach
-            self.excluded[idx] = str(err)
-            warnings.warn(f"SawyerGrasp-v0: leaving out {self._files[idx]}: {err}", stacklevel=3)
-            return False
+        except ValueError as err:  # too large or small, no collision-free approach
+            return self._exclude(idx, err)
         self._meshes[idx] = mesh
         return True
+
+    def _exclude(self, idx: int, err: Exception) -> bool:
+        self.excluded[idx] = str(err)
+        warnings.warn(f"SawyerGrasp-v0: leaving out {self._files[idx]}: {err}", stacklevel=4)
+        return False
 
     def _require_some_graspable(self) -> None:
         if len(self.excluded) == len(self._files):
             reasons = "; ".join(f"{self._files[i].name}: {r}" for i, r in self.excluded.items())
-            raise ValueError(
+            raise InputError(
                 f"no object of {self.config.objects!r} can be grasped by the gripper ({reasons})"
             )
 
@@ -235,7 +247,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             from sawyer_grasp_env.sim import GraspSimulator
 
             if not self._graspable(idx):
-                raise ValueError(f"{self._files[idx]} cannot be grasped: {self.excluded[idx]}")
+                raise InputError(f"{self._files[idx]} cannot be grasped: {self.excluded[idx]}")
             mesh = self._meshes[idx]
             sim_cfg = dataclasses.replace(self.config.sim, place=self.config.place)
             # "human" opens the PyBullet window where there is a display to open it on
@@ -318,16 +330,16 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                 or not np.issubdtype(a.dtype, np.integer)
                 or not 0 <= int(a) < k
             ):
-                raise ValueError(f"action must be an integer in [0, {k}), got {action!r}")
+                raise InputError(f"action must be an integer in [0, {k}), got {action!r}")
             return int(a), np.zeros(6)
         a = np.asarray(action, dtype=np.float64)
         expected = (6,) if cfg.action_mode == "residual" else (k + 6,)
         if a.shape != expected:
-            raise ValueError(f"action must have shape {expected}, got {a.shape}")
+            raise InputError(f"action must have shape {expected}, got {a.shape}")
         if not np.all(np.isfinite(a)):
-            raise ValueError("action must be finite, got NaN or inf")
+            raise InputError("action must be finite, got NaN or inf")
         if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(
+            raise InputError(
                 f"action entries must lie in [-1, 1], got min {a.min():.3g}, max {a.max():.3g}"
             )
         if cfg.action_mode == "residual":

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analytic_planner.gripper import GripperSpec
+from meshes.errors import InputError
 
 PI = math.pi
 
@@ -473,7 +474,7 @@ def forward_kinematics(
         g = gripper or GripperGeometry()
         T = T @ _transform((0, 0, g.base_offset + g.tip_offset), (0, 0, 0))
     elif link != "right_hand":
-        raise ValueError(f"link must be right_hand or right_gripper_tip, got {link!r}")
+        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
     return np.asarray(T)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 import trimesh
 
 from meshes.convex_fit import CompoundFit, compound_fit
+from meshes.errors import InputError
 from sawyer_grasp_env.sim.config import DecompositionConfig
 
 
@@ -153,7 +154,7 @@ def _ladder(
             (f"coacd threshold={t:g}", partial(_run_coacd, mesh, t)) for t in cfg.coacd_thresholds
         ]
     if client is None:
-        raise ValueError("V-HACD needs a PyBullet client")
+        raise InputError("V-HACD needs a PyBullet client")
     return [
         (f"vhacd resolution={r:g}", partial(_run_vhacd, mesh, client, r, cfg.vhacd_concavity))
         for r in cfg.vhacd_resolutions

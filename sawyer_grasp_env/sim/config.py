@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 from analytic_planner.gripper import GripperSpec
+from meshes.errors import InputError
 
 Decomposer = Literal["coacd", "vhacd"]
 
@@ -51,10 +53,10 @@ class ContactPhysics:
     def __post_init__(self) -> None:
         for name in ("friction", "pad_patch_radius"):
             value = getattr(self, name)
-            if not value >= 0:
-                raise ValueError(f"{name} must be >= 0, got {value!r}")
+            if not 0 <= value < math.inf:
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
         if not 0 < self.torsion_stiffness_ratio < 4:
-            raise ValueError(
+            raise InputError(
                 f"torsion_stiffness_ratio must be in (0, 4), got {self.torsion_stiffness_ratio!r}"
             )
 
@@ -100,11 +102,11 @@ class DecompositionConfig:
 
     def __post_init__(self) -> None:
         if self.method not in ("coacd", "vhacd"):
-            raise ValueError(f"method must be coacd or vhacd, got {self.method!r}")
+            raise InputError(f"method must be coacd or vhacd, got {self.method!r}")
         if not self.tolerance > 0:
-            raise ValueError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+            raise InputError(f"tolerance must be > 0 m, got {self.tolerance!r}")
         if not self.coacd_thresholds or not self.vhacd_resolutions:
-            raise ValueError("the refinement ladders must not be empty")
+            raise InputError("the refinement ladders must not be empty")
 
 
 @dataclass(frozen=True)
@@ -222,12 +224,14 @@ class SimConfig:
             "path_step",
         )
         for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+            if not 0 < getattr(self, name) < math.inf:
+                raise InputError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
         for name in (
             "pose_noise",
             "yaw_noise",
             "hold_time",
         ):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            if not 0 <= getattr(self, name) < math.inf:
+                raise InputError(
+                    f"{name} must be a finite number >= 0, got {getattr(self, name)!r}"
+                )

@@ -13,6 +13,8 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from meshes.errors import InputError
+from meshes.mass import require_solid
 from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import side_view
 from sawyer_grasp_env.sim.config import SimConfig
@@ -50,8 +52,9 @@ class GraspSimulator:
     ) -> None:
         from sawyer_grasp_env.sim.scene import quiet_stdout, silence_stdout_at_exit
 
+        require_solid(mesh)  # before connecting: a refused mesh leaves no client behind
         silence_stdout_at_exit()
-        with quiet_stdout():  # PyBullet prints its build time and argv from C
+        with quiet_stdout(stderr=True):  # PyBullet prints its build time and argv from C
             import pybullet
             from pybullet_utils.bullet_client import BulletClient
 
@@ -411,7 +414,7 @@ class GraspSimulator:
         if cfg.pose_noise == 0 and cfg.yaw_noise == 0:
             return T
         if rng is None:
-            raise ValueError("pose noise is on: pass rng=np.random.default_rng(seed)")
+            raise InputError("pose noise is on: pass rng=np.random.default_rng(seed)")
         dx, dy = rng.normal(0.0, cfg.pose_noise, 2) if cfg.pose_noise > 0 else (0.0, 0.0)
         dyaw = rng.normal(0.0, cfg.yaw_noise) if cfg.yaw_noise > 0 else 0.0
         Rz = Rotation.from_rotvec([0, 0, dyaw]).as_matrix()
@@ -497,7 +500,7 @@ class GraspSimulator:
         """Disconnect the physics client."""
         from sawyer_grasp_env.sim.scene import quiet_stdout
 
-        with quiet_stdout():  # disconnecting prints PyBullet's build time again
+        with quiet_stdout(stderr=True):  # disconnecting prints PyBullet's build time again
             self.client.disconnect()
 
     def __enter__(self) -> GraspSimulator:

@@ -45,19 +45,25 @@ def _atomic_write(path: Path, data: str) -> None:
 
 
 @contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Silence output written to file descriptor 1 (by C code too) inside the block."""
+def quiet_stdout(stderr: bool = False) -> Iterator[None]:
+    """Silence output written to file descriptor 1 (by C code too) inside the block, and with
+    ``stderr`` descriptor 2 as well (PyBullet prints its build time there on import; Python's
+    own errors in the block are exceptions, raised after the streams are restored)."""
+    fds = (1, 2) if stderr else (1,)
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(fd) for fd in fds]
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, 1)
+        for fd in fds:
+            os.dup2(devnull, fd)
         yield
     finally:
         _flush_c_stdio()
-        os.dup2(saved, 1)
+        for fd, keep in zip(fds, saved, strict=True):
+            os.dup2(keep, fd)
+            os.close(keep)
         os.close(devnull)
-        os.close(saved)
 
 
 def _flush_c_stdio() -> None:

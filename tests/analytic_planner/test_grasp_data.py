@@ -64,7 +64,7 @@ def test_bad_files_raise(arrays: dict[str, np.ndarray], match: str, tmp_path: Pa
 def test_not_an_archive(tmp_path: Path) -> None:
     path = tmp_path / "g.npz"
     path.write_text("hello")
-    with pytest.raises(ValueError, match="not a readable"):
+    with pytest.raises(ValueError, match=r"not an \.npz archive"):
         load_grasp_data(path)
     with pytest.raises(ValueError, match="not found"):
         load_grasp_data(tmp_path / "missing.npz")
