@@ -212,6 +212,7 @@ def _add_show_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     show.add_argument("plan", help="plan file (JSON)")
     show.add_argument("--png", help="also draw the grasps into this PNG")
     show.add_argument("--mesh", help="mesh to draw on (default: the plan's mesh_path)")
+    add_mesh_options(show)
     show.set_defaults(func=_cmd_show)
 
 
@@ -352,7 +353,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     print(_score_table(_plan_rows(plan)))
     if not args.png:
         return 0
-    loaded = load_plan_mesh(plan, args.mesh)
+    loaded = load_plan_mesh(plan, args.mesh, given_scale(args))
     if loaded.sha256 != plan.mesh_sha256:
         warnings.warn(
             f"{loaded.path} is not the mesh the plan was made for (sha256 differs)", stacklevel=1

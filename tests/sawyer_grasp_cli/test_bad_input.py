@@ -428,3 +428,24 @@ def test_env_names_an_unreadable_mesh_and_skips_it_when_asked(
     captured = capsys.readouterr()
     assert "warning: SawyerGrasp-v0: leaving out" in captured.err and "junk.obj" in captured.err
     assert "top" in captured.out and "random" in captured.out
+
+
+def test_pickled_arrays_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "g.npz"
+    np.savez(path, grasp_vertices=np.array([{"a": 1}], dtype=object), normals=np.zeros((1, 2, 3)))
+    assert main(["score", "--object", "cube", "--grasps", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "holds pickled Python objects, which are never loaded" in err
+    assert "allow_pickle" not in err
+
+
+def test_same_seed_gives_byte_identical_plan_and_picture(tmp_path: Path) -> None:
+    outputs = []
+    for run in ("a", "b"):
+        out, png = tmp_path / f"{run}.json", tmp_path / f"{run}.png"
+        assert main(["plan", "--object", "cube", *QUICK, "--out", str(out), "--png", str(png)]) == 0
+        outputs.append((out.read_bytes(), png.read_bytes()))
+    assert outputs[0] == outputs[1]
+    other = tmp_path / "c.json"
+    assert main(["plan", "--object", "cube", *QUICK, "--seed", "1", "--out", str(other)]) == 0
+    assert other.read_bytes() != outputs[0][0]
