@@ -18,93 +18,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analytic_planner.gripper import GripperSpec
-from meshes.errors import InputError
+from hardware import robot
+from hardware.robot import ARM_JOINTS, GRIPPER_BASE_OFFSET, HAND_XYZ_RPY, NEUTRAL, SHIPPING
 
 PI = math.pi
+__all__ = ["ARM_JOINTS", "HAND_XYZ_RPY", "NEUTRAL", "SHIPPING", "GripperGeometry", "sawyer_urdf"]
 
-#: (name, parent, child, xyz, rpy, lower, upper, velocity, effort) from sawyer_description.
-ARM_JOINTS: tuple[
-    tuple[str, str, str, tuple[float, ...], tuple[float, ...], float, float, float, float], ...
-] = (
-    (
-        "right_j0",
-        "right_arm_base_link",
-        "right_l0",
-        (0, 0, 0.08),
-        (0, 0, 0),
-        -3.0503,
-        3.0503,
-        1.74,
-        80,
-    ),
-    (
-        "right_j1",
-        "right_l0",
-        "right_l1",
-        (0.081, 0.05, 0.237),
-        (-PI / 2, PI / 2, 0),
-        -3.8095,
-        2.2736,
-        1.328,
-        80,
-    ),
-    (
-        "right_j2",
-        "right_l1",
-        "right_l2",
-        (0, -0.14, 0.1425),
-        (PI / 2, 0, 0),
-        -3.0426,
-        3.0426,
-        1.957,
-        40,
-    ),
-    (
-        "right_j3",
-        "right_l2",
-        "right_l3",
-        (0, -0.042, 0.26),
-        (-PI / 2, 0, 0),
-        -3.0439,
-        3.0439,
-        1.957,
-        40,
-    ),
-    (
-        "right_j4",
-        "right_l3",
-        "right_l4",
-        (0, -0.125, -0.1265),
-        (PI / 2, 0, 0),
-        -2.9761,
-        2.9761,
-        3.485,
-        9,
-    ),
-    (
-        "right_j5",
-        "right_l4",
-        "right_l5",
-        (0, 0.031, 0.275),
-        (-PI / 2, 0, 0),
-        -2.9761,
-        2.9761,
-        3.485,
-        9,
-    ),
-    (
-        "right_j6",
-        "right_l5",
-        "right_l6",
-        (0, -0.11, 0.1053),
-        (-PI / 2, -0.17453, 3.1416),
-        -4.7124,
-        4.7124,
-        4.545,
-        9,
-    ),
-)
-HAND_XYZ_RPY = ((0.0, 0.0, 0.0245), (0.0, 0.0, PI / 2))
 LINK_MASS = {
     "right_arm_base_link": 2.0687,
     "right_l0": 5.3213,
@@ -126,8 +45,6 @@ LINK_RADIUS = {
     "right_l5": 0.045,
     "right_l6": 0.04,
 }
-NEUTRAL = (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161)
-SHIPPING = (0.0, -1.57, 0.0, 2.79, 0.0, -2.79, 3.3161)
 #: Travel of each finger, m (the default gripper's; see GripperSpec.finger_stroke)
 FINGER_STROKE = GripperSpec().finger_stroke
 
@@ -152,7 +69,7 @@ class GripperGeometry:
         the two never disagree.
     """
 
-    base_offset: float = -0.005
+    base_offset: float = GRIPPER_BASE_OFFSET
     mass: float = 0.47
     finger_mass: float = 0.02
     finger_effort: float = 20.0
@@ -418,64 +335,13 @@ def _finger_link(robot: ET.Element, name: str, sign: float, g: GripperGeometry) 
     _shape(link, "box", {"size": _fmt(g.pad_size)}, pad_c, material="dark")
 
 
-def _rpy_matrix(rpy: tuple[float, ...]) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r),
-        math.sin(r),
-        math.cos(p),
-        math.sin(p),
-        math.cos(y),
-        math.sin(y),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def _transform(xyz: tuple[float, ...], rpy: tuple[float, ...]) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = _rpy_matrix(rpy)
-    T[:3, 3] = xyz
-    return T
-
-
 def forward_kinematics(
     q: np.ndarray | tuple[float, ...],
     link: str = "right_hand",
     gripper: GripperGeometry | None = None,
 ) -> np.ndarray:
-    """Pose of ``right_hand`` (or ``right_gripper_tip``) in the arm base frame (joint table).
-
-    Parameters
-    ----------
-    q : (7,) float, radians
-
-    Returns
-    -------
-    T_base_link : (4, 4) float
-
-    Examples
-    --------
-    >>> forward_kinematics(NEUTRAL)[:3, 3].round(3).tolist()
-    [0.45, 0.16, 0.216]
-    """
-    T = np.eye(4)
-    for (_, _, _, xyz, rpy, *_), qi in zip(ARM_JOINTS, q, strict=True):
-        Rz = np.eye(4)
-        Rz[:2, :2] = [[math.cos(qi), -math.sin(qi)], [math.sin(qi), math.cos(qi)]]
-        T = T @ _transform(xyz, rpy) @ Rz
-    T = T @ _transform(*HAND_XYZ_RPY)
-    if link == "right_gripper_tip":
-        g = gripper or GripperGeometry()
-        T = T @ _transform((0, 0, g.base_offset + g.tip_offset), (0, 0, 0))
-    elif link != "right_hand":
-        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
-    return np.asarray(T)
+    """:func:`hardware.robot.forward_kinematics` for this URDF's gripper."""
+    return robot.forward_kinematics(q, link, (gripper or GripperGeometry()).tip_offset)
 
 
 if __name__ == "__main__":

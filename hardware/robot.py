@@ -1,0 +1,313 @@
+"""The Sawyer arm and its electric gripper as numbers: the joint table, limits, named poses,
+forward kinematics and a numerical inverse kinematics, in numpy alone.
+
+This is the one description of the robot: the simulator's URDF is written from it, the planner's
+gripper is :class:`analytic_planner.gripper.GripperSpec`, and a replay on the real Sawyer checks
+its motions (joint limits, reach, jumps) against it without a simulator. Values are Rethink
+Robotics' sawyer_description (see the project's reference notes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from meshes.errors import InputError
+
+PI = math.pi
+
+#: (name, parent, child, xyz, rpy, lower, upper, velocity, effort) from sawyer_description.
+ARM_JOINTS: tuple[
+    tuple[str, str, str, tuple[float, ...], tuple[float, ...], float, float, float, float], ...
+] = (
+    (
+        "right_j0",
+        "right_arm_base_link",
+        "right_l0",
+        (0, 0, 0.08),
+        (0, 0, 0),
+        -3.0503,
+        3.0503,
+        1.74,
+        80,
+    ),
+    (
+        "right_j1",
+        "right_l0",
+        "right_l1",
+        (0.081, 0.05, 0.237),
+        (-PI / 2, PI / 2, 0),
+        -3.8095,
+        2.2736,
+        1.328,
+        80,
+    ),
+    (
+        "right_j2",
+        "right_l1",
+        "right_l2",
+        (0, -0.14, 0.1425),
+        (PI / 2, 0, 0),
+        -3.0426,
+        3.0426,
+        1.957,
+        40,
+    ),
+    (
+        "right_j3",
+        "right_l2",
+        "right_l3",
+        (0, -0.042, 0.26),
+        (-PI / 2, 0, 0),
+        -3.0439,
+        3.0439,
+        1.957,
+        40,
+    ),
+    (
+        "right_j4",
+        "right_l3",
+        "right_l4",
+        (0, -0.125, -0.1265),
+        (PI / 2, 0, 0),
+        -2.9761,
+        2.9761,
+        3.485,
+        9,
+    ),
+    (
+        "right_j5",
+        "right_l4",
+        "right_l5",
+        (0, 0.031, 0.275),
+        (-PI / 2, 0, 0),
+        -2.9761,
+        2.9761,
+        3.485,
+        9,
+    ),
+    (
+        "right_j6",
+        "right_l5",
+        "right_l6",
+        (0, -0.11, 0.1053),
+        (-PI / 2, -0.17453, 3.1416),
+        -4.7124,
+        4.7124,
+        4.545,
+        9,
+    ),
+)
+HAND_XYZ_RPY = ((0.0, 0.0, 0.0245), (0.0, 0.0, PI / 2))
+NEUTRAL = (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161)
+SHIPPING = (0.0, -1.57, 0.0, 2.79, 0.0, -2.79, 3.3161)
+#: right_hand to the gripper base along z, m (the URDF's gripper mount)
+GRIPPER_BASE_OFFSET = -0.005
+#: Arm joint names, in order.
+JOINT_NAMES = tuple(j[0] for j in ARM_JOINTS)
+#: Lower and upper position limits (rad) and velocity limits (rad/s) per joint.
+LOWER = np.array([j[5] for j in ARM_JOINTS])
+UPPER = np.array([j[6] for j in ARM_JOINTS])
+MAX_VELOCITY = np.array([j[7] for j in ARM_JOINTS])
+
+
+def _rpy_matrix(rpy: tuple[float, ...]) -> np.ndarray:
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _transform(xyz: tuple[float, ...], rpy: tuple[float, ...]) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = _rpy_matrix(rpy)
+    T[:3, 3] = xyz
+    return T
+
+
+def forward_kinematics(
+    q: np.ndarray | tuple[float, ...] | list[float],
+    link: str = "right_hand",
+    tip_to_base: float | None = None,
+) -> np.ndarray:
+    """Pose of ``right_hand`` (or ``right_gripper_tip``) in the arm base frame (joint table).
+
+    Parameters
+    ----------
+    q : (7,) float, radians
+    link : {"right_hand", "right_gripper_tip"}
+    tip_to_base : float, optional
+        Gripper base to tip, m (default: :class:`analytic_planner.gripper.GripperSpec`'s).
+
+    Returns
+    -------
+    T_base_link : (4, 4) float
+
+    Examples
+    --------
+    >>> forward_kinematics(NEUTRAL)[:3, 3].round(3).tolist()
+    [0.45, 0.16, 0.216]
+    """
+    return _chain(q, link, tip_to_base)[0]
+
+
+def _chain(
+    q: np.ndarray | tuple[float, ...] | list[float], link: str, tip_to_base: float | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The link pose, and each joint's axis and origin in the base frame ((7, 3) each)."""
+    T = np.eye(4)
+    axes, origins = np.zeros((7, 3)), np.zeros((7, 3))
+    for i, ((_, _, _, xyz, rpy, *_), qi) in enumerate(zip(ARM_JOINTS, q, strict=True)):
+        T = T @ _transform(xyz, rpy)
+        axes[i], origins[i] = T[:3, 2], T[:3, 3]
+        Rz = np.eye(4)
+        Rz[:2, :2] = [[math.cos(qi), -math.sin(qi)], [math.sin(qi), math.cos(qi)]]
+        T = T @ Rz
+    T = T @ _transform(*HAND_XYZ_RPY)
+    if link == "right_gripper_tip":
+        if tip_to_base is None:
+            from analytic_planner.gripper import GripperSpec
+
+            tip_to_base = GripperSpec().tip_to_base
+        T = T @ _transform((0, 0, GRIPPER_BASE_OFFSET + tip_to_base), (0, 0, 0))
+    elif link != "right_hand":
+        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
+    return np.asarray(T), axes, origins
+
+
+def jacobian(
+    q: np.ndarray, link: str = "right_gripper_tip", tip_to_base: float | None = None
+) -> np.ndarray:
+    """(6, 7) geometric Jacobian of ``link`` in the base frame: rows linear then angular
+    velocity, per unit joint rate."""
+    T, axes, origins = _chain(q, link, tip_to_base)
+    J = np.zeros((6, 7))
+    J[:3] = np.cross(axes, T[:3, 3] - origins).T
+    J[3:] = axes.T
+    return J
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """A numerical inverse-kinematics answer.
+
+    Attributes
+    ----------
+    q : (7,) float
+        Joint angles, rad, within the joint limits.
+    position_error : float
+        Distance of the reached tip from the target, m.
+    angle_error : float
+        Rotation between the reached and the target orientation, rad.
+    """
+
+    q: np.ndarray
+    position_error: float
+    angle_error: float
+
+    def within(self, position: float, angle: float) -> bool:
+        """Whether the answer reaches the target to ``position`` m and ``angle`` rad."""
+        return self.position_error <= position and self.angle_error <= angle
+
+
+@dataclass(frozen=True)
+class IKSettings:
+    """Damped least squares (Levenberg-Marquardt style) with the joint limits enforced.
+
+    Attributes
+    ----------
+    damping : float
+        Damping of the least-squares step (m).
+    iterations : int
+        Iterations per seed.
+    tolerance : float
+        Stop when the position error (m) and the angle error (rad) are both below it.
+    """
+
+    damping: float = 0.01
+    iterations: int = 200
+    tolerance: float = 1e-6
+
+
+def solve_ik(
+    T_base_target: np.ndarray,
+    seeds: list[np.ndarray] | tuple[tuple[float, ...], ...] = (NEUTRAL,),
+    link: str = "right_gripper_tip",
+    settings: IKSettings | None = None,
+    tip_to_base: float | None = None,
+) -> IKSolution:
+    """Joint angles putting ``link`` at ``T_base_target``, within the joint limits; the best
+    answer over the seeds (tried in order; stops at the first that converges).
+
+    Parameters
+    ----------
+    T_base_target : (4, 4) float
+        Target pose of the link in the arm base frame.
+    seeds : sequence of (7,) float
+        Starting joint angles, rad (the current arm angles first, for a continuous motion).
+
+    Examples
+    --------
+    >>> T = forward_kinematics(np.array([0.1, -0.9, 0.2, 1.8, -0.1, 0.6, 3.0]), "right_gripper_tip")
+    >>> sol = solve_ik(T)
+    >>> sol.within(1e-5, 1e-5)
+    True
+    """
+    cfg = settings or IKSettings()
+    T_goal = np.asarray(T_base_target, dtype=np.float64)
+    best: IKSolution | None = None
+    for seed in seeds:
+        sol = _dls(
+            T_goal,
+            np.clip(np.asarray(seed, dtype=np.float64), LOWER, UPPER),
+            link,
+            cfg,
+            tip_to_base,
+        )
+        if (
+            best is None
+            or sol.position_error + 0.1 * sol.angle_error
+            < best.position_error + 0.1 * best.angle_error
+        ):
+            best = sol
+        if best.within(cfg.tolerance, cfg.tolerance):
+            break
+    assert best is not None, "no seeds"
+    return best
+
+
+def _pose_error(T: np.ndarray, T_goal: np.ndarray) -> np.ndarray:
+    """(6,) twist from ``T`` to ``T_goal``: position difference and rotation vector (base)."""
+    w = Rotation.from_matrix(T_goal[:3, :3] @ T[:3, :3].T).as_rotvec()
+    return np.concatenate([T_goal[:3, 3] - T[:3, 3], w])
+
+
+def _dls(
+    T_goal: np.ndarray, q: np.ndarray, link: str, cfg: IKSettings, tip_to_base: float | None
+) -> IKSolution:
+    lam2 = cfg.damping**2
+    for _ in range(cfg.iterations):
+        T = _chain(q, link, tip_to_base)[0]
+        e = _pose_error(T, T_goal)
+        if np.linalg.norm(e[:3]) < cfg.tolerance and np.linalg.norm(e[3:]) < cfg.tolerance:
+            break
+        J = jacobian(q, link, tip_to_base)
+        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
+        q = np.clip(q + dq, LOWER, UPPER)
+    e = _pose_error(_chain(q, link, tip_to_base)[0], T_goal)
+    return IKSolution(q, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])))
