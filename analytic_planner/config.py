@@ -15,6 +15,10 @@ from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
 from meshes.errors import InputError
 
+#: Pre-grasp pose behind the grasp along the approach axis, m: where the planner's collision sweep
+#: starts and where the executed approach (simulated or real) begins.
+PREGRASP_OFFSET = 0.10
+
 #: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
 #: we use 9.81.
 STANDARD_GRAVITY = 9.81

@@ -18,7 +18,7 @@ import trimesh
 
 from analytic_planner._types import FloatArray
 from analytic_planner.collision import ObjectCollider, lowest_points
-from analytic_planner.config import GraspConfig
+from analytic_planner.config import PREGRASP_OFFSET, GraspConfig
 from analytic_planner.gripper import GripperSpec, collision_parts
 from analytic_planner.plan_file import SCORE_KEYS, Plan, PlannedGrasp, config_dict
 from analytic_planner.poses import tip_poses_from_contacts
@@ -73,7 +73,7 @@ class PlannerConfig:
     metric: Metric = "ferrari_canny"
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     top_k: int = 3
-    pregrasp_offset: float = 0.10
+    pregrasp_offset: float = PREGRASP_OFFSET
     table_margin: float = 0.005
     table_z: float | None = None
     antipodal_jitter: float = 0.2

@@ -237,11 +237,14 @@ class IKSettings:
         Iterations per seed.
     tolerance : float
         Stop when the position error (m) and the angle error (rad) are both below it.
+    max_step : float
+        Largest change of any joint per iteration, rad.
     """
 
     damping: float = 0.01
     iterations: int = 200
     tolerance: float = 1e-6
+    max_step: float = 0.2
 
 
 def solve_ik(
@@ -308,6 +311,9 @@ def _dls(
             break
         J = jacobian(q, link, tip_to_base)
         dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
+        largest = float(np.abs(dq).max())
+        if largest > cfg.max_step:  # far from the goal the linearization misleads: short steps
+            dq *= cfg.max_step / largest
         q = np.clip(q + dq, LOWER, UPPER)
     e = _pose_error(_chain(q, link, tip_to_base)[0], T_goal)
     return IKSolution(q, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])))

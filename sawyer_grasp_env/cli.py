@@ -8,7 +8,7 @@ import math
 import sys
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from analytic_planner.cli_args import (
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.outputs import atomic_outputs, check_writable
 from analytic_planner.progress import progress_bar
+from hardware.sequence import SequenceConfig
 from meshes.errors import InputError
 
 
@@ -107,12 +108,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.set_defaults(func=_cmd_env)
 
 
-def _load_grasps(
-    args: argparse.Namespace,
-) -> tuple[object, list[np.ndarray], list[float], str, GripperSpec]:
-    """The mesh, tip poses and widths to simulate, how the mesh differs from the plan's (""
-    when it is the same), and the gripper the grasps were planned for (``--slot`` overrides
-    its slot)."""
+class _Grasps(NamedTuple):
+    """What ``simulate`` runs: the mesh, tip poses and widths, how the mesh differs from the
+    plan's ("" when it is the same), the gripper the grasps were planned for (``--slot``
+    overrides its slot) and the sequence (the plan's pre-grasp offset)."""
+
+    loaded: Any
+    poses: list[np.ndarray]
+    widths: list[float]
+    mismatch: str
+    gripper: GripperSpec
+    sequence: SequenceConfig
+
+
+def _load_grasps(args: argparse.Namespace) -> _Grasps:
+    """The grasps of ``--plan`` or of ``--grasps`` on ``--mesh``/``--object``."""
     import dataclasses
 
     import meshes
@@ -140,7 +150,11 @@ def _load_grasps(
             mismatch = f"scale {loaded.scale:g} instead of the plan's {plan.mesh_scale:g}"
         else:
             mismatch = ""
-        return loaded, poses, [g.width for g in plan.grasps], mismatch, spec
+        offsets = {g.pregrasp_offset for g in plan.grasps}
+        if len(offsets) != 1:
+            raise InputError(f"the plan's grasps have different pregrasp_offset values {offsets}")
+        seq = SequenceConfig(pregrasp_offset=offsets.pop())
+        return _Grasps(loaded, poses, [g.width for g in plan.grasps], mismatch, spec, seq)
     if not args.grasps or not (args.mesh or args.object):
         raise InputError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
     from analytic_planner.cli import mesh_from_args
@@ -156,7 +170,8 @@ def _load_grasps(
         if data.tip_poses is not None
         else tip_poses_from_contacts(data.grasp_vertices)
     )
-    return loaded, list(tips), list(data.widths), "", GripperSpec(slot=args.slot or 3)
+    spec = GripperSpec(slot=args.slot or 3)
+    return _Grasps(loaded, list(tips), list(data.widths), "", spec, SequenceConfig())
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -167,7 +182,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("--frames-collision draws into the --frames folder: give --frames DIR")
     if args.frames:
         check_writable({"--frames": Path(args.frames) / "probe.png"})
-    loaded, poses, widths, mismatch, gripper = _load_grasps(args)
+    loaded, poses, widths, mismatch, gripper, sequence = _load_grasps(args)
     if not poses:
         raise InputError("no grasps to simulate")
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
@@ -176,6 +191,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
     cfg = SimConfig(
+        sequence=sequence,
         place=not args.no_place,
         shake=args.shake,
         pose_noise=args.pose_noise,
@@ -192,14 +208,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         results = [GraspTrials(i, none, cfg.place) for i in range(len(poses))]
         print(_results_text(results, args.json, cfg.place))
         return 0
-    with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:  # type: ignore[attr-defined]
+    with GraspSimulator(loaded.mesh, cfg, gui=args.gui) as sim:
         with progress_bar(len(poses) * args.trials, "simulating") as advance:
             results = run_trials(
                 sim, poses, widths, args.trials, np.random.default_rng(args.seed), advance
             )
         print(_results_text(results, args.json, cfg.place))  # before drawing: never lost
         if args.frames:
-            _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)  # type: ignore[attr-defined]
+            _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)
     return 0
 
 

@@ -273,7 +273,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         c, sim, cfg = self._cands[self._current], self._sims[self._current], self.config
         T_world = self._T_believed @ c.T_obj_tip
         spec = GripperSpec()
-        parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.pregrasp_offset)
+        parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.sequence.pregrasp_offset)
         clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
         downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon
         gravity = c.pose_gravity_resistance[self._pose]  # for this episode's resting pose

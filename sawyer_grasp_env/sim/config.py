@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from analytic_planner.gripper import GripperSpec
+from hardware.sequence import SequenceConfig
 from meshes.errors import InputError
 
 Decomposer = Literal["coacd", "vhacd"]
@@ -136,28 +137,15 @@ class SimConfig:
         Force limit of each finger's motor, N (the URDF effort limit is 20 N).
     gripper : GripperSpec
         The gripper (finger slot included) the planner planned for; the URDF is built from it.
-    pregrasp_offset : float
-        Start of the approach, behind the grasp along the tip's z axis, m.
-    approach_speed, lift_speed, transport_speed : float
-        Cartesian speeds, m/s.
-    path_step : float
-        Spacing of the inverse-kinematics waypoints of the straight approach and lift, m.
+    sequence : SequenceConfig
+        The grasp sequence's numbers (pre-grasp offset, speeds, lift height, hold, place), the
+        same the real-robot replay uses (:mod:`hardware.sequence`).
     move_settle_time : float
         Pause after each motion, s.
-    close_time : float
-        Longest time the fingers may take to close, s.
-    lift_height : float
-        m above the grasp.
-    hold_time : float
-        s held at the top.
     shake : bool
         Shake (+-2 cm along world y, 2 Hz) during the hold.
     place : bool
         Also transport, lower, release and check the object stays upright.
-    place_offset : (2,) float
-        Transport in the table plane, m.
-    settle_time : float
-        s after release before judging the placement.
     lift_threshold : float
         Object must stay this far above its start for the whole hold, m.
     upright_tolerance : float
@@ -190,19 +178,10 @@ class SimConfig:
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
     grip_force: float = 20.0
     gripper: GripperSpec = field(default_factory=GripperSpec)
-    pregrasp_offset: float = 0.10
-    approach_speed: float = 0.25
-    lift_speed: float = 0.25
-    transport_speed: float = 0.3
-    path_step: float = 0.01
+    sequence: SequenceConfig = field(default_factory=SequenceConfig)
     move_settle_time: float = 0.05
-    close_time: float = 0.6
-    lift_height: float = 0.15
-    hold_time: float = 1.0
     shake: bool = False
     place: bool = False
-    place_offset: tuple[float, float] = (0.0, -0.15)
-    settle_time: float = 0.5
     lift_threshold: float = 0.05
     upright_tolerance: float = 0.17453292519943295
     rest_height_tolerance: float = 0.01
@@ -215,22 +194,11 @@ class SimConfig:
     record_tip_trace: bool = False
 
     def __post_init__(self) -> None:
-        positive = (
-            "time_step",
-            "object_mass",
-            "grip_force",
-            "approach_speed",
-            "lift_speed",
-            "path_step",
-        )
+        positive = ("time_step", "object_mass", "grip_force")
         for name in positive:
             if not 0 < getattr(self, name) < math.inf:
                 raise InputError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        for name in (
-            "pose_noise",
-            "yaw_noise",
-            "hold_time",
-        ):
+        for name in ("pose_noise", "yaw_noise", "move_settle_time"):
             if not 0 <= getattr(self, name) < math.inf:
                 raise InputError(
                     f"{name} must be a finite number >= 0, got {getattr(self, name)!r}"

@@ -13,6 +13,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from hardware.sequence import GraspSequence, Motion, Phase, grasp_sequence
 from meshes.errors import InputError
 from meshes.mass import require_solid
 from sawyer_grasp_env.robot.urdf import NEUTRAL
@@ -168,12 +169,11 @@ class GraspSimulator:
         """Execute one grasp given as a tip pose in the world, from the saved settled state."""
         cfg = self.cfg
         self._reset_world()
-        T_pre = T_grasp.copy()
-        T_pre[:3, 3] -= cfg.pregrasp_offset * T_grasp[:3, 2]
+        seq = grasp_sequence(T_grasp, cfg.sequence, place=cfg.place)
+        T_pre = seq.step(Phase.PREGRASP).T_base_tip
+        T_lift = seq.step(Phase.LIFT).T_base_tip
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
         approach, err_grasp = self.cartesian_path(T_pre, T_grasp, q_pre)
-        T_lift = T_grasp.copy()
-        T_lift[2, 3] += cfg.lift_height
         lift, err_lift = self.cartesian_path(T_grasp, T_lift, approach[-1])
         ik_error = max(err_pre, err_grasp)
         if ik_error > cfg.ik_tolerance:
@@ -184,7 +184,7 @@ class GraspSimulator:
         self.tip_trace.clear()
         collided = self._follow(
             approach,
-            cfg.pregrasp_offset / cfg.approach_speed,
+            seq.step(Phase.APPROACH).duration,
             watch_contact=True,
             trace=cfg.record_tip_trace,
         )
@@ -204,11 +204,11 @@ class GraspSimulator:
             return AttemptOutcome(
                 False, None, "missed", collided, ik_error, contact_error=contact_error
             )
-        return self._lift_and_hold(T_lift, lift, collided, max(ik_error, err_lift), contact_error)
+        return self._lift_and_hold(seq, lift, collided, max(ik_error, err_lift), contact_error)
 
     def _lift_and_hold(
         self,
-        T_lift: np.ndarray,
+        seq: GraspSequence,
         lift: np.ndarray,
         collided: bool,
         ik_error: float,
@@ -218,10 +218,10 @@ class GraspSimulator:
         z0 = self.T_world_obj0[2, 3]
         q_lift = lift[-1]
         rel0 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
-        self._follow(lift, cfg.lift_height / cfg.lift_speed)
+        self._follow(lift, seq.step(Phase.LIFT).duration)
         heights: list[float] = []
         touching: list[bool] = []
-        n_hold = round(cfg.hold_time / cfg.time_step)
+        n_hold = round(seq.step(Phase.HOLD).duration / cfg.time_step)
         for k in range(n_hold):
             if cfg.shake:
                 self._shake_step(q_lift, k)
@@ -248,27 +248,24 @@ class GraspSimulator:
             return AttemptOutcome(False, None, "dropped", **common)  # type: ignore[arg-type]
         if not cfg.place:
             return AttemptOutcome(True, None, None, **common)  # type: ignore[arg-type]
-        upright = self._place(T_lift, q_lift)
+        upright = self._place(seq, q_lift)
         return AttemptOutcome(True, upright, None if upright else "toppled", **common)  # type: ignore[arg-type]
 
     # ----------------------------------------------------------------- phases
-    def _place(self, T_lift: np.ndarray, q_lift: np.ndarray) -> bool:
+    def _place(self, seq: GraspSequence, q_lift: np.ndarray) -> bool:
+        """Transport, lower, release, retreat and settle (the sequence's place steps)."""
         cfg = self.cfg
-        T_carry = T_lift.copy()
-        T_carry[:2, 3] += np.asarray(cfg.place_offset)
-        q_carry, _ = self.solve_ik(T_carry, seed=q_lift)
-        self._move(q_carry, float(np.linalg.norm(cfg.place_offset)) / cfg.transport_speed)
-        T_down = T_carry.copy()
-        T_down[2, 3] -= cfg.lift_height - 0.005
-        q_down, _ = self.solve_ik(T_down, seed=q_carry)
-        self._move(q_down, (cfg.lift_height - 0.005) / cfg.lift_speed)
-        self._open_fingers()
-        self._steps(int(0.25 / cfg.time_step))
-        T_up = T_down.copy()
-        T_up[2, 3] += 0.10
-        q_up, _ = self.solve_ik(T_up, seed=q_down)
-        self._move(q_up, 0.10 / cfg.lift_speed)
-        self._steps(int(cfg.settle_time / cfg.time_step))
+        q = q_lift
+        for phase in (Phase.TRANSPORT, Phase.LOWER, Phase.RELEASE, Phase.RETREAT, Phase.SETTLE):
+            step = seq.step(phase)
+            if step.motion is Motion.MOVE:
+                q, _ = self.solve_ik(step.T_base_tip, seed=q)
+                self._move(q, step.duration)
+            elif step.motion is Motion.OPEN:
+                self._open_fingers()
+                self._steps(int(step.duration / cfg.time_step))
+            else:
+                self._steps(int(step.duration / cfg.time_step))
         self._capture("placed")
         if self._unstable():
             return False
@@ -281,7 +278,7 @@ class GraspSimulator:
         c = self.client
         self._drive_fingers(0.0)
         still = 0
-        for _ in range(int(cfg.close_time / cfg.time_step)):
+        for _ in range(int(cfg.sequence.close_time / cfg.time_step)):
             self._hold_arm()
             self._step()
             v = [abs(s[1]) for s in c.getJointStates(self.ids.robot, self.ids.fingers)]
@@ -339,7 +336,7 @@ class GraspSimulator:
             Largest inverse-kinematics error along the way, m.
         """
         length = float(np.linalg.norm(T_goal[:3, 3] - T_start[:3, 3]))
-        n = max(1, math.ceil(length / self.cfg.path_step))
+        n = max(1, math.ceil(length / self.cfg.sequence.path_step))
         path, worst, q = [np.asarray(q_start, dtype=float)], 0.0, np.asarray(q_start, dtype=float)
         for k in range(1, n + 1):
             T = T_goal.copy()

@@ -107,7 +107,7 @@ def test_the_approach_follows_the_straight_line_the_planner_checked(tilt_deg: fl
         trace = np.asarray(sim.tip_trace)
         T_world = sim.T_world_obj0 @ T
     assert out.failure != "unreachable"
-    start = T_world[:3, 3] - cfg.pregrasp_offset * T_world[:3, 2]
+    start = T_world[:3, 3] - cfg.sequence.pregrasp_offset * T_world[:3, 2]
     direction = T_world[:3, 2]
     offsets = trace - start
     across = offsets - np.outer(offsets @ direction, direction)
