@@ -187,7 +187,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("no grasps to simulate")
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
     from sawyer_grasp_env.sim.config import ContactPhysics
-    from sawyer_grasp_env.sim.outcome import AttemptOutcome
+    from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
     cfg = SimConfig(
@@ -204,7 +204,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if mismatch:
         warnings.warn(f"the mesh is not the one the plan was made for ({mismatch})", stacklevel=1)
-        none = [AttemptOutcome(False, None, "mesh mismatch")] * args.trials
+        none = [AttemptOutcome(False, None, Failure.MESH_MISMATCH)] * args.trials
         results = [GraspTrials(i, none, cfg.place) for i in range(len(poses))]
         print(_results_text(results, args.json, cfg.place))
         return 0
@@ -271,7 +271,7 @@ def _write_frames(
         outcome = sim.attempt(T, np.random.default_rng([seed, i]))  # type: ignore[attr-defined]
         frames = sim.frames()  # type: ignore[attr-defined]
         sim.record_frames(False)  # type: ignore[attr-defined]
-        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure}"
+        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure.value}"
         with atomic_outputs() as out:
             _draw_strip(
                 frames, f"{name} grasp {i}: {verdict}", out.path(folder / f"{name}-grasp{i}.png")

@@ -53,6 +53,7 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
+from hardware.outcome import Failure
 from meshes.errors import InputError
 from sawyer_grasp_env.candidates import ObjectCandidates, object_candidates, object_files
 from sawyer_grasp_env.config import EnvConfig
@@ -157,19 +158,19 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         info: dict[str, Any] = {"chosen": choice}
         if choice >= len(self._slots):
             terms["invalid"] = -0.1
-            info.update(failure="invalid candidate", lift_height=0.0)
+            info.update(failure=Failure.INVALID_CANDIDATE.value, lift_height=0.0)
             success = False
         else:
             T = self._slots[choice] @ self._residual_transform(residual)
             outcome = sim.execute(T)
             terms["lift"] = 1.0 if outcome.lifted else 0.0
             terms["place"] = 0.5 if outcome.placed_upright else 0.0
-            terms["unreachable"] = -0.1 if outcome.failure == "unreachable" else 0.0
-            hit = outcome.collided_before_closing or outcome.failure == "blocked"
+            terms["unreachable"] = -0.1 if outcome.failure is Failure.UNREACHABLE else 0.0
+            hit = outcome.collided_before_closing or outcome.failure is Failure.BLOCKED
             terms["collision"] = -0.05 if hit else 0.0
             success = bool(outcome.lifted and (outcome.placed_upright or not self.config.sim.place))
             info.update(
-                failure=outcome.failure,
+                failure=outcome.failure.value if outcome.failure else None,
                 lift_height=0.0 if not math.isfinite(outcome.min_height) else outcome.min_height,
                 scores=self._slot_info[choice],
             )

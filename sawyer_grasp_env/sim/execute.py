@@ -20,7 +20,7 @@ from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import side_view
 from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
-from sawyer_grasp_env.sim.outcome import AttemptOutcome, judge_lift, judge_upright
+from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure, judge_lift, judge_upright
 from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
 from sawyer_grasp_env.sim.torsion import PadTorsion
 
@@ -177,7 +177,7 @@ class GraspSimulator:
         lift, err_lift = self.cartesian_path(T_grasp, T_lift, approach[-1])
         ik_error = max(err_pre, err_grasp)
         if ik_error > cfg.ik_tolerance:
-            return AttemptOutcome(False, None, "unreachable", ik_error=ik_error)
+            return AttemptOutcome(False, None, Failure.UNREACHABLE, ik_error=ik_error)
         self._reset_arm(q_pre)
         self._open_fingers(reset=True)
         self._capture("pre-grasp")
@@ -190,11 +190,11 @@ class GraspSimulator:
         )
         unstable = self._unstable()
         if unstable:
-            return AttemptOutcome(False, None, "unstable", collided, ik_error)
+            return AttemptOutcome(False, None, Failure.UNSTABLE, collided, ik_error)
         shortfall = float(np.linalg.norm(self.tip_pose()[:3, 3] - T_grasp[:3, 3]))
         if shortfall > cfg.reach_tolerance:  # the arm ran into the table or the object
             return AttemptOutcome(
-                False, None, "blocked", collided, ik_error, extra={"shortfall": shortfall}
+                False, None, Failure.BLOCKED, collided, ik_error, extra={"shortfall": shortfall}
             )
         self._close()
         self._capture("closed")
@@ -202,7 +202,7 @@ class GraspSimulator:
         contact_error = self._contact_error(contacts, T_grasp)
         if any(len(c) == 0 for c in contacts):
             return AttemptOutcome(
-                False, None, "missed", collided, ik_error, contact_error=contact_error
+                False, None, Failure.MISSED, collided, ik_error, contact_error=contact_error
             )
         return self._lift_and_hold(seq, lift, collided, max(ik_error, err_lift), contact_error)
 
@@ -231,7 +231,7 @@ class GraspSimulator:
                 touching.append(all(len(c) > 0 for c in self._finger_contacts()))
         self._capture("held")
         if self._unstable():
-            return AttemptOutcome(False, None, "unstable", collided, ik_error)
+            return AttemptOutcome(False, None, Failure.UNSTABLE, collided, ik_error)
         rel1 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
         slip = float(np.linalg.norm(rel1[:3, 3] - rel0[:3, 3]))
         forces = self._grip_forces()
@@ -245,11 +245,11 @@ class GraspSimulator:
             contact_error=contact_error,
         )
         if not lifted:
-            return AttemptOutcome(False, None, "dropped", **common)  # type: ignore[arg-type]
+            return AttemptOutcome(False, None, Failure.DROPPED, **common)  # type: ignore[arg-type]
         if not cfg.place:
             return AttemptOutcome(True, None, None, **common)  # type: ignore[arg-type]
         upright = self._place(seq, q_lift)
-        return AttemptOutcome(True, upright, None if upright else "toppled", **common)  # type: ignore[arg-type]
+        return AttemptOutcome(True, upright, None if upright else Failure.TOPPLED, **common)  # type: ignore[arg-type]
 
     # ----------------------------------------------------------------- phases
     def _place(self, seq: GraspSequence, q_lift: np.ndarray) -> bool:

@@ -44,7 +44,7 @@ class GraspTrials:
 
     def summary(self) -> dict[str, object]:
         """JSON-ready per-grasp record."""
-        failures = Counter(o.failure for o in self.outcomes if o.failure)
+        failures = Counter(o.failure.value for o in self.outcomes if o.failure)
         return {
             "index": self.index,
             "trials": len(self.outcomes),

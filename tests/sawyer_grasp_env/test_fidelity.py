@@ -16,7 +16,7 @@ from analytic_planner.poses import tip_poses_from_contacts
 from meshes.mass import mass_frame
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.config import ContactPhysics
-from sawyer_grasp_env.sim.outcome import judge_lift, judge_upright
+from sawyer_grasp_env.sim.outcome import Failure, judge_lift, judge_upright
 
 G = STANDARD_GRAVITY
 FORCE = 20.0  # N per finger (the default grip force)
@@ -106,7 +106,7 @@ def test_the_approach_follows_the_straight_line_the_planner_checked(tilt_deg: fl
         out = sim.attempt(T)
         trace = np.asarray(sim.tip_trace)
         T_world = sim.T_world_obj0 @ T
-    assert out.failure != "unreachable"
+    assert out.failure is not Failure.UNREACHABLE
     start = T_world[:3, 3] - cfg.sequence.pregrasp_offset * T_world[:3, 2]
     direction = T_world[:3, 2]
     offsets = trace - start
@@ -185,7 +185,7 @@ def test_torsional_slip_about_the_grip_axis(
         sim.place_object(sim.T_world_obj0, lateral_friction=friction_scale * contact.friction)
         out = sim.attempt(grasp)
         rel = np.linalg.inv(sim.tip_pose()) @ sim.object_pose()
-    assert out.failure != "missed", out
+    assert out.failure is not Failure.MISSED, out
     R_turn = np.linalg.inv(grasp)[:3, :3].T @ rel[:3, :3]  # the object's turn in the grip
     turned = np.degrees(np.linalg.norm(Rotation.from_matrix(R_turn).as_rotvec()))
     assert (turned > 10.0) == turns, (turned, out)
@@ -234,7 +234,7 @@ def test_an_approach_the_table_stops_is_blocked_not_missed() -> None:
     T[:3, 0], T[:3, 1], T[:3, 2] = (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
     with GraspSimulator(meshes.load("cube").mesh) as sim:
         out = sim.attempt(T)
-    assert out.failure == "blocked", out
+    assert out.failure is Failure.BLOCKED, out
     assert out.extra["shortfall"] > SimConfig().reach_tolerance
     # a top-down grasp of the same cube reaches
     with GraspSimulator(meshes.load("cube").mesh) as sim:

@@ -11,6 +11,7 @@ from analytic_planner import force_closure
 from analytic_planner.poses import tip_poses_from_contacts
 from sawyer_grasp_env.robot.urdf import NEUTRAL, SHIPPING, GripperGeometry, forward_kinematics
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+from sawyer_grasp_env.sim.outcome import Failure
 
 CUBE = meshes.load("cube").mesh
 CENTRE = tip_poses_from_contacts(np.array([[[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]]))[0]
@@ -99,7 +100,7 @@ def test_contact_line_outside_the_friction_cone_slips(wall_deg: float, holds: bo
         out = sim.attempt(tip_poses_from_contacts(P)[0])
     assert out.lifted == holds, out
     if not holds:
-        assert out.failure in ("dropped", "missed")
+        assert out.failure in (Failure.DROPPED, Failure.MISSED)
 
 
 def test_same_seed_same_outcomes() -> None:
@@ -115,7 +116,7 @@ def test_same_seed_same_outcomes() -> None:
 def test_unreachable_pose_is_reported() -> None:
     with GraspSimulator(CUBE, SimConfig(object_xy=(1.6, 0.0))) as sim:
         out = sim.attempt(CENTRE)
-    assert out.failure == "unreachable" and not out.lifted and out.ik_error > 0.005
+    assert out.failure is Failure.UNREACHABLE and not out.lifted and out.ik_error > 0.005
 
 
 def test_noise_needs_a_generator() -> None:

@@ -1,0 +1,77 @@
+"""The result of one grasp attempt: one record for simulated and real trials."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+
+class Failure(str, enum.Enum):
+    """What went wrong first in an attempt (the value is what logs and tables print)."""
+
+    #: inverse kinematics found no joint angles for the pre-grasp or the approach
+    UNREACHABLE = "unreachable"
+    #: the approach stopped short of the grasp: the arm hit the table or the object
+    BLOCKED = "blocked"
+    #: the fingers closed on nothing
+    MISSED = "missed"
+    #: the object was not held through the lift and hold
+    DROPPED = "dropped"
+    #: placed, but not upright
+    TOPPLED = "toppled"
+    #: the simulation blew up (an object faster than ``max_speed``)
+    UNSTABLE = "unstable"
+    #: a plan was run against another mesh than the one it was made for
+    MESH_MISMATCH = "mesh mismatch"
+    #: the environment's action chose no candidate
+    INVALID_CANDIDATE = "invalid candidate"
+    #: a motion left the workspace box, came too near the table, passed a joint limit or jumped
+    UNSAFE = "unsafe"
+    #: the operator stopped the arm (Ctrl-C)
+    ABORTED = "aborted"
+    #: the connection to the robot was lost during the attempt
+    CONNECTION_LOST = "connection lost"
+
+
+@dataclass(frozen=True)
+class AttemptOutcome:
+    """Result of one grasp attempt, simulated or on the real Sawyer (the real robot fills the
+    fields it can measure and leaves the rest nan).
+
+    Attributes
+    ----------
+    lifted : bool
+        The object stayed ``lift_threshold`` above its start for the whole hold, touching both
+        fingers.
+    placed_upright : bool or None
+        After transport and release it rests on the table within ``upright_tolerance`` of its
+        start orientation (None when the place phase is off or never reached).
+    failure : Failure or None
+        First thing that went wrong (see :class:`Failure`; ``extra["shortfall"]`` in m for
+        ``BLOCKED``).
+    collided_before_closing : bool
+        The open gripper touched the object during the approach.
+    ik_error : float
+        Largest tip position error of the inverse kinematics used, m.
+    slip : float
+        Object displacement relative to the tip from the start of the lift to the end of the
+        hold, m (nan when not lifted that far).
+    min_height : float
+        Lowest object height above its start during the hold, m.
+    grip_forces : tuple of float
+        Normal force on the object from each finger at the end of the hold, N.
+    contact_error : float
+        Mean distance of the simulated finger contacts from the planned contacts, m (nan without
+        contact).
+    """
+
+    lifted: bool
+    placed_upright: bool | None
+    failure: Failure | None
+    collided_before_closing: bool = False
+    ik_error: float = float("nan")
+    slip: float = float("nan")
+    min_height: float = float("nan")
+    grip_forces: tuple[float, float] = (float("nan"), float("nan"))
+    contact_error: float = float("nan")
+    extra: dict[str, float] = field(default_factory=dict)
