@@ -27,11 +27,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``sawyer-grasp`` and all its subcommands."""
+#: The module that registers each subcommand. A command's own module is the only one imported
+#: to run it, so ``plan`` and ``score`` never load gymnasium or PyBullet.
+_COMMANDS = {
+    "score": "analytic_planner.cli",
+    "plan": "analytic_planner.cli",
+    "show": "analytic_planner.cli",
+    "simulate": "sawyer_grasp_env.cli",
+    "env": "sawyer_grasp_env.cli",
+    "replay": "hardware.cli",
+    "trials": "hardware.cli",
+}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``sawyer-grasp``: every subcommand, or only ``command``'s module
+    when it is given (and known)."""
+    import importlib
+
     from analytic_planner import __version__
-    from analytic_planner import cli as analytic_cli
-    from sawyer_grasp_env import cli as sim_cli
 
     parser: argparse.ArgumentParser = _Parser(
         prog="sawyer-grasp",
@@ -40,9 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"sawyer-grasp {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, title="commands")
-    analytic_cli.register(sub)
-    sim_cli.register(sub)
+    wanted = [_COMMANDS[command]] if command in _COMMANDS else list(dict.fromkeys(_COMMANDS.values()))
+    for name in dict.fromkeys(wanted):
+        importlib.import_module(name).register(sub)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word that is not an option)."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def _one_line_warning(
@@ -66,8 +86,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     from meshes.errors import InputError
 
+    words = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(_command_of(words)).parse_args(words)
     except SystemExit as done:  # --help, --version, or a usage error already printed
         return int(done.code or 0)
     try:
