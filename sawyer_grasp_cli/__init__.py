@@ -54,7 +54,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"sawyer-grasp {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, title="commands")
-    wanted = [_COMMANDS[command]] if command in _COMMANDS else list(dict.fromkeys(_COMMANDS.values()))
+    wanted = (
+        [_COMMANDS[command]] if command in _COMMANDS else list(dict.fromkeys(_COMMANDS.values()))
+    )
     for name in dict.fromkeys(wanted):
         importlib.import_module(name).register(sub)
     return parser

@@ -1,0 +1,163 @@
+"""``sawyer-grasp replay`` and ``sawyer-grasp trials``: plans on a robot, and their trial logs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from analytic_planner.cli_args import nonnegative_int, positive_float, positive_int
+from hardware.sequence import SequenceConfig
+from meshes.errors import InputError
+
+if TYPE_CHECKING:
+    from analytic_planner.plan_file import Plan
+    from hardware.sim_backend import SimBackend
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``replay`` and ``trials`` to the ``sawyer-grasp`` parser."""
+    r = sub.add_parser(
+        "replay",
+        help="replay a plan's grasps on a robot (dry run unless --execute), logging each trial",
+        description=(
+            "Find the object from its AR tag, then for each grasp of the plan build the grasp "
+            "sequence (pre-grasp, approach, close, lift, hold, and with --place transport, "
+            "lower, release, retreat), plan every motion with the robot's inverse kinematics "
+            "and check it (reach, joint limits, workspace box, table clearance, joint jumps). "
+            "Without --execute this is a dry run: the checked plan is printed and nothing "
+            "moves. With --execute each trial is run, judged and appended to --log. Backend "
+            "'sim' is the simulated Sawyer (its outcomes are measured)."
+        ),
+    )
+    r.add_argument("plan", help="plan file written by 'sawyer-grasp plan'")
+    r.add_argument("--backend", choices=("sim",), default="sim", help="robot to use (sim)")
+    r.add_argument("--trials", type=positive_int, default=1, help="attempts per grasp (1)")
+    r.add_argument("--place", action="store_true", help="also place each lifted object")
+    r.add_argument("--execute", action="store_true", help="move the robot (default: dry run)")
+    r.add_argument("--log", help="trial log to append to (JSON Lines; required with --execute)")
+    r.add_argument("--resume", action="store_true", help="skip the trials --log already has")
+    r.add_argument(
+        "--speed", type=positive_float, default=0.3, help="joint speed ratio (0.3, at most 0.5)"
+    )
+    r.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sim's tag noise")
+    r.set_defaults(func=_cmd_replay)
+    t = sub.add_parser(
+        "trials",
+        help="summarize a trial log, or convert it to the course grasp format",
+        description=(
+            "'trials summarize LOG' prints success per grasp with the plan's metric scores; "
+            "'trials to-npz LOG --plan PLAN --out FILE.npz' writes the course grasp-data format "
+            "with the real outcomes as 'results', for 'sawyer-grasp score'."
+        ),
+    )
+    t.add_argument("action", choices=("summarize", "to-npz"))
+    t.add_argument("log", help="trial log (JSON Lines)")
+    t.add_argument("--plan", help="the plan the log replayed (for to-npz)")
+    t.add_argument("--out", help="course .npz file to write (for to-npz)")
+    t.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    t.set_defaults(func=_cmd_trials)
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from analytic_planner import __version__
+    from analytic_planner.plan_file import load_plan
+    from hardware.motion import SafetyConfig
+    from hardware.replay import ReplayConfig, replay
+    from hardware.trial_log import TrialWriter, read_log
+
+    if args.execute and not args.log:
+        raise InputError("--execute records every trial: give --log TRIALS.jsonl")
+    safety = SafetyConfig(speed_ratio=args.speed)  # refuses a speed over the cap first
+    plan = load_plan(args.plan)
+    offsets = {g.pregrasp_offset for g in plan.grasps}
+    sequence = SequenceConfig(pregrasp_offset=offsets.pop() if len(offsets) == 1 else 0.1)
+    config = ReplayConfig(
+        trials=args.trials,
+        place=args.place,
+        execute=args.execute,
+        sequence=sequence,
+        safety=safety,
+    )
+    backend = _backend(args, plan, sequence)
+    try:
+        calibration = backend.calibrate()
+        header = {
+            "plan": str(Path(args.plan).resolve()),
+            "plan_sha256": _sha256(args.plan),
+            "backend": backend.name,
+            "calibration": calibration.to_json(),
+            "versions": {"sawyer-grasp": __version__},
+            "settings": json.loads(json.dumps(asdict(config), default=float)),
+            "scores": {str(i): g.scores for i, g in enumerate(plan.grasps)},
+        }
+        writer = TrialWriter(args.log, header, resume=args.resume) if args.execute else None
+        done = read_log(args.log).done() if args.execute and args.resume else set()
+        results = replay(
+            plan, backend, config, writer, calibration=calibration, done=done, say=_say
+        )
+    finally:
+        backend.close()
+    if args.execute:
+        lifted = sum(o.lifted for _, _, o in results)
+        print(f"{len(results)} trials run, {lifted} lifted; logged to {args.log}")
+    return 0
+
+
+def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig) -> SimBackend:
+    from analytic_planner.plan_file import load_plan_mesh
+    from hardware.sim_backend import SimBackend
+
+    mesh = load_plan_mesh(plan).mesh
+    return SimBackend(mesh, sequence, args.place, np.random.default_rng(args.seed))
+
+
+def _say(text: str) -> None:
+    """The dry run's checked plans (its result) and each trial's notes, on standard output."""
+    print(text, flush=True)
+
+
+def _sha256(path: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _cmd_trials(args: argparse.Namespace) -> int:
+    from hardware.trial_log import read_log, summarize, to_course_npz
+
+    log = read_log(args.log)
+    if args.action == "to-npz":
+        if not (args.plan and args.out):
+            raise InputError("to-npz needs --plan PLAN.json and --out FILE.npz")
+        from analytic_planner.outputs import check_writable
+        from analytic_planner.plan_file import load_plan
+
+        check_writable({"--out": args.out})
+        to_course_npz(log, load_plan(args.plan), args.out)
+        print(f"wrote {args.out}", file=sys.stderr)
+        return 0
+    rows = summarize(log)
+    print(json.dumps(rows, indent=2) if args.json else _table(rows))
+    return 0
+
+
+def _table(rows: list[dict[str, object]]) -> str:
+    head = f"{'grasp':>5} {'trials':>6} {'lift':>6} {'place':>6}  {'robust FC':>9}  failures"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        place = r["place_success_rate"]
+        rfc = r["scores"].get("robust_force_closure") if r["scores"] else None  # type: ignore[attr-defined]
+        fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"  # type: ignore[attr-defined]
+        lines.append(
+            f"{r['grasp']:>5} {r['trials']:>6} {r['lift_success_rate']:>6.2f} "
+            f"{'-' if place is None else f'{place:.2f}':>6}  "
+            f"{'-' if rfc is None else f'{rfc:.2f}':>9}  {fails}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,198 @@
+"""Joint-space plans of a grasp sequence, checked for safety before anything moves.
+
+Every step of a :class:`hardware.sequence.GraspSequence` becomes joint waypoints by the pure
+inverse kinematics of :mod:`hardware.robot` (straight-line steps every ``path_step``, seeded from
+the waypoint before). Before a motion is allowed, every waypoint must reach its pose, stay
+within the joint limits, keep the tip inside the workspace box and the pads above the table,
+and consecutive waypoints must not jump; durations follow the joint velocity limits at the
+(capped) speed ratio. A dry run is exactly this plan, printed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hardware.robot import LOWER, MAX_VELOCITY, UPPER, forward_kinematics, solve_ik
+from hardware.sequence import GraspSequence, Motion, Step
+from meshes.errors import InputError
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Limits every motion is checked against (robot base frame, metres, radians).
+
+    Attributes
+    ----------
+    workspace_min, workspace_max : (3,) float
+        Box the gripper tip must stay in.
+    table_z : float
+        Height of the table top.
+    table_clearance : float
+        The pads' ends must stay this far above the table.
+    pad_reach : float
+        How far the pads reach past the tip frame (the gripper's ``pad_tip``).
+    speed_ratio : float
+        Fraction of the joint velocity limits motions are timed for (Intera's default 0.3).
+    max_speed_ratio : float
+        ``speed_ratio`` is refused above this.
+    max_joint_step : float
+        Largest change of any joint between consecutive waypoints of a straight-line motion.
+    position_tolerance, angle_tolerance : float
+        Largest tip error of a waypoint's inverse kinematics.
+    """
+
+    workspace_min: tuple[float, float, float] = (0.25, -0.6, -0.2)
+    workspace_max: tuple[float, float, float] = (1.0, 0.6, 0.6)
+    table_z: float = -0.15
+    table_clearance: float = 0.002
+    pad_reach: float = 0.0035
+    speed_ratio: float = 0.3
+    max_speed_ratio: float = 0.5
+    max_joint_step: float = 0.15
+    position_tolerance: float = 0.002
+    angle_tolerance: float = math.radians(1.0)
+
+    def __post_init__(self) -> None:
+        if not 0 < self.speed_ratio <= self.max_speed_ratio <= 1:
+            raise InputError(
+                f"speed ratio must be in (0, {self.max_speed_ratio}], got {self.speed_ratio!r}"
+            )
+        lo, hi = np.asarray(self.workspace_min), np.asarray(self.workspace_max)
+        if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
+            raise InputError("workspace_min must be below workspace_max on every axis")
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """One step's joint motion.
+
+    Attributes
+    ----------
+    step : Step
+    waypoints : (m, 7) float
+        Joint angles to pass through (m = 1 for a point-to-point move; the pose held for
+        gripper and wait steps).
+    duration : float
+        Time for the motion, s: the longer of the sequence's and the speed limit's.
+    """
+
+    step: Step
+    waypoints: np.ndarray
+    duration: float
+
+
+class UnsafeMotion(InputError):
+    """A motion that breaks a :class:`SafetyConfig` limit: nothing is sent to the robot."""
+
+
+def plan_motion(
+    sequence: GraspSequence,
+    q_start: np.ndarray,
+    safety: SafetyConfig | None = None,
+    path_step: float = 0.01,
+) -> list[StepPlan]:
+    """Joint waypoints of every step, all checked.
+
+    Parameters
+    ----------
+    sequence : GraspSequence
+        Poses in the robot base frame.
+    q_start : (7,) float
+        The arm's joint angles now, rad.
+    path_step : float
+        Waypoint spacing of straight-line steps, m.
+
+    Raises
+    ------
+    UnsafeMotion
+        Naming the phase and the limit broken.
+    """
+    cfg = safety or SafetyConfig()
+    q = np.asarray(q_start, dtype=np.float64)
+    T_prev = forward_kinematics(q, "right_gripper_tip")
+    plans = []
+    for step in sequence.steps:
+        if step.motion is Motion.LINE:
+            targets = _line(T_prev, step.T_base_tip, path_step)
+        elif step.motion is Motion.MOVE:
+            targets = [step.T_base_tip]
+        else:
+            targets = []
+        waypoints = []
+        for T in targets:
+            q = _reach(T, q, step, cfg)
+            waypoints.append(q)
+        path = np.array(waypoints) if waypoints else q[None, :]
+        if step.motion is Motion.LINE:
+            _check_jumps(path, step, cfg)
+        plans.append(StepPlan(step, path, _duration(path, q_start, step, cfg)))
+        q_start = path[-1]
+        T_prev = step.T_base_tip
+    return plans
+
+
+def _line(T0: np.ndarray, T1: np.ndarray, path_step: float) -> list[np.ndarray]:
+    """Poses along the straight line from ``T0`` to ``T1`` (orientation of ``T1``)."""
+    length = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
+    n = max(1, math.ceil(length / path_step))
+    out = []
+    for k in range(1, n + 1):
+        T = T1.copy()
+        T[:3, 3] = T0[:3, 3] + (T1[:3, 3] - T0[:3, 3]) * k / n
+        out.append(T)
+    return out
+
+
+def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np.ndarray:
+    where = f"{step.phase.value}: tip at {np.round(T[:3, 3], 3).tolist()} m"
+    p = T[:3, 3]
+    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
+        raise UnsafeMotion(
+            f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
+        )
+    lowest = p[2] + cfg.pad_reach * min(0.0, float(T[2, 2]))  # pads reach along tip z
+    if lowest < cfg.table_z + cfg.table_clearance:
+        raise UnsafeMotion(
+            f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the table"
+        )
+    sol = solve_ik(T, seeds=[seed])
+    if not sol.within(cfg.position_tolerance, cfg.angle_tolerance):
+        raise UnsafeMotion(
+            f"{where} is out of reach (inverse kinematics misses by "
+            f"{sol.position_error * 1000:.1f} mm, {math.degrees(sol.angle_error):.1f} deg)"
+        )
+    if np.any(sol.q <= LOWER + 1e-6) or np.any(sol.q >= UPPER - 1e-6):
+        raise UnsafeMotion(f"{where} needs a joint at its limit")
+    return sol.q
+
+
+def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
+    if len(path) < 2:
+        return
+    jump = float(np.abs(np.diff(path, axis=0)).max())
+    if jump > cfg.max_joint_step:
+        raise UnsafeMotion(
+            f"{step.phase.value}: a joint jumps {jump:.2f} rad between waypoints "
+            f"(limit {cfg.max_joint_step}): the straight line passes near a singularity"
+        )
+
+
+def _duration(path: np.ndarray, q_from: np.ndarray, step: Step, cfg: SafetyConfig) -> float:
+    travel = np.abs(np.diff(np.vstack([q_from, path]), axis=0)).sum(axis=0)
+    at_speed = float((travel / (cfg.speed_ratio * MAX_VELOCITY)).max())
+    return max(step.duration, at_speed)
+
+
+def describe(plans: list[StepPlan]) -> str:
+    """The plan as a table for a person (the dry run's output)."""
+    lines = [f"{'phase':<10} {'motion':<6} {'tip x y z (m)':<24} {'waypoints':>9} {'s':>6}"]
+    for p in plans:
+        xyz = " ".join(f"{v:7.3f}" for v in p.step.T_base_tip[:3, 3])
+        lines.append(
+            f"{p.step.phase.value:<10} {p.step.motion.value:<6} {xyz:<24} "
+            f"{len(p.waypoints):>9} {p.duration:>6.2f}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,161 @@
+"""Trial logs: append-only JSON Lines, flushed and synced on every write, so a crash loses nothing.
+
+The first line is a header (the plan's sha256 and path, the calibration, versions and
+settings); every other line is one trial::
+
+    {"type": "header", "schema": "sawyer-grasp/trials", "version": 1, "plan_sha256": ..., ...}
+    {"type": "trial", "grasp": 0, "trial": 0, "lifted": true, "placed_upright": null,
+     "failure": null, "backend": "sim", "time": "2026-12-13T05:00:00+00:00", ...}
+
+:func:`summarize` gives success per grasp; :func:`to_course_npz` writes the course grasp-data
+format with ``results`` so ``sawyer-grasp score`` can put real outcomes beside the metrics.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hardware.outcome import AttemptOutcome
+from meshes.errors import InputError
+
+SCHEMA = "sawyer-grasp/trials"
+VERSION = 1
+
+
+@dataclass(frozen=True)
+class TrialLog:
+    """A log's content: its header and its trial records (dicts, in the order written)."""
+
+    header: dict[str, Any]
+    trials: list[dict[str, Any]]
+
+    def done(self) -> set[tuple[int, int]]:
+        """The (grasp, trial) pairs already recorded (``--resume`` skips them)."""
+        return {(int(t["grasp"]), int(t["trial"])) for t in self.trials}
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, tuple | list):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, enum.Enum):  # Failure: its value
+        return value.value
+    return value
+
+
+class TrialWriter:
+    """Appends to a log; every record is one line, flushed and fsynced before returning."""
+
+    def __init__(self, path: str | Path, header: dict[str, Any], resume: bool = False) -> None:
+        self.path = Path(path)
+        if self.path.exists() and self.path.stat().st_size > 0:
+            if not resume:
+                raise InputError(
+                    f"{self.path} already holds trials: give --resume to add to it, or another "
+                    "--log"
+                )
+            old = read_log(self.path).header
+            if old.get("plan_sha256") != header.get("plan_sha256"):
+                raise InputError(f"{self.path} is the log of another plan (plan_sha256 differs)")
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._append({"type": "header", "schema": SCHEMA, "version": VERSION, **header})
+
+    def record(self, grasp: int, trial: int, outcome: AttemptOutcome, **extra: object) -> None:
+        """One trial's outcome (and any extra fields: backend, operator answer, time)."""
+        self._append({"type": "trial", "grasp": grasp, "trial": trial, **asdict(outcome), **extra})
+
+    def _append(self, record: dict[str, Any]) -> None:
+        line = json.dumps(_jsonable(record), allow_nan=False)
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(line + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def read_log(path: str | Path) -> TrialLog:
+    """Read a trial log; a torn last line (a crash mid-write) is ignored.
+
+    Raises
+    ------
+    InputError
+        Missing file, no header, another schema, or a malformed line before the last.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"trial log not found: {path}")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    records = []
+    for i, line in enumerate(lines):
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i == len(lines) - 1:
+                break  # the write a crash interrupted
+            raise InputError(f"{path}: line {i + 1} is not JSON") from None
+    if not records or records[0].get("type") != "header" or records[0].get("schema") != SCHEMA:
+        raise InputError(f"{path}: not a sawyer-grasp trial log (no {SCHEMA} header)")
+    trials = [r for r in records[1:] if r.get("type") == "trial"]
+    return TrialLog(records[0], trials)
+
+
+def summarize(log: TrialLog) -> list[dict[str, Any]]:
+    """Per grasp: trials, lift and place success, failures by kind (and the plan's metric scores
+    when the header has them)."""
+    scores = log.header.get("scores", {})
+    rows = []
+    for g in sorted({int(t["grasp"]) for t in log.trials}):
+        mine = [t for t in log.trials if int(t["grasp"]) == g]
+        placed = [t["placed_upright"] for t in mine if t.get("placed_upright") is not None]
+        failures: dict[str, int] = {}
+        for t in mine:
+            if t.get("failure"):
+                failures[t["failure"]] = failures.get(t["failure"], 0) + 1
+        rows.append(
+            {
+                "grasp": g,
+                "trials": len(mine),
+                "lift_success_rate": float(np.mean([bool(t["lifted"]) for t in mine])),
+                "place_success_rate": float(np.mean(placed)) if placed else None,
+                "failures": failures,
+                "scores": scores.get(str(g), {}),
+            }
+        )
+    return rows
+
+
+def to_course_npz(log: TrialLog, plan: Any, out: str | Path) -> None:
+    """The plan's grasps in the course format with the log's lift outcomes as ``results``.
+
+    ``results`` is (n, t): grasp ``i``'s first ``t`` trials (``t`` = the fewest trials any
+    grasp has, so the array is rectangular); grasps without trials are left out.
+    """
+    from analytic_planner.outputs import atomic_outputs
+
+    by_grasp: dict[int, list[int]] = {}
+    for t in log.trials:
+        by_grasp.setdefault(int(t["grasp"]), []).append(int(bool(t["lifted"])))
+    grasps = sorted(g for g in by_grasp if g < len(plan.grasps))
+    if not grasps:
+        raise InputError("the log has no trials of this plan's grasps")
+    n_trials = min(len(by_grasp[g]) for g in grasps)
+    with atomic_outputs() as outputs:
+        tmp = outputs.path(out)
+        np.savez(
+            tmp,
+            grasp_vertices=np.stack([plan.grasps[g].contacts for g in grasps]),
+            normals=np.stack([plan.grasps[g].normals for g in grasps]),
+            tip_poses=np.stack([plan.grasps[g].T_obj_tip for g in grasps]),
+            results=np.array([by_grasp[g][:n_trials] for g in grasps], dtype=np.int64),
+        )
