@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,7 +16,6 @@ from meshes.errors import InputError
 
 if TYPE_CHECKING:
     from analytic_planner.plan_file import Plan
-    from hardware.sim_backend import SimBackend
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -35,7 +34,23 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     r.add_argument("plan", help="plan file written by 'sawyer-grasp plan'")
-    r.add_argument("--backend", choices=("sim",), default="sim", help="robot to use (sim)")
+    r.add_argument(
+        "--backend",
+        choices=("sim", "rosbridge"),
+        default="sim",
+        help="the simulated Sawyer (default) or the real one through a rosbridge websocket",
+    )
+    r.add_argument("--host", default="localhost", help="rosbridge host (localhost)")
+    r.add_argument("--port", type=positive_int, default=9090, help="rosbridge port (9090)")
+    r.add_argument("--tag", help="the object's AR-tag offset file (YAML; rosbridge)")
+    r.add_argument(
+        "--readings", type=positive_int, default=10, help="AR-tag readings averaged (10)"
+    )
+    r.add_argument(
+        "--auto",
+        action="store_true",
+        help="take the gripper's holding guess instead of asking the operator after each trial",
+    )
     r.add_argument("--trials", type=positive_int, default=1, help="attempts per grasp (1)")
     r.add_argument("--place", action="store_true", help="also place each lifted object")
     r.add_argument("--execute", action="store_true", help="move the robot (default: dry run)")
@@ -85,7 +100,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         sequence=sequence,
         safety=safety,
     )
-    backend = _backend(args, plan, sequence)
+    backend = _backend(args, plan, sequence, args.speed)
     try:
         calibration = backend.calibrate()
         header = {
@@ -110,12 +125,36 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig) -> SimBackend:
+def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, speed: float) -> Any:
+    if args.backend == "rosbridge":
+        from analytic_planner.gripper import GripperSpec
+        from hardware.calibration import load_tag_offset
+        from hardware.replay import auto_judge
+        from hardware.rosbridge_backend import RosbridgeBackend, RosbridgeRobot
+
+        if not args.tag:
+            raise InputError("--backend rosbridge finds the object by its AR tag: give --tag")
+        tag = load_tag_offset(args.tag)
+        spec = GripperSpec.from_settings(plan.settings["gripper"])
+        judge = auto_judge if args.auto else _ask_operator
+        robot = RosbridgeRobot(args.host, args.port, speed)
+        return RosbridgeBackend(robot, tag, judge, spec.closed_gap, args.readings)
     from analytic_planner.plan_file import load_plan_mesh
     from hardware.sim_backend import SimBackend
 
     mesh = load_plan_mesh(plan).mesh
     return SimBackend(mesh, sequence, args.place, np.random.default_rng(args.seed))
+
+
+def _ask_operator(holding: bool, placed: bool) -> tuple[bool, bool | None]:
+    """The operator confirms or corrects the gripper's guess (Enter keeps it)."""
+    guess = "Y/n" if holding else "y/N"
+    answer = input(f"holding the object? the gripper says {'yes' if holding else 'no'} [{guess}] ")
+    lifted = holding if not answer.strip() else answer.strip().lower().startswith("y")
+    upright = None
+    if placed:
+        upright = input("placed upright? [y/n] ").strip().lower().startswith("y")
+    return lifted, upright
 
 
 def _say(text: str) -> None:

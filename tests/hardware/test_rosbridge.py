@@ -1,0 +1,107 @@
+"""The rosbridge backend against a local websocket server that speaks rosbridge v2 and plays a
+Sawyer: what is sent, nothing in a dry run, unsafe poses refused, a dropped connection logged."""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fake_rosbridge import FakeSawyer, tag_on_table
+
+from hardware.trial_log import read_log
+from sawyer_grasp_cli import main
+
+QUICK = ["--candidates", "120", "--mc-samples", "50", "--robust-samples", "10"]
+MOTION_TOPICS = (
+    "/robot/limb/right/joint_command",
+    "/io/end_effector/right_gripper/command",
+    "/robot/limb/right/set_speed_ratio",
+)
+
+
+@pytest.fixture(scope="module")
+def cube_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("rb") / "cube.json"
+    assert main(["plan", "--object", "cube", "--top", "1", *QUICK, "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture
+def sawyer() -> Iterator[FakeSawyer]:
+    fake = FakeSawyer(tag_on_table())
+    yield fake
+    fake.shutdown()
+
+
+def _tag(folder: Path) -> Path:
+    path = folder / "cube_tag.yaml"
+    path.write_text(
+        "object: cube\ntag_id: 3\ntranslation: [0, 0, 0]\nrotation_xyzw: [0, 0, 0, 1]\n"
+    )
+    return path
+
+
+def _argv(plan: Path, fake: FakeSawyer, folder: Path, *extra: str) -> list[str]:
+    return [
+        "replay", str(plan), "--backend", "rosbridge", "--host", "127.0.0.1",
+        "--port", str(fake.port), "--tag", str(_tag(folder)), "--readings", "5", *extra,
+    ]  # fmt: skip
+
+
+def test_a_trial_streams_joint_commands_and_drives_the_gripper(
+    cube_plan: Path, sawyer: FakeSawyer, tmp_path: Path
+) -> None:
+    log = tmp_path / "t.jsonl"
+    assert main(_argv(cube_plan, sawyer, tmp_path, "--execute", "--auto", "--log", str(log))) == 0
+    commands = sawyer.published("/robot/limb/right/joint_command")
+    assert len(commands) > 100  # streamed at 100 Hz through the motions
+    first = commands[0]
+    assert first["mode"] == 1 and first["names"] == [f"right_j{i}" for i in range(7)]
+    assert sawyer.published("/robot/limb/right/set_speed_ratio") == [{"data": 0.3}]
+    grip = sawyer.published("/io/end_effector/right_gripper/command")
+    assert len(grip) == 1 and grip[0]["op"] == "set"
+    assert json.loads(grip[0]["args"])["signals"]["position_m"]["data"] == [0.0]
+    assert {"/robot/joint_states", "/ar_pose_marker"} <= sawyer.subscribed
+    [trial] = read_log(log).trials
+    assert trial["lifted"] is True and trial["backend"] == "rosbridge"  # gripping at 5 cm
+    header = read_log(log).header
+    assert header["calibration"]["used"] == 5
+    assert header["calibration"]["T_base_obj"][0][3] == pytest.approx(0.65)
+
+
+def test_a_dry_run_only_listens(cube_plan: Path, sawyer: FakeSawyer, tmp_path: Path) -> None:
+    assert main(_argv(cube_plan, sawyer, tmp_path)) == 0
+    for topic in MOTION_TOPICS:
+        assert sawyer.published(topic) == []
+
+
+def test_an_object_seen_under_the_table_is_refused(cube_plan: Path, tmp_path: Path) -> None:
+    fake = FakeSawyer(([0.65, 0.0, -0.16], [0.0, 0.0, 0.0, 1.0]))
+    try:
+        log = tmp_path / "t.jsonl"
+        assert main(_argv(cube_plan, fake, tmp_path, "--execute", "--auto", "--log", str(log))) == 0
+        for topic in MOTION_TOPICS:
+            assert fake.published(topic) == []
+        assert [t["failure"] for t in read_log(log).trials] == ["unsafe"]
+    finally:
+        fake.shutdown()
+
+
+def test_a_dropped_connection_is_logged_and_the_run_stops(
+    cube_plan: Path, sawyer: FakeSawyer, tmp_path: Path
+) -> None:
+    log = tmp_path / "t.jsonl"
+
+    def pull_the_cable() -> None:
+        while len(sawyer.published("/robot/limb/right/joint_command")) < 50:
+            threading.Event().wait(0.01)
+        sawyer.drop()
+
+    threading.Thread(target=pull_the_cable, daemon=True).start()
+    argv = _argv(cube_plan, sawyer, tmp_path, "--execute", "--auto", "--log", str(log))
+    assert main([*argv, "--trials", "3"]) == 0
+    trials = read_log(log).trials
+    assert [t["failure"] for t in trials] == ["connection lost"]
