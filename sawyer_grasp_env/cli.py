@@ -267,8 +267,7 @@ def _write_frames(
     """One image strip per grasp (its first attempt replayed with the camera on)."""
     for i, (T, w) in enumerate(zip(poses, widths, strict=True)):
         sim.record_frames(True)  # type: ignore[attr-defined]
-        sim.set_planned_width(w)  # type: ignore[attr-defined]
-        outcome = sim.attempt(T, np.random.default_rng([seed, i]))  # type: ignore[attr-defined]
+        outcome = sim.attempt(T, np.random.default_rng([seed, i]), planned_width=w)  # type: ignore[attr-defined]
         frames = sim.frames()  # type: ignore[attr-defined]
         sim.record_frames(False)  # type: ignore[attr-defined]
         verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure.value}"

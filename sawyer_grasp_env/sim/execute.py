@@ -66,6 +66,8 @@ class GraspSimulator:
         self.p = pybullet
         self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
         ids = self.ids
+        #: the arm's position-control target, rad (moved by every motion)
+        self._target = np.asarray(NEUTRAL, dtype=float)
         self._torsion = PadTorsion(
             self.client, ids.robot, ids.finger_links, self.cfg.contact, self.cfg.time_step
         )
@@ -155,17 +157,21 @@ class GraspSimulator:
 
     # ----------------------------------------------------------------- the attempt
     def attempt(
-        self, T_obj_tip: np.ndarray, rng: np.random.Generator | None = None
+        self,
+        T_obj_tip: np.ndarray,
+        rng: np.random.Generator | None = None,
+        planned_width: float | None = None,
     ) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the object frame.
 
         With ``pose_noise`` or ``yaw_noise`` set, the robot aims at an object pose perturbed by
         draws from ``rng`` (as from an AR-tag calibration), while the object stays where it is.
+        ``planned_width`` (m) gives the outcome's ``contact_error`` diagnostic.
         """
         T_believed = self.believed_object_pose(rng)
-        return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float))
+        return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float), planned_width)
 
-    def execute(self, T_grasp: np.ndarray) -> AttemptOutcome:
+    def execute(self, T_grasp: np.ndarray, planned_width: float | None = None) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the world, from the saved settled state."""
         cfg = self.cfg
         self._reset_world()
@@ -199,7 +205,7 @@ class GraspSimulator:
         self._close()
         self._capture("closed")
         contacts = self._finger_contacts()
-        contact_error = self._contact_error(contacts, T_grasp)
+        contact_error = self._contact_error(contacts, T_grasp, planned_width)
         if any(len(c) == 0 for c in contacts):
             return AttemptOutcome(
                 False, None, Failure.MISSED, collided, ik_error, contact_error=contact_error
@@ -430,7 +436,12 @@ class GraspSimulator:
         f = [sum(pt[9] for pt in contacts) for contacts in self._finger_contacts()]
         return (float(f[0]), float(f[1]))
 
-    def _contact_error(self, contacts: list[list[tuple]], T_grasp: np.ndarray) -> float:  # type: ignore[type-arg]
+    def _contact_error(
+        self,
+        contacts: list[list[tuple]],  # type: ignore[type-arg]
+        T_grasp: np.ndarray,
+        planned_width: float | None,
+    ) -> float:
         """Mean distance of each planned contact from its finger's simulated contact patch, m.
 
         The planned contacts are ``T_grasp @ (0, -+w/2, 0)`` for the planned width w. A flat pad
@@ -438,9 +449,9 @@ class GraspSimulator:
         pad's plane, tip-frame x and z) spanned by the finger's contact points, and the distance
         is measured to that rectangle (0 inside it) plus the offset across the pad.
         """
-        if not hasattr(self, "_planned_width") or any(len(c) == 0 for c in contacts):
+        if planned_width is None or any(len(c) == 0 for c in contacts):
             return float("nan")
-        w = self._planned_width
+        w = planned_width
         R, t = T_grasp[:3, :3], T_grasp[:3, 3]
         errs = []
         for side, c in zip((-1.0, 1.0), contacts, strict=True):
@@ -451,10 +462,6 @@ class GraspSimulator:
             across = abs(float(np.mean(local[:, 1])) - planned[1])
             errs.append(float(np.hypot(np.hypot(outside[0], outside[2]), across)))
         return float(np.mean(errs))
-
-    def set_planned_width(self, width: float) -> None:
-        """Width of the grasp about to be attempted (for the contact-error diagnostic), m."""
-        self._planned_width = float(width)
 
     def _unstable(self) -> bool:
         lin, _ang = self.client.getBaseVelocity(self.ids.obj)
@@ -474,8 +481,6 @@ class GraspSimulator:
         the gap reached."""
         q = float(np.clip((width - self._min_gap) / 2, 0.0, self._stroke))
         self._drive_fingers(q)
-        if not hasattr(self, "_target"):
-            self._target = self.arm_positions()
         for _ in range(int(duration / self.cfg.time_step)):
             self._hold_arm()
             self._step()

@@ -90,10 +90,9 @@ def run_trials(
     children = rng.spawn(len(tip_poses))
     total, done = len(tip_poses) * trials, 0
     for i, (T, w, child) in enumerate(zip(tip_poses, widths, children, strict=True)):
-        sim.set_planned_width(float(w))
         outcomes = []
         for _ in range(trials):
-            outcomes.append(sim.attempt(T, child))
+            outcomes.append(sim.attempt(T, child, planned_width=float(w)))
             done += 1
             if progress:
                 progress(done, total)

@@ -48,8 +48,10 @@ def test_gripper_closes_to_the_commanded_width_with_no_object() -> None:
 def test_centred_cube_grasp_lifts_and_places_in_every_seeded_trial() -> None:
     cfg = SimConfig(place=True, pose_noise=0.003, yaw_noise=np.radians(2))
     with GraspSimulator(CUBE, cfg) as sim:
-        sim.set_planned_width(0.05)
-        outcomes = [sim.attempt(CENTRE, np.random.default_rng(seed)) for seed in range(5)]
+        outcomes = [
+            sim.attempt(CENTRE, np.random.default_rng(seed), planned_width=0.05)
+            for seed in range(5)
+        ]
     assert all(o.lifted and o.placed_upright for o in outcomes), outcomes
     assert all(min(o.grip_forces) > 15.0 for o in outcomes)
     assert all(o.slip < 0.005 for o in outcomes)
@@ -60,8 +62,7 @@ def test_sim_contacts_match_the_planned_contacts() -> None:
         for z in (0.0, 0.012):
             T = CENTRE.copy()
             T[2, 3] = z
-            sim.set_planned_width(0.05)
-            out = sim.attempt(T)
+            out = sim.attempt(T, planned_width=0.05)
             assert out.lifted
             assert out.contact_error < 0.004  # "within a few millimetres"
 
@@ -96,8 +97,7 @@ def test_contact_line_outside_the_friction_cone_slips(wall_deg: float, holds: bo
     N = np.array([[[0.0, -n[0], n[1]], [0.0, n[0], n[1]]]])
     assert bool(force_closure(P, N)[0]) == holds  # the analytic verdict
     with GraspSimulator(mesh) as sim:
-        sim.set_planned_width(2 * half)
-        out = sim.attempt(tip_poses_from_contacts(P)[0])
+        out = sim.attempt(tip_poses_from_contacts(P)[0], planned_width=2 * half)
     assert out.lifted == holds, out
     if not holds:
         assert out.failure in (Failure.DROPPED, Failure.MISSED)
@@ -106,9 +106,8 @@ def test_contact_line_outside_the_friction_cone_slips(wall_deg: float, holds: bo
 def test_same_seed_same_outcomes() -> None:
     cfg = SimConfig(pose_noise=0.01, yaw_noise=np.radians(5))
     with GraspSimulator(CUBE, cfg) as sim:
-        sim.set_planned_width(0.05)
-        a = [sim.attempt(CENTRE, np.random.default_rng(7)) for _ in range(2)]
-        b = sim.attempt(CENTRE, np.random.default_rng(8))
+        a = [sim.attempt(CENTRE, np.random.default_rng(7), planned_width=0.05) for _ in range(2)]
+        b = sim.attempt(CENTRE, np.random.default_rng(8), planned_width=0.05)
     assert a[0] == a[1]
     assert a[0].slip != b.slip
 
