@@ -36,9 +36,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("plan", help="plan file written by 'sawyer-grasp plan'")
     r.add_argument(
         "--backend",
-        choices=("sim", "rosbridge"),
+        choices=("sim", "rosbridge", "ros"),
         default="sim",
-        help="the simulated Sawyer (default) or the real one through a rosbridge websocket",
+        help=(
+            "the simulated Sawyer (default), the real one through a rosbridge websocket, or "
+            "from inside a ROS workspace (rospy, intera_interface)"
+        ),
     )
     r.add_argument("--host", default="localhost", help="rosbridge host (localhost)")
     r.add_argument("--port", type=positive_int, default=9090, help="rosbridge port (9090)")
@@ -126,24 +129,48 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, speed: float) -> Any:
-    if args.backend == "rosbridge":
+    if args.backend in ("rosbridge", "ros"):
         from analytic_planner.gripper import GripperSpec
         from hardware.calibration import load_tag_offset
         from hardware.replay import auto_judge
-        from hardware.rosbridge_backend import RosbridgeBackend, RosbridgeRobot
+        from hardware.streaming import RobotBackend, StreamingRobot
 
         if not args.tag:
-            raise InputError("--backend rosbridge finds the object by its AR tag: give --tag")
+            raise InputError(f"--backend {args.backend} finds the object by its AR tag: give --tag")
         tag = load_tag_offset(args.tag)
         spec = GripperSpec.from_settings(plan.settings["gripper"])
         judge = auto_judge if args.auto else _ask_operator
-        robot = RosbridgeRobot(args.host, args.port, speed)
-        return RosbridgeBackend(robot, tag, judge, spec.closed_gap, args.readings)
+        transport = _transport(args)
+        robot = StreamingRobot(transport, speed)
+        scene = _scene_hook(transport, plan) if args.backend == "ros" else None
+        return RobotBackend(
+            args.backend, robot, tag, judge, spec.closed_gap, args.readings, on_calibrated=scene
+        )
     from analytic_planner.plan_file import load_plan_mesh
     from hardware.sim_backend import SimBackend
 
     mesh = load_plan_mesh(plan).mesh
     return SimBackend(mesh, sequence, args.place, np.random.default_rng(args.seed))
+
+
+def _transport(args: argparse.Namespace) -> Any:
+    if args.backend == "ros":
+        from hardware.ros_backend import RosTransport
+
+        return RosTransport.connect()
+    from hardware.rosbridge_backend import RosbridgeTransport
+
+    return RosbridgeTransport(args.host, args.port)
+
+
+def _scene_hook(transport: Any, plan: Plan) -> Any:
+    """Put the table and the calibrated object into MoveIt's planning scene."""
+
+    def add(calibration: Any) -> None:
+        table_z = float(calibration.T_base_obj[2, 3] + plan.table_z)
+        transport.calls.add_scene(table_z, plan.mesh_path, plan.mesh_scale, calibration.T_base_obj)
+
+    return add
 
 
 def _ask_operator(holding: bool, placed: bool) -> tuple[bool, bool | None]:

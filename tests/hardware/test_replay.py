@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from replay_helpers import cube_plan, on_table
 
-from analytic_planner.plan_file import Plan, PlannedGrasp, load_plan
-from analytic_planner.poses import tip_poses_from_contacts
+from analytic_planner.plan_file import load_plan
 from hardware.calibration import Calibration
 from hardware.motion import SafetyConfig, StepPlan
 from hardware.outcome import AttemptOutcome, Failure
@@ -75,27 +75,11 @@ class FakeBackend:
         self.robot.stop()
 
 
-def _plan(n: int = 2) -> Plan:
-    P = np.array([[[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]])
-    T = tip_poses_from_contacts(P)[0]
-    grasps = [
-        PlannedGrasp(P[0], np.array([[0, -1.0, 0], [0, 1.0, 0]]), 0.05, T, 0.1, {"x": 1.0})
-        for _ in range(n)
-    ]
-    return Plan("cube", "/nonexistent.obj", "0" * 64, -0.025, "ferrari_canny", 0, {}, grasps)
-
-
-def _on_table() -> np.ndarray:
-    T = np.eye(4)
-    T[:3, 3] = (0.65, 0.0, -0.125)
-    return T
-
-
 def test_the_command_sequence_on_a_robot(tmp_path: Path) -> None:
     robot = FakeRobot()
     cfg = ReplayConfig(trials=1, place=True, execute=True)
     log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
-    results = replay(_plan(1), FakeBackend(robot, _on_table()), cfg, log, say=lambda s: None)
+    results = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, log, say=lambda s: None)
     assert [r[2].lifted for r in results] == [True]
     assert [kind for kind, _ in robot.sent] == [
         "follow", "follow", "gripper", "follow", "wait",
@@ -108,7 +92,7 @@ def test_the_command_sequence_on_a_robot(tmp_path: Path) -> None:
 def test_a_dry_run_sends_nothing_and_logs_nothing(tmp_path: Path) -> None:
     robot = FakeRobot()
     said: list[str] = []
-    out = replay(_plan(), FakeBackend(robot, _on_table()), ReplayConfig(), None, say=said.append)
+    out = replay(cube_plan(), FakeBackend(robot, on_table()), ReplayConfig(), None, say=said.append)
     assert out == [] and robot.sent == []
     assert len(said) == 2 and "dry run: nothing moves" in said[0] and "approach" in said[0]
 
@@ -116,17 +100,17 @@ def test_a_dry_run_sends_nothing_and_logs_nothing(tmp_path: Path) -> None:
 def test_an_unsafe_pose_is_refused_before_anything_moves(tmp_path: Path) -> None:
     """The object 'seen' under the table: the grasp would put the pads into it."""
     robot = FakeRobot()
-    low = _on_table()
+    low = on_table()
     low[2, 3] = -0.16
     log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
     said: list[str] = []
     cfg = ReplayConfig(execute=True)
-    out = replay(_plan(1), FakeBackend(robot, low), cfg, log, say=said.append)
+    out = replay(cube_plan(1), FakeBackend(robot, low), cfg, log, say=said.append)
     assert robot.sent == [] and out[0][2].failure is Failure.UNSAFE
     assert "of the table" in said[0]
-    far = _on_table()
+    far = on_table()
     far[0, 3] = 1.5
-    out = replay(_plan(1), FakeBackend(robot, far), cfg, None, say=said.append)
+    out = replay(cube_plan(1), FakeBackend(robot, far), cfg, None, say=said.append)
     assert robot.sent == [] and "workspace box" in said[-1]
     assert read_log(tmp_path / "t.jsonl").trials[0]["failure"] == "unsafe"
 
@@ -141,7 +125,7 @@ def test_a_lost_connection_or_ctrl_c_ends_the_run_and_is_logged(
     """The first grasp's trials succeed; the second's first trial fails mid-motion: it is
     logged as such, the earlier trials are kept, and nothing more is attempted."""
     robot = FakeRobot()
-    backend = FakeBackend(robot, _on_table())
+    backend = FakeBackend(robot, on_table())
     log_path = tmp_path / "t.jsonl"
     log = TrialWriter(log_path, {"plan_sha256": "x"})
     cfg = ReplayConfig(trials=2, execute=True)
@@ -155,7 +139,7 @@ def test_a_lost_connection_or_ctrl_c_ends_the_run_and_is_logged(
         original(waypoints, duration)
 
     robot.follow = follow  # type: ignore[method-assign]
-    out = replay(_plan(2), backend, cfg, log, say=lambda s: None)
+    out = replay(cube_plan(2), backend, cfg, log, say=lambda s: None)
     assert [o.failure for _, _, o in out] == [None, None, failure]
     trials = read_log(log_path).trials
     assert [(t["grasp"], t["trial"], t["failure"]) for t in trials] == [
@@ -240,8 +224,8 @@ def test_speed_ratio_is_capped() -> None:
         SafetyConfig(speed_ratio=0.8)
 
 
-def test_to_course_npz_needs_trials_of_the_plan(tmp_path: Path) -> None:
+def test_to_course_npz_needs_trials_of_thecube_plan(tmp_path: Path) -> None:
     path = tmp_path / "t.jsonl"
     TrialWriter(path, {"plan_sha256": "x"})
     with pytest.raises(ValueError, match="no trials"):
-        to_course_npz(read_log(path), _plan(), tmp_path / "x.npz")
+        to_course_npz(read_log(path), cube_plan(), tmp_path / "x.npz")

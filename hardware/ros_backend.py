@@ -1,0 +1,71 @@
+"""The ``ros`` replay backend: a :class:`hardware.streaming.Transport` over intera_interface.
+
+For a machine inside the lab's ROS workspace. Every ROS call goes through
+:class:`hardware.ros_calls.RosCalls` (or any object with the same methods, as in the tests);
+the tag is read through TF (``base -> ar_marker_<id>``), several times a tenth of a second
+apart.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from hardware.calibration import pose_matrix
+from hardware.replay import ConnectionLost
+from hardware.robot import JOINT_NAMES
+
+
+class RosTransport:
+    """Messages to the Sawyer through intera_interface (see :mod:`hardware.ros_calls`)."""
+
+    def __init__(self, calls: Any) -> None:
+        self.calls = calls
+
+    @classmethod
+    def connect(cls) -> RosTransport:
+        """A transport on a new ROS node (inside a ROS workspace)."""
+        from hardware.ros_calls import connect
+
+        return cls(connect())
+
+    def connected(self) -> bool:
+        """The node is up."""
+        return bool(self.calls.connected())
+
+    def joints(self) -> dict[str, float]:
+        """The arm's joint angles by name."""
+        return dict(self.calls.joint_angles())
+
+    def send_joints(self, positions: list[float]) -> None:
+        """One position command for ``right_j0..6``."""
+        self.calls.set_joint_positions(dict(zip(JOINT_NAMES, positions, strict=True)))
+
+    def set_speed_ratio(self, ratio: float) -> None:
+        """Cap the joint speed."""
+        self.calls.set_speed_ratio(ratio)
+
+    def send_gripper(self, position: float) -> None:
+        """Command the fingers' opening, m."""
+        self.calls.set_gripper(position)
+
+    def gripper_signals(self) -> dict[str, Any]:
+        """The gripper's signals."""
+        return dict(self.calls.gripper_signals())
+
+    def tag_readings(self, tag_id: int, count: int, timeout: float) -> list[np.ndarray]:
+        """``count`` TF lookups of the tag, 0.1 s apart."""
+        readings = []
+        for _ in range(count):
+            if not self.connected():
+                raise ConnectionLost("the ROS node shut down")
+            position, quaternion = self.calls.tag_pose(tag_id, timeout)
+            readings.append(pose_matrix(position, quaternion))
+            time.sleep(0.1)
+        return readings
+
+    def close(self) -> None:
+        """Shut the node down."""
+        self.calls.shutdown()

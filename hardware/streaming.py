@@ -1,0 +1,236 @@
+"""A real Sawyer driven by streamed joint commands, over any transport (rosbridge or rospy).
+
+:class:`StreamingRobot` holds the logic every real-robot backend shares: it streams position
+commands at ``rate`` Hz through a motion's checked waypoints in the planned time (Intera drops
+out of a command 0.2 s after the last one, so commands must keep coming), keeps streaming the
+goal until the arm is within 0.5 degrees of it, drives the gripper and waits for it, and turns a
+dead transport into :class:`hardware.replay.ConnectionLost`. A :class:`Transport` only moves
+messages; :class:`RobotBackend` adds the AR-tag calibration and the judge.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+
+from hardware.calibration import Calibration, TagOffset, calibrate
+from hardware.motion import StepPlan
+from hardware.outcome import AttemptOutcome
+from hardware.replay import ConnectionLost, GripperReading, Judge, execute_on_robot
+from hardware.robot import JOINT_NAMES
+from hardware.sequence import GraspSequence
+
+#: Fully open gripper command, m (intera_interface Gripper.MAX_POSITION).
+GRIPPER_OPEN = 0.041667
+
+
+class Transport(Protocol):
+    """Messages to and from one Sawyer (see :mod:`hardware.rosbridge_backend`,
+    :mod:`hardware.ros_backend`)."""
+
+    def connected(self) -> bool:
+        """Whether the robot is still reachable."""
+        ...
+
+    def joints(self) -> dict[str, float]:
+        """The latest joint angles by name, rad."""
+        ...
+
+    def send_joints(self, positions: list[float]) -> None:
+        """One position-mode command for ``right_j0..6``."""
+        ...
+
+    def set_speed_ratio(self, ratio: float) -> None:
+        """Cap the joint speed (Intera's latched speed ratio)."""
+        ...
+
+    def send_gripper(self, position: float) -> None:
+        """Command the fingers' opening, m."""
+        ...
+
+    def gripper_signals(self) -> dict[str, Any]:
+        """The gripper's latest signals (``position_response_m``, ``is_gripping``, ...)."""
+        ...
+
+    def tag_readings(self, tag_id: int, count: int, timeout: float) -> list[np.ndarray]:
+        """``count`` poses of AR tag ``tag_id`` in the robot base frame."""
+        ...
+
+    def close(self) -> None:
+        """Disconnect."""
+        ...
+
+
+class StreamingRobot:
+    """:class:`hardware.replay.RobotPrimitives` over a :class:`Transport`.
+
+    Parameters
+    ----------
+    transport : Transport
+    speed_ratio : float
+        Set before the first motion (nothing is sent before one: a dry run only listens).
+    rate : float
+        Joint commands per second while moving (Intera's SDK streams at 100 Hz).
+    timeout : float
+        Seconds to wait for the first joint state, a goal and each gripper motion.
+    clock : callable
+        Seconds, monotonic (tests pass their own).
+    sleep : callable
+    """
+
+    def __init__(
+        self,
+        transport: Transport,
+        speed_ratio: float,
+        rate: float = 100.0,
+        timeout: float = 10.0,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.transport, self.rate, self.timeout = transport, rate, timeout
+        self._clock, self._sleep = clock, sleep
+        self._speed_ratio: float | None = speed_ratio
+        self._wait_for(lambda: set(JOINT_NAMES) <= set(transport.joints()), "joint states")
+
+    def _alive(self) -> None:
+        if not self.transport.connected():
+            raise ConnectionLost("the connection to the robot closed")
+
+    def _wait_for(self, ready: Callable[[], bool], what: str) -> None:
+        end = self._clock() + self.timeout
+        while not ready():
+            self._alive()
+            if self._clock() > end:
+                raise ConnectionLost(f"no {what} within {self.timeout:.0f} s")
+            self._sleep(0.01)
+
+    def joint_positions(self) -> np.ndarray:
+        """(7,) the arm's joint angles, rad, in ``right_j0..6`` order."""
+        joints = self.transport.joints()
+        missing = [n for n in JOINT_NAMES if n not in joints]
+        if missing:
+            raise ConnectionLost(f"joint states lack {', '.join(missing)}")
+        return np.array([joints[n] for n in JOINT_NAMES])
+
+    def follow(self, waypoints: np.ndarray, duration: float) -> None:
+        """Stream position commands through the waypoints in ``duration`` s, then the goal until
+        the arm is within 0.5 degrees of it (or ``timeout`` s: a collision or an e-stop)."""
+        self._alive()
+        if self._speed_ratio is not None:
+            self.transport.set_speed_ratio(self._speed_ratio)
+            self._speed_ratio = None
+        path = np.vstack([self.joint_positions(), np.asarray(waypoints, dtype=np.float64)])
+        ticks = max(1, math.ceil(duration * self.rate))
+        for k in range(1, ticks + 1):
+            self._send(interpolate(path, k / ticks))
+            self._sleep(1.0 / self.rate)
+        goal, end = path[-1], self._clock() + self.timeout
+        while np.abs(self.joint_positions() - goal).max() > math.radians(0.5):
+            if self._clock() > end:
+                raise ConnectionLost("the arm did not reach its goal (collision or e-stop?)")
+            self._send(goal)
+            self._sleep(1.0 / self.rate)
+
+    def _send(self, q: np.ndarray) -> None:
+        self._alive()
+        self.transport.send_joints([float(v) for v in q])
+
+    def gripper(self, close: bool) -> GripperReading:
+        """Command the fingers closed (0 m) or open and wait for them to stop."""
+        self._alive()
+        self.transport.send_gripper(0.0 if close else GRIPPER_OPEN)
+        self._sleep(0.1)  # let is_moving rise
+        self._wait_for(lambda: not self.transport.gripper_signals().get("is_moving"), "gripper")
+        g = self.transport.gripper_signals()
+        return GripperReading(
+            float(g.get("position_response_m", math.nan)),
+            bool(g.get("is_gripping", False)),
+            float(g.get("force_response_n", math.nan)),
+        )
+
+    def wait(self, seconds: float) -> None:
+        """Hold still (position mode keeps the last command)."""
+        end = self._clock() + seconds
+        while self._clock() < end:
+            self._alive()
+            self._sleep(0.01)
+
+    def stop(self) -> None:
+        """Stop streaming: the robot holds its pose 0.2 s after the last command."""
+
+    def close(self) -> None:
+        """Disconnect."""
+        self.transport.close()
+
+
+def interpolate(path: np.ndarray, s: float) -> np.ndarray:
+    """The point a fraction ``s`` (0-1) along the waypoint polyline, by waypoint count.
+
+    >>> interpolate(np.array([[0.0], [1.0], [3.0]]), 0.75).tolist()
+    [2.0]
+    """
+    x = s * (len(path) - 1)
+    i = min(int(x), len(path) - 2)
+    return np.asarray(path[i] + (x - i) * (path[i + 1] - path[i]))
+
+
+class RobotBackend:
+    """A :class:`hardware.replay.Backend` for a real Sawyer.
+
+    Parameters
+    ----------
+    name : str
+        ``"rosbridge"`` or ``"ros"`` (logged with every trial).
+    robot : StreamingRobot
+    tag : TagOffset
+    judge : Judge
+    closed_gap : float
+        The gripper's closed gap, m (for the holding guess).
+    readings : int
+        AR-tag readings per calibration.
+    on_calibrated : callable, optional
+        Called with each calibration (the ROS backend puts the object into MoveIt's scene).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        robot: StreamingRobot,
+        tag: TagOffset,
+        judge: Judge,
+        closed_gap: float,
+        readings: int = 10,
+        on_calibrated: Callable[[Calibration], None] | None = None,
+    ) -> None:
+        self.name, self.robot, self.tag, self.judge = name, robot, tag, judge
+        self.closed_gap, self.readings = closed_gap, readings
+        self._on_calibrated = on_calibrated
+
+    def calibrate(self) -> Calibration:
+        """The object from ``readings`` poses of its AR tag."""
+        transport = self.robot.transport
+        poses = transport.tag_readings(self.tag.tag_id, self.readings, self.robot.timeout)
+        result = calibrate(poses, self.tag)
+        if self._on_calibrated is not None:
+            self._on_calibrated(result)
+        return result
+
+    def joint_positions(self) -> np.ndarray:
+        """The arm's joint angles now."""
+        return self.robot.joint_positions()
+
+    def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+        """Run the checked plan; the gripper and the operator judge it."""
+        return execute_on_robot(self.robot, plans, self.judge, self.closed_gap)
+
+    def stop(self) -> None:
+        """Stop the arm."""
+        self.robot.stop()
+
+    def close(self) -> None:
+        """Disconnect."""
+        self.robot.close()

@@ -1,0 +1,109 @@
+"""The ros backend's logic through the same interface, with a stand-in for its ROS calls."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from replay_helpers import cube_plan
+
+from hardware.calibration import TagOffset
+from hardware.replay import ReplayConfig, auto_judge, replay
+from hardware.robot import JOINT_NAMES, NEUTRAL
+from hardware.ros_backend import RosTransport
+from hardware.streaming import RobotBackend, StreamingRobot
+from hardware.trial_log import TrialWriter, read_log
+
+
+class FakeCalls:
+    """Plays intera_interface and TF: joints follow each command at once; the gripper stops on
+    a 5 cm object; the tag sits on the table."""
+
+    def __init__(self, lose_after: int | None = None) -> None:
+        self.q = dict(zip(JOINT_NAMES, NEUTRAL, strict=True))
+        self.log: list[tuple[str, Any]] = []
+        self.opening, self.lose_after, self.up = 0.041667, lose_after, True
+        self.scene: list[tuple[Any, ...]] = []
+
+    def connected(self) -> bool:
+        return self.up
+
+    def joint_angles(self) -> dict[str, float]:
+        return dict(self.q)
+
+    def set_joint_positions(self, positions: dict[str, float]) -> None:
+        self.log.append(("joints", positions))
+        self.q.update(positions)
+        if (
+            self.lose_after is not None
+            and sum(k == "joints" for k, _ in self.log) >= self.lose_after
+        ):
+            self.up = False
+
+    def set_speed_ratio(self, ratio: float) -> None:
+        self.log.append(("speed", ratio))
+
+    def set_gripper(self, position: float) -> None:
+        self.log.append(("gripper", position))
+        self.opening = max(position, 0.05) if position < self.opening else position
+
+    def gripper_signals(self) -> dict[str, Any]:
+        return {
+            "position_response_m": self.opening,
+            "is_gripping": self.opening == 0.05,
+            "is_moving": False,
+            "force_response_n": 14.0,
+        }
+
+    def tag_pose(self, tag_id: int, timeout: float) -> tuple[list[float], list[float]]:
+        assert tag_id == 3
+        return [0.65, 0.0, -0.125], [0.0, 0.0, 0.0, 1.0]
+
+    def add_scene(self, *args: Any) -> None:
+        self.scene.append(args)
+
+    def shutdown(self) -> None:
+        self.up = False
+
+
+def _backend(calls: FakeCalls) -> RobotBackend:
+    transport = RosTransport(calls)
+    robot = StreamingRobot(transport, speed_ratio=0.3, rate=50.0)
+
+    def scene(cal: Any) -> None:
+        calls.add_scene(float(cal.T_base_obj[2, 3] - 0.025), "cube.obj", 1.0, cal.T_base_obj)
+
+    return RobotBackend(
+        "ros", robot, TagOffset("cube", 3, np.eye(4)), auto_judge, 0.0345, 3, on_calibrated=scene
+    )
+
+
+def test_a_trial_through_intera_interface(tmp_path: Path) -> None:
+    calls = FakeCalls()
+    backend = _backend(calls)
+    log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
+    out = replay(cube_plan(1), backend, ReplayConfig(execute=True), log, say=lambda s: None)
+    assert [o.lifted for _, _, o in out] == [True]
+    kinds = [k for k, _ in calls.log]
+    assert kinds[0] == "speed" and calls.log[0][1] == 0.3
+    assert kinds.count("gripper") == 1 and ("gripper", 0.0) in calls.log
+    assert kinds.count("joints") > 50  # streamed through the motions
+    assert sorted(calls.log[1][1]) == sorted(JOINT_NAMES)
+    assert calls.scene and calls.scene[0][0] == pytest.approx(-0.15)  # the table under it
+    assert read_log(tmp_path / "t.jsonl").trials[0]["backend"] == "ros"
+
+
+def test_a_dry_run_sends_nothing() -> None:
+    calls = FakeCalls()
+    replay(cube_plan(2), _backend(calls), ReplayConfig(), None, say=lambda s: None)
+    assert calls.log == []
+
+
+def test_the_node_going_down_mid_trial_is_a_lost_connection(tmp_path: Path) -> None:
+    calls = FakeCalls(lose_after=20)
+    log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
+    out = replay(cube_plan(2), _backend(calls), ReplayConfig(execute=True), log, say=lambda s: None)
+    assert [o.failure.value for _, _, o in out if o.failure] == ["connection lost"]
+    assert len(read_log(tmp_path / "t.jsonl").trials) == 1
