@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
@@ -115,12 +116,15 @@ def execute_on_robot(
 
     The "holding" guess: after the hold the gripper reports ``is_gripping`` and its fingers
     stopped more than 2 mm short of fully closed (``closed_gap``); the operator confirms or
-    corrects it (``judge``).
+    corrects it (``judge``). Each phase's time (``<phase>_s``) and the fingers' opening go into
+    the outcome's ``extra`` (and so into the trial log).
     """
     reading: GripperReading | None = None
     placed = False
     holding = False
+    seconds: dict[str, float] = {}
     for p in plans:
+        started = time.monotonic()
         motion = p.step.motion
         if motion in (Motion.MOVE, Motion.LINE):
             robot.follow(p.waypoints, p.duration)
@@ -133,12 +137,16 @@ def execute_on_robot(
             robot.wait(p.duration)
         if p.step.phase is Phase.HOLD and reading is not None:
             holding = reading.gripping and reading.position > closed_gap + 0.002
+        seconds[f"{p.step.phase.value}_s"] = time.monotonic() - started
     lifted, upright = judge(holding, placed)
     failure = None if lifted else Failure.DROPPED
     if lifted and placed and upright is False:
         failure = Failure.TOPPLED
     force = reading.force if reading else math.nan
-    return AttemptOutcome(lifted, upright if placed else None, failure, grip_forces=(force, force))
+    seconds["gripper_opening_m"] = reading.position if reading else math.nan
+    return AttemptOutcome(
+        lifted, upright if placed else None, failure, grip_forces=(force, force), extra=seconds
+    )
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ sim backend end to end through the CLI."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -229,3 +230,43 @@ def test_to_course_npz_needs_trials_of_thecube_plan(tmp_path: Path) -> None:
     TrialWriter(path, {"plan_sha256": "x"})
     with pytest.raises(ValueError, match="no trials"):
         to_course_npz(read_log(path), cube_plan(), tmp_path / "x.npz")
+
+
+def test_the_sim_backend_gives_the_simulators_own_outcomes() -> None:
+    """With an exact tag, replaying a plan on the sim backend is the simulator's attempt at the
+    same pose, outcome for outcome (one sequence, one simulator)."""
+    import meshes
+    from hardware.sequence import SequenceConfig
+    from hardware.sim_backend import SimBackend
+    from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+
+    mesh = meshes.load("cube").mesh
+    plan = cube_plan(1)
+    T = plan.grasps[0].T_obj_tip.copy()
+    T[0, 3] += 0.01  # off centre: a grasp with a measurable slip
+    plan.grasps[0] = dataclasses.replace(plan.grasps[0], T_obj_tip=T)
+    backend = SimBackend(mesh, SequenceConfig(), True, np.random.default_rng(0), tag_noise=0.0)
+    try:
+        cal = backend.calibrate()
+        out = replay(plan, backend, ReplayConfig(execute=True, place=True), None, say=print)
+    finally:
+        backend.close()
+    with GraspSimulator(mesh, SimConfig(place=True)) as sim:
+        direct = sim.execute(cal.T_base_obj @ T)
+    np.testing.assert_equal(dataclasses.asdict(out[0][2]), dataclasses.asdict(direct))
+    assert direct.lifted and direct.placed_upright
+    np.testing.assert_allclose(cal.T_base_obj, sim.T_world_obj0, atol=1e-12)
+
+
+def test_robot_trials_record_each_phase(tmp_path: Path) -> None:
+    robot = FakeRobot()
+    out = replay(
+        cube_plan(1),
+        FakeBackend(robot, on_table()),
+        ReplayConfig(execute=True),
+        None,
+        say=lambda s: None,
+    )
+    extra = out[0][2].extra
+    assert set(extra) >= {"pregrasp_s", "approach_s", "close_s", "lift_s", "hold_s"}
+    assert extra["gripper_opening_m"] == 0.045
