@@ -18,7 +18,7 @@ import numpy as np
 
 from analytic_planner.config import PREGRASP_OFFSET
 from analytic_planner.poses import check_rigid
-from meshes.errors import InputError
+from meshes.errors import InputError, check_numbers
 
 
 class Phase(str, enum.Enum):
@@ -97,24 +97,19 @@ class SequenceConfig:
     settle_time: float = 0.5
 
     def __post_init__(self) -> None:
-        positive = ("approach_speed", "lift_speed", "transport_speed", "path_step", "close_time")
-        for name in positive:
-            if not 0 < getattr(self, name) < math.inf:
-                raise InputError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        others = (
-            "pregrasp_offset",
-            "lift_height",
-            "hold_time",
-            "place_clearance",
-            "release_time",
-            "retreat_height",
-            "settle_time",
+        check_numbers(
+            self,
+            positive=("approach_speed", "lift_speed", "transport_speed", "path_step", "close_time"),
+            nonnegative=(
+                "pregrasp_offset",
+                "lift_height",
+                "hold_time",
+                "place_clearance",
+                "release_time",
+                "retreat_height",
+                "settle_time",
+            ),
         )
-        for name in others:
-            if not 0 <= getattr(self, name) < math.inf:
-                raise InputError(
-                    f"{name} must be a finite number >= 0, got {getattr(self, name)!r}"
-                )
         if not all(math.isfinite(v) for v in self.place_offset) or len(self.place_offset) != 2:
             raise InputError(f"place_offset must be 2 finite numbers, got {self.place_offset!r}")
         if self.place_clearance > self.lift_height:

@@ -12,3 +12,27 @@ from __future__ import annotations
 
 class InputError(ValueError):
     """Invalid input: the message says what was expected and what came."""
+
+
+def check_numbers(
+    config: object, positive: tuple[str, ...] = (), nonnegative: tuple[str, ...] = ()
+) -> None:
+    """Refuse a config whose named fields are not finite numbers > 0 (``positive``) or >= 0
+    (``nonnegative``); NaN and inf are refused.
+
+    >>> from types import SimpleNamespace
+    >>> check_numbers(SimpleNamespace(speed=0.0), positive=("speed",))
+    Traceback (most recent call last):
+    ...
+    meshes.errors.InputError: speed must be a finite number > 0, got 0.0
+    """
+    import math
+
+    for name in positive:
+        value = getattr(config, name)
+        if not 0 < value < math.inf:
+            raise InputError(f"{name} must be a finite number > 0, got {value!r}")
+    for name in nonnegative:
+        value = getattr(config, name)
+        if not 0 <= value < math.inf:
+            raise InputError(f"{name} must be a finite number >= 0, got {value!r}")

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 from analytic_planner.gripper import GripperSpec
 from hardware.sequence import SequenceConfig
-from meshes.errors import InputError
+from meshes.errors import InputError, check_numbers
 
 Decomposer = Literal["coacd", "vhacd"]
 
@@ -52,10 +51,7 @@ class ContactPhysics:
     torsion_stiffness_ratio: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("friction", "pad_patch_radius"):
-            value = getattr(self, name)
-            if not 0 <= value < math.inf:
-                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        check_numbers(self, nonnegative=("friction", "pad_patch_radius"))
         if not 0 < self.torsion_stiffness_ratio < 4:
             raise InputError(
                 f"torsion_stiffness_ratio must be in (0, 4), got {self.torsion_stiffness_ratio!r}"
@@ -194,12 +190,8 @@ class SimConfig:
     record_tip_trace: bool = False
 
     def __post_init__(self) -> None:
-        positive = ("time_step", "object_mass", "grip_force")
-        for name in positive:
-            if not 0 < getattr(self, name) < math.inf:
-                raise InputError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        for name in ("pose_noise", "yaw_noise", "move_settle_time"):
-            if not 0 <= getattr(self, name) < math.inf:
-                raise InputError(
-                    f"{name} must be a finite number >= 0, got {getattr(self, name)!r}"
-                )
+        check_numbers(
+            self,
+            positive=("time_step", "object_mass", "grip_force"),
+            nonnegative=("pose_noise", "yaw_noise", "move_settle_time"),
+        )
