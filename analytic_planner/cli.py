@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import sys
 import warnings
 from typing import TYPE_CHECKING
@@ -19,6 +18,7 @@ from analytic_planner.cli_args import (
     positive_float,
     positive_int,
 )
+from analytic_planner.tables import plan_rows, score_rows, score_table
 from meshes.errors import InputError
 
 if TYPE_CHECKING:
@@ -236,8 +236,8 @@ def _cmd_score(args: argparse.Namespace) -> int:
         tip_poses=data.tip_poses,
         mc_samples=args.mc_samples,
     )
-    rows = _score_rows(scores, data.success_rates)
-    print(json.dumps(rows, indent=2) if args.json else _score_table(rows))
+    rows = score_rows(scores, data.success_rates)
+    print(json.dumps(rows, indent=2) if args.json else score_table(rows))
     return 0
 
 
@@ -311,7 +311,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             from analytic_planner.render import render_plan
 
             render_plan(plan, loaded.mesh, out.path(args.png))
-    print(_score_table(_plan_rows(plan)))
+    print(score_table(plan_rows(plan)))
     written = f"{args.out} and {args.png}" if args.png else args.out
     print(f"wrote {written}", file=sys.stderr)
     return 0
@@ -350,7 +350,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
         raise InputError(f"--png must name a .png file, got {args.png!r}")
     check_writable({"--png": args.png})
     plan = load_plan(args.plan)
-    print(_score_table(_plan_rows(plan)))
+    print(score_table(plan_rows(plan)))
     if not args.png:
         return 0
     loaded = load_plan_mesh(plan, args.mesh, given_scale(args))
@@ -362,73 +362,3 @@ def _cmd_show(args: argparse.Namespace) -> int:
         render_plan(plan, loaded.mesh, out.path(args.png))
     print(f"wrote {args.png}", file=sys.stderr)
     return 0
-
-
-def _plan_rows(plan: object) -> list[dict[str, object]]:
-    from analytic_planner.plan_file import Plan
-
-    assert isinstance(plan, Plan)
-    rows: list[dict[str, object]] = []
-    for i, g in enumerate(plan.grasps):
-        grav = g.scores["gravity_resistance"]
-        rows.append(
-            {
-                "index": i,
-                "width": g.width,
-                **{k: g.scores[k] for k in g.scores},
-                "gravity_resistance": _finite_or_none(float(grav)) if grav is not None else None,
-                "real_success_rate": None,
-            }
-        )
-    return rows
-
-
-def _finite_or_none(x: float) -> float | None:
-    return None if not math.isfinite(x) else float(x)
-
-
-def _score_rows(scores: object, real: np.ndarray | None) -> list[dict[str, object]]:
-    from analytic_planner.scoring import Scores
-
-    assert isinstance(scores, Scores)
-    rows: list[dict[str, object]] = []
-    for i in range(len(scores.width)):
-        rows.append(
-            {
-                "index": i,
-                "width": float(scores.width[i]),
-                "force_closure": bool(scores.force_closure[i]),
-                "gravity_resistance": _finite_or_none(float(scores.gravity_resistance[i])),
-                "ferrari_canny": float(scores.ferrari_canny[i]),
-                "ferrari_canny_mc": float(scores.ferrari_canny_mc[i]),
-                "robust_force_closure": float(scores.robust_force_closure[i]),
-                "robust_force_closure_stderr": float(scores.robust_force_closure_stderr[i]),
-                "real_success_rate": None if real is None else float(real[i]),
-            }
-        )
-    return rows
-
-
-def _score_table(rows: list[dict[str, object]]) -> str:
-    head = (
-        f"{'#':>3} {'width cm':>8} {'FC':>3} {'gravity N':>10} {'FC eps':>8} {'FC MC':>8} "
-        f"{'robust FC':>13} {'real':>5}"
-    )
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        grav, real = r["gravity_resistance"], r["real_success_rate"]
-        width = 100.0 * float(r["width"])  # type: ignore[arg-type]
-        closed = "yes" if r["force_closure"] else "no"
-        grav_text = "inf" if grav is None else f"{grav:.3f}"
-        real_text = "-" if real is None else f"{real:.2f}"
-        lines.append(
-            f"{r['index']:>3} {width:>8.2f} {closed:>3} {grav_text:>10} "
-            f"{r['ferrari_canny']:>8.5f} {r['ferrari_canny_mc']:>8.5f} "
-            f"{r['robust_force_closure']:>6.2f} ± {r['robust_force_closure_stderr']:<4.2f} "
-            f"{real_text:>5}"
-        )
-    lines.append(
-        "gravity: sum of normal forces holding the object (lower is better, inf = cannot hold); "
-        "FC eps: hull epsilon; FC MC: handout Monte Carlo form; robust FC: P(force closure)"
-    )
-    return "\n".join(lines)

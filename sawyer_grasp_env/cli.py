@@ -20,7 +20,7 @@ from analytic_planner.cli_args import (
     positive_int,
 )
 from analytic_planner.gripper import GripperSpec
-from analytic_planner.outputs import atomic_outputs, check_writable
+from analytic_planner.outputs import check_writable
 from analytic_planner.progress import progress_bar
 from hardware.sequence import SequenceConfig
 from meshes.errors import InputError
@@ -187,6 +187,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("no grasps to simulate")
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
     from sawyer_grasp_env.sim.config import ContactPhysics
+    from sawyer_grasp_env.sim.frames import write_frame_strips
     from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
@@ -215,13 +216,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             )
         print(_results_text(results, args.json, cfg.place))  # before drawing: never lost
         if args.frames:
-            _write_frames(sim, poses, widths, Path(args.frames), loaded.name, args.seed)
+            folder = Path(args.frames)
+            written = write_frame_strips(sim, poses, widths, folder, loaded.name, args.seed)
+            print(f"wrote {len(written)} frame strips to {folder}", file=sys.stderr)
     return 0
 
 
 def _results_text(results: list[Any], as_json: bool, place: bool) -> str:
+    from sawyer_grasp_env.sim.trials import trials_table
+
     rows = [r.summary() for r in results]
-    return json.dumps(rows, indent=2) if as_json else _table(rows, place)
+    return json.dumps(rows, indent=2) if as_json else trials_table(rows, place)
 
 
 def _cmd_env(args: argparse.Namespace) -> int:
@@ -259,71 +264,3 @@ def _cmd_env(args: argparse.Namespace) -> int:
         )
     env.close()
     return 0
-
-
-def _write_frames(
-    sim: object, poses: list[np.ndarray], widths: list[float], folder: Path, name: str, seed: int
-) -> None:
-    """One image strip per grasp (its first attempt replayed with the camera on)."""
-    for i, (T, w) in enumerate(zip(poses, widths, strict=True)):
-        sim.record_frames(True)  # type: ignore[attr-defined]
-        outcome = sim.attempt(T, np.random.default_rng([seed, i]), planned_width=w)  # type: ignore[attr-defined]
-        frames = sim.frames()  # type: ignore[attr-defined]
-        sim.record_frames(False)  # type: ignore[attr-defined]
-        verdict = "lifted" if outcome.lifted else f"failed: {outcome.failure.value}"
-        with atomic_outputs() as out:
-            _draw_strip(
-                frames, f"{name} grasp {i}: {verdict}", out.path(folder / f"{name}-grasp{i}.png")
-            )
-    print(f"wrote {len(poses)} frame strips to {folder}", file=sys.stderr)
-
-
-def _draw_strip(frames: list[tuple[str, np.ndarray]], title: str, path: Path) -> None:
-    """The frames side by side; an attempt that stopped before its first frame (unreachable)
-    gets a panel saying so."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = max(1, len(frames))
-    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 2.8), squeeze=False)
-    try:
-        for ax, (label, image) in zip(axes[0], frames, strict=False):
-            ax.imshow(image)
-            ax.set_title(label, fontsize=9)
-        if not frames:
-            axes[0][0].text(
-                0.5,
-                0.5,
-                "no frames: the attempt stopped\nbefore the pre-grasp",
-                ha="center",
-                va="center",
-            )
-        for ax in axes[0]:
-            ax.axis("off")
-        fig.suptitle(title, fontsize=10)
-        fig.tight_layout()
-        fig.savefig(path, dpi=90, format="png")
-    finally:
-        plt.close(fig)
-
-
-def _table(rows: list[dict[str, object]], place: bool) -> str:
-    head = (
-        f"{'#':>3} {'trials':>6} {'lift':>6} {'place':>6} {'slip mm':>8} {'contact mm':>10} "
-        f"{'grip N':>7}  failures"
-    )
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        place_rate = r["place_success_rate"]
-        slip, err, grip = r["mean_slip"], r["mean_contact_error"], r["mean_grip_force"]
-        fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"  # type: ignore[attr-defined]
-        lines.append(
-            f"{r['index']:>3} {r['trials']:>6} {r['lift_success_rate']:>6.2f} "
-            f"{'-' if place_rate is None or not place else f'{place_rate:.2f}':>6} "
-            f"{'-' if slip is None else f'{1000 * slip:.1f}':>8} "  # type: ignore[operator]
-            f"{'-' if err is None else f'{1000 * err:.1f}':>10} "  # type: ignore[operator]
-            f"{'-' if grip is None else f'{grip:.1f}':>7}  {fails}"
-        )
-    return "\n".join(lines)

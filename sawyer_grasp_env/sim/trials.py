@@ -98,3 +98,24 @@ def run_trials(
                 progress(done, total)
         out.append(GraspTrials(i, outcomes, sim.cfg.place))
     return out
+
+
+def trials_table(rows: list[dict[str, object]], place: bool) -> str:
+    """The per-grasp summaries of :meth:`GraspTrials.summary` as the table ``simulate`` prints."""
+    head = (
+        f"{'#':>3} {'trials':>6} {'lift':>6} {'place':>6} {'slip mm':>8} {'contact mm':>10} "
+        f"{'grip N':>7}  failures"
+    )
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        place_rate = r["place_success_rate"]
+        slip, err, grip = r["mean_slip"], r["mean_contact_error"], r["mean_grip_force"]
+        fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"  # type: ignore[attr-defined]
+        lines.append(
+            f"{r['index']:>3} {r['trials']:>6} {r['lift_success_rate']:>6.2f} "
+            f"{'-' if place_rate is None or not place else f'{place_rate:.2f}':>6} "
+            f"{'-' if slip is None else f'{1000 * slip:.1f}':>8} "  # type: ignore[operator]
+            f"{'-' if err is None else f'{1000 * err:.1f}':>10} "  # type: ignore[operator]
+            f"{'-' if grip is None else f'{grip:.1f}':>7}  {fails}"
+        )
+    return "\n".join(lines)
