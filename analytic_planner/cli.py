@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import warnings
@@ -18,12 +17,11 @@ from analytic_planner.cli_args import (
     positive_float,
     positive_int,
 )
+from analytic_planner.planner import with_center_of_mass
 from analytic_planner.tables import plan_rows, score_rows, score_table
 from meshes.errors import InputError
 
 if TYPE_CHECKING:
-    import trimesh
-
     from analytic_planner.config import GraspConfig
     from meshes import LoadedMesh
 
@@ -222,7 +220,7 @@ def _cmd_score(args: argparse.Namespace) -> int:
 
     loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
-    cfg = _with_com(_grasp_config(args), args.com, loaded.mesh)
+    cfg = with_center_of_mass(_grasp_config(args), args.com, loaded.mesh)
     if not args.json:
         print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     if far := off_surface(data, loaded.mesh):
@@ -250,21 +248,11 @@ def _grasp_config(args: argparse.Namespace) -> GraspConfig:
     )
 
 
-def _with_com(cfg: GraspConfig, com: str, mesh: trimesh.Trimesh) -> GraspConfig:
-    """``cfg`` with the centre of mass chosen by ``--com``."""
-    if com == "origin":
-        return dataclasses.replace(cfg, center_of_mass=(0.0, 0.0, 0.0))
-    from meshes.mass import center_of_mass
-
-    x, y, z = (float(v) for v in center_of_mass(mesh))
-    return dataclasses.replace(cfg, center_of_mass=(x, y, z))
-
-
 def _cmd_plan(args: argparse.Namespace) -> int:
     from analytic_planner.gripper import GripperSpec
     from analytic_planner.outputs import atomic_outputs, check_writable
     from analytic_planner.plan_file import plan_text
-    from analytic_planner.planner import PLAN_STAGES, PlannerConfig, build_plan, plan_grasps
+    from analytic_planner.planner import PLAN_STAGES, PlannerConfig, plan_mesh
     from analytic_planner.progress import stage_bar
 
     if args.png and not args.png.lower().endswith(".png"):
@@ -281,29 +269,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     )
     gcfg, spec = _grasp_config(args), GripperSpec(slot=args.slot)
     loaded = mesh_from_args(args)
-    gcfg = _with_com(gcfg, args.com, loaded.mesh)
+    gcfg = with_center_of_mass(gcfg, args.com, loaded.mesh)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     with stage_bar(PLAN_STAGES, f"planning {loaded.name}") as say:
-        result = plan_grasps(
-            loaded.mesh,
-            rng=np.random.default_rng(args.seed),
-            config=cfg,
-            grasp_config=gcfg,
-            gripper=spec,
-            stage=say,
+        result, plan = plan_mesh(
+            loaded, seed=args.seed, config=cfg, grasp_config=gcfg, gripper=spec, stage=say
         )
-    plan = build_plan(
-        result,
-        object_name=loaded.name,
-        mesh_path=str(loaded.path.resolve()),
-        mesh_sha256=loaded.sha256,
-        mesh_scale=loaded.scale,
-        table_z=float(loaded.mesh.bounds[0, 2]),
-        seed=args.seed,
-        config=cfg,
-        grasp_config=gcfg,
-        gripper=spec,
-    )
     _report_planning(result, args.top)
     with atomic_outputs() as out:  # the plan and its picture together, or neither
         out.write_text(args.out, plan_text(plan))

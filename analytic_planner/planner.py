@@ -11,7 +11,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import trimesh
@@ -25,6 +25,9 @@ from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
 from analytic_planner.scoring import Scores, score_grasps
 from meshes.errors import InputError
+
+if TYPE_CHECKING:
+    from meshes import LoadedMesh
 
 Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
 METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
@@ -493,3 +496,50 @@ def build_plan(
         grasps,
         mesh_scale,
     )
+
+
+def with_center_of_mass(config: GraspConfig, com: str, mesh: trimesh.Trimesh) -> GraspConfig:
+    """``config`` with the centre of mass of ``com``: ``"mesh"`` (uniform density; what the
+    simulator uses) or ``"origin"`` (the handout's assumption)."""
+    if com == "origin":
+        return replace(config, center_of_mass=(0.0, 0.0, 0.0))
+    if com != "mesh":
+        raise InputError(f"com must be mesh or origin, got {com!r}")
+    from meshes.mass import center_of_mass
+
+    x, y, z = (float(v) for v in center_of_mass(mesh))
+    return replace(config, center_of_mass=(x, y, z))
+
+
+def plan_mesh(
+    loaded: LoadedMesh,
+    *,
+    seed: int,
+    config: PlannerConfig,
+    grasp_config: GraspConfig,
+    gripper: GripperSpec,
+    stage: Callable[[str], None] | None = None,
+) -> tuple[PlanResult, Plan]:
+    """Plan a loaded mesh and make its plan file's content (what ``sawyer-grasp plan`` writes;
+    the report plans through here too)."""
+    result = plan_grasps(
+        loaded.mesh,
+        rng=np.random.default_rng(seed),
+        config=config,
+        grasp_config=grasp_config,
+        gripper=gripper,
+        stage=stage,
+    )
+    plan = build_plan(
+        result,
+        object_name=loaded.name,
+        mesh_path=str(loaded.path.resolve()),
+        mesh_sha256=loaded.sha256,
+        mesh_scale=loaded.scale,
+        table_z=float(loaded.mesh.bounds[0, 2]),
+        seed=seed,
+        config=config,
+        grasp_config=grasp_config,
+        gripper=gripper,
+    )
+    return result, plan
