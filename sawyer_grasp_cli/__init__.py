@@ -35,6 +35,7 @@ _COMMANDS = {
     "show": "analytic_planner.cli",
     "simulate": "sawyer_grasp_env.cli",
     "env": "sawyer_grasp_env.cli",
+    "report": "sawyer_grasp_env.cli",
     "replay": "hardware.cli",
     "trials": "hardware.cli",
 }

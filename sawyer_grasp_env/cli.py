@@ -106,6 +106,75 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     e.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the first episode (0)")
     e.set_defaults(func=_cmd_env)
+    _add_report_parser(sub)
+
+
+def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    r = sub.add_parser(
+        "report",
+        help="the handout's experiment report: plan, draw, simulate, tabulate, plot",
+        description=(
+            "For each object, plan --grasps-per-metric grasps with each metric (gravity, "
+            "Ferrari-Canny, robust force closure), draw them, simulate each --trials times with "
+            "5 mm / 2 degree calibration noise (lift, and place upright), and write DIR/report.md "
+            "and DIR/report.html: every grasp's scores and success rates with 95%% intervals, "
+            "pictures, frame strips, a success bar chart, each metric against success with its "
+            "rank correlation and ROC AUC, and a summary. --grasp-data OBJECT:FILE.npz adds "
+            "course-format grasps (with their real outcomes when the file has them). Plans and "
+            "simulations are reused from DIR unless --fresh."
+        ),
+    )
+    r.add_argument("--out", required=True, help="folder to write the report into")
+    r.add_argument(
+        "--objects", default="pawn,nozzle", help="bundled names or mesh paths, comma separated"
+    )
+    r.add_argument(
+        "--grasps-per-metric", type=positive_int, default=3, help="grasps per metric (3)"
+    )
+    r.add_argument(
+        "--trials", type=positive_int, default=10, help="simulated trials per grasp (10)"
+    )
+    r.add_argument(
+        "--candidates", type=positive_int, default=1000, help="contact pairs sampled (1000)"
+    )
+    r.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of planning and trials (0)"
+    )
+    r.add_argument(
+        "--grasp-data",
+        action="append",
+        default=[],
+        metavar="OBJECT:FILE",
+        help="course grasps to add",
+    )
+    r.add_argument("--no-place", action="store_true", help="lift only")
+    r.add_argument(
+        "--fresh", action="store_true", help="plan and simulate again, ignoring the cache"
+    )
+    r.set_defaults(func=_cmd_report)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from sawyer_grasp_env.report import config_from_args, run_report
+    from sawyer_grasp_env.report_pages import write_report
+    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+
+    c_stdout_to_stderr()
+    config = config_from_args(
+        args.objects,
+        args.grasp_data,
+        grasps_per_metric=args.grasps_per_metric,
+        trials=args.trials,
+        candidates=args.candidates,
+        seed=args.seed,
+        place=not args.no_place,
+    )
+    out = Path(args.out)
+    check_writable({"--out": out / "report.md"})
+    report = run_report(config, out, fresh=args.fresh, say=lambda t: print(t, file=sys.stderr))
+    path = write_report(report, out)
+    print(f"wrote {path} and {out / 'report.html'}")
+    return 0
 
 
 class _Grasps(NamedTuple):
