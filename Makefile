@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TORCH_VERSION ?= 2.13.0
 
-.PHONY: install test lint typecheck demo bench meshes clean
+.PHONY: install test lint typecheck browser demo bench meshes clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,11 +24,19 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
-test: lint typecheck
+test: lint typecheck browser
 	$(VENV)/bin/pytest -q
+
+# The report's HTML is rendered by headless Chromium in a test (skipped when there is none).
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  (command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ] && \
+	   apt-get install -y -qq chromium >/dev/null 2>&1) || \
+	  echo "note: no chromium (Debian: apt install chromium); the browser test will be skipped"
 
 OUT ?= out
 SIM_TRIALS ?= 10
+REPORT_TRIALS ?= 3
 
 # The handout's 18 grasps: three per metric on the pawn and the nozzle, with plans and pictures,
 # each then executed on the simulated Sawyer (lift, and place without toppling).
@@ -45,6 +53,9 @@ demo: $(STAMP)
 	@$(VENV)/bin/sawyer-grasp env --episodes 20
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
+	@echo "== the experiment report (pawn and nozzle, 3 grasps per metric, $(REPORT_TRIALS) trials each)"
+	@$(VENV)/bin/sawyer-grasp report --out $(OUT)/report --objects pawn,nozzle --trials $(REPORT_TRIALS) \
+	  --grasp-data pawn:meshes/data/pawn_grasps.npz
 	@echo "plans and pictures are in $(OUT)/"
 
 bench: $(STAMP)

@@ -236,8 +236,12 @@ def _simulate(
         gripper=spec,
         sequence=SequenceConfig(pregrasp_offset=offset),
     )
+    from analytic_planner.progress import progress_bar
+
     with GraspSimulator(loaded.mesh, cfg) as sim:
-        results = run_trials(sim, poses, widths, config.trials, np.random.default_rng(config.seed))
+        with progress_bar(len(poses) * config.trials, f"simulating {name}") as advance:
+            rng = np.random.default_rng(config.seed)
+            results = run_trials(sim, poses, widths, config.trials, rng, advance)
         strips = write_frame_strips(sim, poses, widths, out / "frames", name, config.seed)
     rows = []
     for r, strip in zip(results, strips, strict=True):
