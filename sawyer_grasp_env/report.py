@@ -85,6 +85,7 @@ class GraspRow:
     trials: int
     real_success: float | None = None
     frames: str | None = None
+    failures: dict[str, int] = field(default_factory=dict)
 
     @property
     def lift_rate(self) -> float:
@@ -200,11 +201,11 @@ def _row(
     source: str,
     rank: int,
     scores: dict[str, Any],
-    sim: tuple[int, int, int, str],
+    sim: tuple[int, int, int, str, dict[str, int]],
     real: float | None = None,
 ) -> GraspRow:
-    lifts, places, trials, frames = sim
-    return GraspRow(obj, source, rank, scores, lifts, places, trials, real, frames)
+    lifts, places, trials, frames, failures = sim
+    return GraspRow(obj, source, rank, scores, lifts, places, trials, real, frames, failures)
 
 
 def _simulate(
@@ -216,8 +217,8 @@ def _simulate(
     name: str,
     out: Path,
     fresh: bool,
-) -> list[tuple[int, int, int, str]]:
-    """(lifts, places, trials, frame strip) per grasp, cached."""
+) -> list[tuple[int, int, int, str, dict[str, int]]]:
+    """(lifts, places, trials, frame strip, failures by kind) per grasp, cached."""
     cache = out / "sims" / f"{name}-{config.key(loaded.sha256, [p.tolist() for p in poses])}.json"
     if not fresh and cache.exists():
         return [tuple(r) for r in json.loads(cache.read_text())]  # type: ignore[misc]
@@ -247,7 +248,8 @@ def _simulate(
     for r, strip in zip(results, strips, strict=True):
         lifts = sum(o.lifted for o in r.outcomes)
         places = sum(bool(o.placed_upright) for o in r.outcomes) if config.place else 0
-        rows.append((lifts, places, len(r.outcomes), str(strip.relative_to(out))))
+        failures = dict(r.summary()["failures"])
+        rows.append((lifts, places, len(r.outcomes), str(strip.relative_to(out)), failures))
     cache.parent.mkdir(parents=True, exist_ok=True)
     cache.write_text(json.dumps(rows))
     return rows  # type: ignore[return-value]

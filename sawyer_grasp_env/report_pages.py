@@ -30,6 +30,7 @@ COLUMNS = (
     "lift (95% CI)",
     "place (95% CI)",
     "real",
+    "failures",
 )
 
 
@@ -48,6 +49,7 @@ def table_rows(report: Report) -> list[list[str]]:
             _rate(r.lifts, r.trials),
             _rate(r.places, r.trials) if report.config.place else "-",
             "-" if r.real_success is None else f"{r.real_success:.2f}",
+            ", ".join(f"{k} {v}" for k, v in sorted(r.failures.items())) or "-",
         ]
         out.append(cells)
     return out
