@@ -380,21 +380,55 @@ def filter_collisions(
 
 
 def ranking_values(scores: Scores, cfg: PlannerConfig) -> FloatArray:
-    """Sort key per grasp: smaller is better."""
-    grav = np.where(np.isfinite(scores.gravity_resistance), scores.gravity_resistance, np.inf)
-    if cfg.metric == "gravity":
-        return np.asarray(grav)
-    if cfg.metric == "ferrari_canny":
-        return np.asarray(-scores.ferrari_canny)
-    if cfg.metric == "robust_force_closure":
-        return np.asarray(-scores.robust_force_closure)
+    """Sort key per grasp: smaller is better (see :func:`ranking_key`)."""
+    return ranking_key(
+        scores.gravity_resistance,
+        scores.ferrari_canny,
+        scores.robust_force_closure,
+        cfg.metric,
+        cfg.weights,
+    )
+
+
+def ranking_key(
+    gravity: FloatArray,
+    ferrari_canny: FloatArray,
+    robust_force_closure: FloatArray,
+    metric: str,
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> FloatArray:
+    """Sort key per grasp, smaller is better: gravity resistance (N; infinite last), minus
+    Ferrari-Canny, minus robust force closure, or for ``"combined"`` minus the ``weights``-mean
+    of the three percentile ranks. The one ranking of the planner and the environment."""
+    grav = np.where(np.isfinite(gravity), gravity, np.inf)
+    if metric == "gravity":
+        return np.asarray(grav, dtype=float)
+    if metric == "ferrari_canny":
+        return np.asarray(-np.asarray(ferrari_canny, dtype=float))
+    if metric == "robust_force_closure":
+        return np.asarray(-np.asarray(robust_force_closure, dtype=float))
+    if metric != "combined":
+        raise InputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     ranks = [
         _percentile(-grav),
-        _percentile(scores.ferrari_canny),
-        _percentile(scores.robust_force_closure),
+        _percentile(np.asarray(ferrari_canny, dtype=float)),
+        _percentile(np.asarray(robust_force_closure, dtype=float)),
     ]
-    weights = np.asarray(cfg.weights, dtype=float)
-    return np.asarray(-(weights @ np.stack(ranks)) / weights.sum())
+    w = np.asarray(weights, dtype=float)
+    return np.asarray(-(w @ np.stack(ranks)) / w.sum())
+
+
+def rank_order(
+    gravity: FloatArray,
+    ferrari_canny: FloatArray,
+    robust_force_closure: FloatArray,
+    metric: str,
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> np.ndarray:
+    """Indices best first by :func:`ranking_key`; values equal to 6 significant digits are ties,
+    broken by robust force closure, then Ferrari-Canny."""
+    key = _quantize(ranking_key(gravity, ferrari_canny, robust_force_closure, metric, weights))
+    return np.lexsort((-np.asarray(ferrari_canny), -np.asarray(robust_force_closure), key))
 
 
 def _percentile(values: FloatArray) -> FloatArray:
@@ -413,8 +447,9 @@ def select(candidates: Candidates, cfg: PlannerConfig) -> np.ndarray:
     weight with exactly ``m g / mu``); ties are broken by robust force closure, then Ferrari-Canny.
     """
     s = candidates.scores
-    key = _quantize(ranking_values(s, cfg))
-    order = np.lexsort((-s.ferrari_canny, -s.robust_force_closure, key))
+    order = rank_order(
+        s.gravity_resistance, s.ferrari_canny, s.robust_force_closure, cfg.metric, cfg.weights
+    )
     order = order[s.force_closure[order] | (cfg.metric == "combined")]
     picked: list[int] = []
     for i in order:

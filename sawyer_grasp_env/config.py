@@ -26,7 +26,10 @@ class EnvConfig:
     top_k : int
         Candidates offered per episode (K).
     metric : str
-        Ranking of the candidates (as the planner's ``--metric``).
+        Ranking of the candidates: the planner's ranking (``--metric``), through the same
+        function (:func:`analytic_planner.planner.rank_order`).
+    weights : (3,) float
+        Weights of gravity, Ferrari-Canny and robust force closure for ``"combined"``.
     action_mode : {"select_residual", "select", "residual"}
     obs_mode : {"state", "depth"}
         ``"depth"`` adds a ``depth_size``-square overhead depth image (Dict observation).
@@ -64,6 +67,7 @@ class EnvConfig:
     objects: str = "bundled"
     top_k: int = 8
     metric: RankMetric = "robust_force_closure"
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     action_mode: ActionMode = "select_residual"
     obs_mode: ObsMode = "state"
     max_attempts: int = 1
@@ -91,6 +95,10 @@ class EnvConfig:
             )
         if self.obs_mode not in ("state", "depth"):
             raise InputError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+        if len(self.weights) != 3 or not all(0 <= w < float("inf") for w in self.weights):
+            raise InputError(f"weights must be 3 finite numbers >= 0, got {self.weights!r}")
+        if sum(self.weights) <= 0:
+            raise InputError("weights must not all be 0")
         if self.eager_check_limit < 0:
             raise InputError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
         for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size"):

@@ -53,6 +53,7 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
+from analytic_planner.planner import rank_order
 from hardware.outcome import Failure
 from meshes.errors import InputError
 from sawyer_grasp_env.candidates import ObjectCandidates, object_candidates, object_files
@@ -179,6 +180,14 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         info.update(is_success=success, reward_terms=terms, attempts=self._attempts)
         return self._observation(), reward, terminated, False, info
 
+    @property
+    def offered(self) -> list[dict[str, Any]]:
+        """The candidates of this episode, best first, as offered in the observation's slots:
+        ``index`` (into the object's cached candidates), the three scores (gravity resistance
+        for this episode's resting pose, N), ``width`` (m) and ``features`` (the slot's numbers).
+        """
+        return [dict(info) for info in self._slot_info]
+
     def action_masks(self) -> np.ndarray:
         """(K,) bool: which candidate slots hold a candidate (for MaskablePPO)."""
         mask = np.zeros(self.config.top_k, dtype=bool)
@@ -278,7 +287,9 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
         downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon
         gravity = c.pose_gravity_resistance[self._pose]  # for this episode's resting pose
-        order = np.argsort(-_rank_value(c, gravity, cfg.metric), kind="stable")
+        order = rank_order(
+            gravity, c.ferrari_canny, c.robust_force_closure, cfg.metric, cfg.weights
+        )
         self._slots, self._slot_info = [], []
         for i in order:
             if not (clear[i] and downward[i] and c.force_closure[i]):
@@ -375,22 +386,6 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         z = np.asarray(zbuf, dtype=np.float64).reshape(height, width)
         metric = far * near / (far - (far - near) * z)
         return np.clip(metric / far, 0.0, 1.0).astype(np.float32)[:, :, None]
-
-
-def _rank_value(c: ObjectCandidates, gravity: np.ndarray, metric: str) -> np.ndarray:
-    """Higher is better; ``gravity`` is each candidate's gravity resistance in the episode's
-    resting pose, N."""
-    grav = np.where(np.isfinite(gravity), WEIGHT_N / np.maximum(gravity, 1e-9), 0.0)
-    values = {
-        "gravity": grav,
-        "ferrari_canny": c.ferrari_canny,
-        "robust_force_closure": c.robust_force_closure,
-    }
-    if metric in values:
-        return np.asarray(values[metric], dtype=float)
-    from scipy.stats import rankdata
-
-    return np.asarray(sum(rankdata(v) for v in values.values()), dtype=float)
 
 
 def _features(

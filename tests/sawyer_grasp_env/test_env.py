@@ -314,3 +314,37 @@ def test_an_unreadable_mesh_in_the_set_is_left_out_too(tmp_path: Path) -> None:
         env = _make(objects=str(folder))
     assert env.reset(seed=0)[1]["object"] == "cube"
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("metric", "weights"),
+    [
+        ("gravity", (1.0, 1.0, 1.0)),
+        ("ferrari_canny", (1.0, 1.0, 1.0)),
+        ("robust_force_closure", (1.0, 1.0, 1.0)),
+        ("combined", (1.0, 1.0, 1.0)),
+        ("combined", (0.0, 0.0, 1.0)),
+    ],
+)
+def test_the_env_offers_candidates_in_the_planners_order(
+    metric: str, weights: tuple[float, float, float]
+) -> None:
+    """The offered slots are the object's candidates in the planner's ranking (the same
+    function, weights included), the unusable ones skipped; combined with weights 0 0 1 is the
+    robust-force-closure order."""
+    from analytic_planner.planner import rank_order
+
+    env = _make(metric=metric, weights=weights).unwrapped
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        c = env._cands[env._current]  # type: ignore[attr-defined]
+        gravity = c.pose_gravity_resistance[env._pose]  # type: ignore[attr-defined]
+        order = list(rank_order(gravity, c.ferrari_canny, c.robust_force_closure, metric, weights))
+        offered = [o["index"] for o in env.offered]  # type: ignore[attr-defined]
+        assert offered, "no candidate offered"
+        positions = [order.index(i) for i in offered]
+        assert positions == sorted(positions), (metric, positions)
+        if weights == (0.0, 0.0, 1.0):
+            rfc = [o["robust_force_closure"] for o in env.offered]  # type: ignore[attr-defined]
+            assert rfc == sorted(rfc, reverse=True)
+    env.close()
