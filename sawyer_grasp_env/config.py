@@ -53,6 +53,8 @@ class EnvConfig:
         with none is a ValueError then); larger ones object by object on first draw.
     candidate_pairs : int
         Contact pairs sampled per object when building its cached candidates.
+    max_simulators : int
+        PyBullet clients kept at once (one per object; the least recently used is closed).
     skip_unreadable : bool
         Leave an unreadable mesh file of the set out with a warning naming it (default), or
         raise a ValueError naming it.
@@ -84,6 +86,7 @@ class EnvConfig:
     candidate_pairs: int = 300
     eager_check_limit: int = 16
     skip_unreadable: bool = True
+    max_simulators: int = 4
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
     sim: SimConfig = field(default_factory=SimConfig)
@@ -101,7 +104,7 @@ class EnvConfig:
             raise InputError("weights must not all be 0")
         if self.eager_check_limit < 0:
             raise InputError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
-        for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size"):
+        for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size", "max_simulators"):
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise InputError(f"{name} must be a positive integer, got {value!r}")

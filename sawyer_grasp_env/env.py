@@ -53,15 +53,40 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
+from analytic_planner.config import STANDARD_GRAVITY
 from analytic_planner.planner import rank_order
-from hardware.outcome import Failure
+from hardware.outcome import AttemptOutcome, Failure
 from meshes.errors import InputError
-from sawyer_grasp_env.candidates import ObjectCandidates, object_candidates, object_files
+from sawyer_grasp_env.candidates import (
+    CANDIDATE_MASS,
+    ObjectCandidates,
+    object_candidates,
+    object_files,
+)
 from sawyer_grasp_env.config import EnvConfig
 
-SLOT = 17
+SLOT = 17  # len(FEATURE_NAMES)
 OBJECT_FEATURES = 8
-WEIGHT_N = 0.25 * 9.81
+#: The slot's numbers in order (see the module docstring's table); :func:`candidate_features`.
+FEATURE_NAMES = (
+    "valid",
+    "gravity_score",
+    "ferrari_canny",
+    "robust_force_closure",
+    "width",
+    "approach_x",
+    "approach_y",
+    "approach_z",
+    "closing_x",
+    "closing_y",
+    "closing_z",
+    "contact0_x",
+    "contact0_y",
+    "contact0_z",
+    "contact1_x",
+    "contact1_y",
+    "contact1_z",
+)
 
 
 class SawyerGraspEnv(gym.Env[Any, Any]):
@@ -180,6 +205,24 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         info.update(is_success=success, reward_terms=terms, attempts=self._attempts)
         return self._observation(), reward, terminated, False, info
 
+    def simulate_candidate(self, k: int, residual: np.ndarray | None = None) -> AttemptOutcome:
+        """Try offered candidate ``k`` (with a tip-frame ``residual`` in the action's units)
+        from the current episode's state, without counting an attempt or ending the episode:
+        every attempt starts from the same settled state, so :meth:`step` choosing ``k`` gets
+        the same outcome. What an oracle needs.
+
+        Raises
+        ------
+        InputError
+            No episode yet, or ``k`` is not an offered slot.
+        """
+        if self._current is None:
+            raise InputError("call reset() before simulate_candidate()")
+        if not 0 <= k < len(self._slots):
+            raise InputError(f"candidate must be 0..{len(self._slots) - 1}, got {k}")
+        r = np.zeros(6) if residual is None else np.asarray(residual, dtype=float)
+        return self._sims[self._current].execute(self._slots[k] @ self._residual_transform(r))
+
     @property
     def offered(self) -> list[dict[str, Any]]:
         """The candidates of this episode, best first, as offered in the observation's slots:
@@ -251,6 +294,13 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             )
 
     def _simulator(self, idx: int) -> Any:
+        """The object's simulator; at most ``max_simulators`` are kept (least recently used
+        closed first), so a large object set does not keep a PyBullet client per object."""
+        if idx in self._sims:
+            self._sims[idx] = self._sims.pop(idx)  # most recently used last
+        while len(self._sims) >= self.config.max_simulators and idx not in self._sims:
+            oldest = next(iter(self._sims))
+            self._sims.pop(oldest).close()
         if idx not in self._sims:
             import dataclasses
 
@@ -305,7 +355,9 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                     "ferrari_canny": float(c.ferrari_canny[i]),
                     "robust_force_closure": float(c.robust_force_closure[i]),
                     "width": float(c.width[i]),
-                    "features": _features(c, gravity, int(i), T_world[i], self._T_believed),
+                    "features": candidate_features(
+                        c, gravity, int(i), T_world[i], self._T_believed
+                    ),
                 }
             )
             if len(self._slots) == cfg.top_k:
@@ -388,12 +440,36 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         return np.clip(metric / far, 0.0, 1.0).astype(np.float32)[:, :, None]
 
 
-def _features(
-    c: ObjectCandidates, gravity: np.ndarray, i: int, T_world: np.ndarray, T_obj: np.ndarray
+def candidate_features(
+    c: ObjectCandidates,
+    gravity: np.ndarray,
+    i: int,
+    T_world_tip: np.ndarray,
+    T_world_obj: np.ndarray,
 ) -> np.ndarray:
-    grav = WEIGHT_N / gravity[i] if np.isfinite(gravity[i]) else 0.0
-    contacts = (c.points[i] @ T_obj[:3, :3].T + T_obj[:3, 3]) - T_obj[:3, 3]
-    return np.concatenate(
+    """The observation slot of candidate ``i`` (:data:`FEATURE_NAMES`, the module docstring's
+    table): the policy's, a learned predictor's and the report's one definition.
+
+    Parameters
+    ----------
+    c : ObjectCandidates
+    gravity : (n,) float
+        Each candidate's gravity resistance for the episode's resting pose, N.
+    i : int
+    T_world_tip : (4, 4) float
+        The candidate's tip pose in the world (believed object pose).
+    T_world_obj : (4, 4) float
+        The believed object pose.
+
+    Returns
+    -------
+    (17,) float32
+    """
+    # m g / J is the load ratio: J was computed for the candidates' model mass, and scales with it
+    weight = CANDIDATE_MASS * STANDARD_GRAVITY
+    grav = weight / gravity[i] if np.isfinite(gravity[i]) else 0.0
+    contacts = c.points[i] @ T_world_obj[:3, :3].T  # relative to the object, world axes
+    out = np.concatenate(
         [
             [
                 1.0,
@@ -402,12 +478,14 @@ def _features(
                 c.robust_force_closure[i],
                 c.width[i] / 0.075,
             ],
-            T_world[:3, 2],
-            T_world[:3, 1],
+            T_world_tip[:3, 2],
+            T_world_tip[:3, 1],
             contacts[0] * 10,
             contacts[1] * 10,
         ]
     ).astype(np.float32)
+    assert out.shape == (len(FEATURE_NAMES),)
+    return out
 
 
 def _load_mesh(path: Path) -> Any:

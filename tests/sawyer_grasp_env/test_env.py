@@ -348,3 +348,45 @@ def test_the_env_offers_candidates_in_the_planners_order(
             rfc = [o["robust_force_closure"] for o in env.offered]  # type: ignore[attr-defined]
             assert rfc == sorted(rfc, reverse=True)
     env.close()
+
+
+def test_the_feature_layout_is_the_named_function() -> None:
+    """Every offered slot of the observation is candidate_features of that candidate, whose
+    numbers are the documented ones (checked independently for the scores and the axes)."""
+    from sawyer_grasp_env.candidates import CANDIDATE_MASS
+    from sawyer_grasp_env.env import FEATURE_NAMES, SLOT, candidate_features
+
+    assert len(FEATURE_NAMES) == SLOT
+    env = _make().unwrapped
+    obs, _ = env.reset(seed=2)
+    c = env._cands[env._current]  # type: ignore[attr-defined]
+    gravity = c.pose_gravity_resistance[env._pose]  # type: ignore[attr-defined]
+    T_obj = env._T_believed  # type: ignore[attr-defined]
+    for k, info in enumerate(env.offered):  # type: ignore[attr-defined]
+        i = info["index"]
+        T = T_obj @ c.T_obj_tip[i]
+        f = candidate_features(c, gravity, i, T, T_obj)
+        np.testing.assert_array_equal(obs[k * SLOT : (k + 1) * SLOT], np.clip(f, -10, 10))
+        named = dict(zip(FEATURE_NAMES, f, strict=True))
+        assert named["valid"] == 1.0
+        expected = min(CANDIDATE_MASS * 9.81 / gravity[i], 10.0)
+        assert named["gravity_score"] == pytest.approx(expected, rel=1e-6)
+        assert named["robust_force_closure"] == pytest.approx(c.robust_force_closure[i])
+        np.testing.assert_allclose(f[5:8], T[:3, 2], atol=1e-6)
+    empty = len(env.offered)  # type: ignore[attr-defined]
+    if empty < env.config.top_k:  # type: ignore[attr-defined]
+        assert not obs[empty * SLOT : (empty + 1) * SLOT].any()
+    env.close()
+
+
+def test_simulators_are_bounded_and_a_candidate_can_be_tried_without_a_step() -> None:
+    env = _make(max_simulators=2).unwrapped
+    for seed in range(6):
+        env.reset(seed=seed)
+        assert len(env._sims) <= 2  # type: ignore[attr-defined]
+    tried = env.simulate_candidate(0)  # type: ignore[attr-defined]
+    _, _, _, _, info = env.step(np.eye(env.config.top_k + 6, dtype=np.float32)[0])  # type: ignore[attr-defined]
+    assert info["is_success"] == tried.lifted and info["attempts"] == 1
+    with pytest.raises(ValueError, match="candidate must be"):
+        env.simulate_candidate(99)  # type: ignore[attr-defined]
+    env.close()
