@@ -194,7 +194,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             terms["unreachable"] = -0.1 if outcome.failure is Failure.UNREACHABLE else 0.0
             hit = outcome.collided_before_closing or outcome.failure is Failure.BLOCKED
             terms["collision"] = -0.05 if hit else 0.0
-            success = bool(outcome.lifted and (outcome.placed_upright or not self.config.sim.place))
+            success = bool(outcome.lifted and (outcome.placed_upright or not self.config.place))
             info.update(
                 failure=outcome.failure.value if outcome.failure else None,
                 lift_height=0.0 if not math.isfinite(outcome.min_height) else outcome.min_height,

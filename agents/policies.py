@@ -1,0 +1,97 @@
+"""Scripted policies for SawyerGrasp-v0: the baselines a learned policy has to beat.
+
+- ``random``: a uniformly random action (from the action space, seeded).
+- ``analytic:METRIC``: the best offered candidate by METRIC (gravity, ferrari_canny,
+  robust_force_closure, combined), ranked by the planner's own function
+  (:func:`analytic_planner.planner.rank_order`), no residual.
+- ``oracle``: tries every offered candidate in simulation from the episode's state
+  (:meth:`SawyerGraspEnv.simulate_candidate`) and takes the first that succeeds: the upper bound
+  of selection.
+
+A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from analytic_planner.planner import METRICS, rank_order
+from meshes.errors import InputError
+
+Policy = Callable[[Any, Any, np.random.Generator], Any]
+
+
+def action_for(env: Any, k: int) -> Any:
+    """The action choosing offered candidate ``k`` with no residual, in the env's action mode."""
+    mode, top_k = env.config.action_mode, env.config.top_k
+    if mode == "select":
+        return k
+    if mode == "residual":
+        if k != 0:
+            raise InputError("the residual action mode always takes the top candidate")
+        return np.zeros(6, dtype=np.float32)
+    action = np.zeros(top_k + 6, dtype=np.float32)
+    action[k] = 1.0
+    return action
+
+
+def random_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+    """A random action (the action space is seeded from ``rng``)."""
+    env.action_space.seed(int(rng.integers(2**31)))
+    return env.action_space.sample()
+
+
+def analytic_policy(metric: str) -> Policy:
+    """The best offered candidate by ``metric``, no residual."""
+    if metric not in METRICS:
+        raise InputError(
+            f"analytic policy metric must be one of {', '.join(METRICS)}, got {metric!r}"
+        )
+
+    def act(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+        offered = env.offered
+        if not offered:
+            return action_for(env, 0)
+        order = rank_order(
+            np.array([o["gravity_resistance"] for o in offered]),
+            np.array([o["ferrari_canny"] for o in offered]),
+            np.array([o["robust_force_closure"] for o in offered]),
+            metric,
+            env.config.weights,
+        )
+        return action_for(env, int(order[0]))
+
+    return act
+
+
+def oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+    """The first offered candidate that succeeds in simulation from this state (else the top)."""
+    for k in range(len(env.offered)):
+        outcome = env.simulate_candidate(k)
+        placed = outcome.placed_upright or not env.config.place
+        if outcome.lifted and placed:
+            return action_for(env, k)
+    return action_for(env, 0)
+
+
+def policy_named(name: str) -> Policy:
+    """``random``, ``oracle`` or ``analytic:METRIC``.
+
+    Raises
+    ------
+    InputError
+        Any other name, with the choices.
+    """
+    if name == "random":
+        return random_policy
+    if name == "oracle":
+        return oracle_policy
+    if name.startswith("analytic:"):
+        return analytic_policy(name.split(":", 1)[1])
+    raise InputError(
+        f"unknown policy {name!r}; expected random, oracle or analytic:METRIC "
+        f"({', '.join(METRICS)})"
+    )
