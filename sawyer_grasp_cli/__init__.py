@@ -36,6 +36,7 @@ _COMMANDS = {
     "simulate": "sawyer_grasp_env.cli",
     "env": "sawyer_grasp_env.cli",
     "report": "sawyer_grasp_env.cli",
+    "evaluate": "agents.cli",
     "replay": "hardware.cli",
     "trials": "hardware.cli",
 }

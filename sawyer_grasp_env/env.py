@@ -46,7 +46,7 @@ import os
 import re
 import warnings
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -100,7 +100,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         Fields of :class:`EnvConfig` (so ``gym.make("SawyerGrasp-v0", top_k=4)`` works).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
+    # gymnasium declares metadata an instance attribute with a class-level default
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self, config: EnvConfig | None = None, render_mode: str | None = None, **overrides: Any
@@ -134,7 +135,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._current: int | None = None
         self._pose = 0  # stable-pose index of the current episode
         self._slots: list[np.ndarray] = []
-        self._slot_info: list[dict[str, float]] = []
+        self._slot_info: list[dict[str, Any]] = []
         #: objects of the set the gripper cannot grasp at all, by index, with the reason
         self.excluded: dict[int, str] = {}
         if len(self._files) <= self.config.eager_check_limit:
@@ -221,7 +222,10 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         if not 0 <= k < len(self._slots):
             raise InputError(f"candidate must be 0..{len(self._slots) - 1}, got {k}")
         r = np.zeros(6) if residual is None else np.asarray(residual, dtype=float)
-        return self._sims[self._current].execute(self._slots[k] @ self._residual_transform(r))
+        outcome: AttemptOutcome = self._sims[self._current].execute(
+            self._slots[k] @ self._residual_transform(r)
+        )
+        return outcome
 
     @property
     def offered(self) -> list[dict[str, Any]]:

@@ -1,0 +1,113 @@
+"""Evaluating a policy on SawyerGrasp-v0: success with 95% Wilson intervals, overall and per object.
+
+Episode ``i`` is reset with seed ``seed + i``, so every policy meets the same objects, poses and
+calibration errors (a paired comparison); the random policy draws from ``[seed, i]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from agents.policies import Policy, policy_named
+from analytic_planner.stats import wilson
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Outcomes of a policy's episodes.
+
+    Attributes
+    ----------
+    policy, objects : str
+    seed : int
+    success : list of bool
+        Per episode.
+    object_names : list of str
+        The object of each episode.
+    """
+
+    policy: str
+    objects: str
+    seed: int
+    success: list[bool] = field(default_factory=list)
+    object_names: list[str] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of successful episodes."""
+        return float(np.mean(self.success)) if self.success else float("nan")
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        """95% Wilson interval of the success rate."""
+        return wilson(sum(self.success), len(self.success))
+
+    def per_object(self) -> dict[str, dict[str, float]]:
+        """Success rate and episode count per object."""
+        out: dict[str, dict[str, float]] = {}
+        for name in sorted(set(self.object_names)):
+            mine = [s for s, o in zip(self.success, self.object_names, strict=True) if o == name]
+            out[name] = {"success_rate": float(np.mean(mine)), "episodes": len(mine)}
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """The record ``sawyer-grasp evaluate --json`` prints."""
+        return {
+            "policy": self.policy,
+            "objects": self.objects,
+            "seed": self.seed,
+            "episodes": len(self.success),
+            "success_rate": self.success_rate,
+            "ci95": list(self.ci95),
+            "per_object": self.per_object(),
+        }
+
+
+def evaluate(
+    policy: str,
+    objects: str,
+    episodes: int,
+    seed: int,
+    place: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    **env_overrides: Any,
+) -> Evaluation:
+    """Run ``episodes`` seeded episodes of the named policy (see :func:`policy_named`)."""
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+
+    act: Policy = policy_named(policy)
+    env = SawyerGraspEnv(EnvConfig(objects=objects, place=place, **env_overrides))
+    result = Evaluation(policy, objects, seed)
+    try:
+        for i in range(episodes):
+            obs, info = env.reset(seed=seed + i)
+            rng = np.random.default_rng([seed, i])
+            done, success = False, False
+            while not done:
+                obs, _, terminated, truncated, step = env.step(act(env, obs, rng))
+                done, success = terminated or truncated, bool(step["is_success"])
+            result.success.append(success)
+            result.object_names.append(str(info["object"]))
+            if progress:
+                progress(i + 1, episodes)
+    finally:
+        env.close()
+    return result
+
+
+def table(results: list[Evaluation]) -> str:
+    """Policies side by side: success rate, 95% interval, episodes."""
+    head = f"{'policy':<30} {'objects':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}"
+    lines = [head, "-" * len(head)]
+    for r in results:
+        lo, hi = r.ci95
+        lines.append(
+            f"{r.policy:<30} {r.objects:<20} {r.success_rate:>8.2f} "
+            f"{f'{lo:.2f}-{hi:.2f}':>13} {len(r.success):>8}"
+        )
+    return "\n".join(lines)
