@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from analytic_planner.cli_args import nonnegative_int, positive_int
 
@@ -32,6 +33,33 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.add_argument("--place", action="store_true", help="success needs placing upright too")
     e.add_argument("--json", action="store_true", help="print one JSON object per policy")
     e.set_defaults(func=_cmd_evaluate)
+    t = sub.add_parser(
+        "train",
+        help="train a stable-baselines3 policy on SawyerGrasp-v0",
+        description=(
+            "Train PPO, SAC or MaskablePPO with the hyperparameters of "
+            "agents/hyperparams/ALGO.yml (section SawyerGrasp-v0-ACTION_MODE; override with "
+            "--hp key=value). Writes the run folder: model.zip, config.json (resolved config and "
+            "git revision), TensorBoard logs (tb/), checkpoints/, and evaluations on the held-out "
+            "--eval-objects (eval/, best/)."
+        ),
+    )
+    t.add_argument("--algo", choices=("ppo", "sac", "maskable_ppo"), default="ppo")
+    t.add_argument(
+        "--action-mode",
+        choices=("select_residual", "select", "residual"),
+        default="select_residual",
+    )
+    t.add_argument("--timesteps", type=positive_int, help="environment steps (the file's)")
+    t.add_argument("--n-envs", type=positive_int, help="worker processes (the file's)")
+    t.add_argument("--seed", type=nonnegative_int, default=0, help="seed (0)")
+    t.add_argument("--objects", default="random_urdfs:train", help="training objects")
+    t.add_argument("--eval-objects", default="random_urdfs:test", help="held-out objects")
+    t.add_argument("--eval-freq", type=positive_int, default=2048, help="steps between evaluations")
+    t.add_argument("--eval-episodes", type=positive_int, default=20, help="episodes per evaluation")
+    t.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="hyperparameter")
+    t.add_argument("--out", required=True, help="run folder")
+    t.set_defaults(func=_cmd_train)
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -54,4 +82,28 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(json.dumps(out[0] if len(out) == 1 else out, indent=2))
     else:
         print(table(results))
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    import sys
+
+    from agents.train import TrainConfig, parse_overrides, train
+    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+
+    c_stdout_to_stderr()
+    config = TrainConfig(
+        algo=args.algo,
+        action_mode=args.action_mode,
+        timesteps=args.timesteps,
+        n_envs=args.n_envs,
+        seed=args.seed,
+        objects=args.objects,
+        eval_objects=args.eval_objects,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        overrides=parse_overrides(args.hp),
+    )
+    path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())
+    print(f"wrote {path}")
     return 0

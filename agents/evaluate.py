@@ -81,6 +81,9 @@ def evaluate(
     from sawyer_grasp_env.env import SawyerGraspEnv
 
     act: Policy = policy_named(policy)
+    mode = model_action_mode(policy)
+    if mode is not None:  # a trained model acts in the action mode it was trained in
+        env_overrides.setdefault("action_mode", mode)
     env = SawyerGraspEnv(EnvConfig(objects=objects, place=place, **env_overrides))
     result = Evaluation(policy, objects, seed)
     try:
@@ -98,6 +101,20 @@ def evaluate(
     finally:
         env.close()
     return result
+
+
+def model_action_mode(policy: str) -> str | None:
+    """The action mode a model policy was trained in (from its run's ``config.json``)."""
+    import json
+    from pathlib import Path
+
+    from agents.policies import PRETRAINED
+
+    path = PRETRAINED if policy == "pretrained" else Path(policy)
+    record = path.parent / "config.json"
+    if (not policy.endswith(".zip") and policy != "pretrained") or not record.is_file():
+        return None
+    return str(json.loads(record.read_text())["config"]["action_mode"])
 
 
 def table(results: list[Evaluation]) -> str:

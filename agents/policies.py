@@ -14,6 +14,7 @@ A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -77,8 +78,26 @@ def oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
     return action_for(env, 0)
 
 
+def model_policy(path: str) -> Policy:
+    """A trained model's deterministic action (masked for MaskablePPO)."""
+    from agents.train import load_model
+
+    model = load_model(path)
+
+    def act(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+        kwargs = {"action_masks": env.action_masks()} if "Maskable" in type(model).__name__ else {}
+        action, _ = model.predict(obs, deterministic=True, **kwargs)
+        return action
+
+    return act
+
+
+#: The shipped policy (trained by the command in agents/pretrained/README.md).
+PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "model.zip"
+
+
 def policy_named(name: str) -> Policy:
-    """``random``, ``oracle`` or ``analytic:METRIC``.
+    """``random``, ``oracle``, ``analytic:METRIC``, ``pretrained`` or a model file (.zip).
 
     Raises
     ------
@@ -91,7 +110,13 @@ def policy_named(name: str) -> Policy:
         return oracle_policy
     if name.startswith("analytic:"):
         return analytic_policy(name.split(":", 1)[1])
+    if name == "pretrained":
+        if not PRETRAINED.is_file():
+            raise InputError(f"no pretrained policy shipped at {PRETRAINED}")
+        return model_policy(str(PRETRAINED))
+    if name.endswith(".zip"):
+        return model_policy(name)
     raise InputError(
-        f"unknown policy {name!r}; expected random, oracle or analytic:METRIC "
-        f"({', '.join(METRICS)})"
+        f"unknown policy {name!r}; expected random, oracle, analytic:METRIC "
+        f"({', '.join(METRICS)}), pretrained or a model file (.zip)"
     )

@@ -37,6 +37,7 @@ _COMMANDS = {
     "env": "sawyer_grasp_env.cli",
     "report": "sawyer_grasp_env.cli",
     "evaluate": "agents.cli",
+    "train": "agents.cli",
     "replay": "hardware.cli",
     "trials": "hardware.cli",
 }

@@ -1,0 +1,218 @@
+"""Training stable-baselines3 policies on SawyerGrasp-v0.
+
+Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-zoo's layout: a section per
+env id, here ``SawyerGrasp-v0-<action mode>``), overridable with ``key=value`` pairs. Training
+runs ``n_envs`` workers (SubprocVecEnv when more than one), logs to TensorBoard, saves
+checkpoints, evaluates on held-out objects (EvalCallback, which reads ``info["is_success"]``),
+and leaves in the run folder the final model, the resolved configuration and the git revision.
+The same seed and configuration give the same model on CPU.
+
+Run as ``sawyer-grasp train ...`` or ``python -m agents.train ...``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from meshes.errors import InputError
+
+HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
+ACTION_SPACES = {
+    "ppo": ("select_residual", "select", "residual"),
+    "sac": ("select_residual", "residual"),
+    "maskable_ppo": ("select",),
+}
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run.
+
+    Attributes
+    ----------
+    algo : {"ppo", "sac", "maskable_ppo"}
+    action_mode : {"select_residual", "select", "residual"}
+    timesteps : int or None
+        Environment steps (None: the hyperparameter file's ``n_timesteps``).
+    n_envs : int or None
+        Workers (None: the file's).
+    seed : int
+    objects, eval_objects : str
+        Training and held-out object sets.
+    eval_freq, eval_episodes : int
+        Evaluate every ``eval_freq`` steps (per worker) on ``eval_episodes`` episodes.
+    checkpoint_freq : int
+        Save a checkpoint every this many steps (per worker).
+    overrides : dict
+        Hyperparameters replacing the file's.
+    """
+
+    algo: str = "ppo"
+    action_mode: str = "select_residual"
+    timesteps: int | None = None
+    n_envs: int | None = None
+    seed: int = 0
+    objects: str = "random_urdfs:train"
+    eval_objects: str = "random_urdfs:test"
+    eval_freq: int = 2048
+    eval_episodes: int = 20
+    checkpoint_freq: int = 4096
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.algo not in ACTION_SPACES:
+            raise InputError(f"algo must be one of {', '.join(ACTION_SPACES)}, got {self.algo!r}")
+        if self.action_mode not in ACTION_SPACES[self.algo]:
+            raise InputError(
+                f"{self.algo} takes action modes {', '.join(ACTION_SPACES[self.algo])}, "
+                f"got {self.action_mode!r}"
+            )
+
+
+def hyperparameters(config: TrainConfig) -> dict[str, Any]:
+    """The resolved hyperparameters: the file's section with the overrides applied."""
+    import yaml
+
+    path = HYPERPARAMS / f"{config.algo}.yml"
+    doc = yaml.safe_load(path.read_text())
+    key = f"SawyerGrasp-v0-{config.action_mode}"
+    if key not in doc:
+        raise InputError(f"{path} has no section {key}")
+    hp = dict(doc[key])
+    hp.update(config.overrides)
+    if config.timesteps is not None:
+        hp["n_timesteps"] = config.timesteps
+    if config.n_envs is not None:
+        hp["n_envs"] = config.n_envs
+    return hp
+
+
+def parse_overrides(pairs: list[str]) -> dict[str, Any]:
+    """``key=value`` pairs, values read as YAML (``learning_rate=1e-4``, ``n_steps=64``).
+
+    >>> parse_overrides(["learning_rate=1.0e-4", "n_steps=64"])
+    {'learning_rate': 0.0001, 'n_steps': 64}
+    """
+    import yaml
+
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise InputError(f"hyperparameter overrides are key=value, got {pair!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def _make_env(objects: str, action_mode: str, rank: int, seed: int) -> Any:
+    def build() -> Any:
+        from stable_baselines3.common.monitor import Monitor
+
+        from sawyer_grasp_env.config import EnvConfig
+        from sawyer_grasp_env.env import SawyerGraspEnv
+
+        env = SawyerGraspEnv(EnvConfig(objects=objects, action_mode=action_mode))  # type: ignore[arg-type]
+        return Monitor(env, info_keywords=("is_success",))  # SB3 seeds worker i with seed + i
+
+    return build
+
+
+def _vec_env(objects: str, action_mode: str, n: int, seed: int) -> Any:
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    builders = [_make_env(objects, action_mode, i, seed) for i in range(n)]
+    if n == 1:
+        return DummyVecEnv(builders)
+    return SubprocVecEnv(builders, start_method="forkserver")
+
+
+def _algorithm(algo: str) -> Any:
+    if algo == "maskable_ppo":
+        from sb3_contrib import MaskablePPO
+
+        return MaskablePPO
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
+    """Train and save; returns the final model's path (``out/model.zip``)."""
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.utils import set_random_seed
+
+    hp = hyperparameters(config)
+    n_envs, steps = int(hp.pop("n_envs")), int(hp.pop("n_timesteps"))
+    out.mkdir(parents=True, exist_ok=True)
+    set_random_seed(config.seed)
+    env = _vec_env(config.objects, config.action_mode, n_envs, config.seed)
+    eval_env = _vec_env(config.eval_objects, config.action_mode, 1, config.seed + 10_000)
+    callbacks = [
+        CheckpointCallback(max(1, config.checkpoint_freq // n_envs), str(out / "checkpoints")),
+        EvalCallback(
+            eval_env,
+            n_eval_episodes=config.eval_episodes,
+            eval_freq=max(1, config.eval_freq // n_envs),
+            log_path=str(out / "eval"),
+            best_model_save_path=str(out / "best"),
+            deterministic=True,
+            verbose=0,
+        ),
+    ]
+    policy = hp.pop("policy")
+    model = _algorithm(config.algo)(
+        policy, env, seed=config.seed, tensorboard_log=str(out / "tb"), verbose=0, **hp
+    )
+    _write_run_record(config, out, {**hp, "policy": policy, "n_envs": n_envs, "n_timesteps": steps})
+    try:
+        model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress_bar)
+        model.save(out / "model.zip")
+    finally:
+        env.close()
+        eval_env.close()
+    return out / "model.zip"
+
+
+def _write_run_record(config: TrainConfig, out: Path, hp: dict[str, Any]) -> None:
+    try:
+        revision = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=Path(__file__).resolve().parent,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        revision = "unknown"
+    record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision}
+    (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
+
+
+def load_model(path: str | Path) -> Any:
+    """A trained model from its run folder's ``model.zip`` (the algorithm from ``config.json``
+    beside it, else tried in turn)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"model file not found: {path}")
+    record = path.parent / "config.json"
+    algos = list(ACTION_SPACES)
+    if record.is_file():
+        algos = [json.loads(record.read_text())["config"]["algo"]]
+    for algo in algos:
+        try:
+            return _algorithm(algo).load(path, device="cpu")
+        except (ValueError, KeyError, RuntimeError):
+            continue
+    raise InputError(f"{path}: not a model of {', '.join(algos)}")
+
+
+if __name__ == "__main__":
+    import sys
+
+    from sawyer_grasp_cli import main
+
+    sys.exit(main(["train", *sys.argv[1:]]))

@@ -1,0 +1,63 @@
+"""Training: each algorithm for a few steps, reproducible with a seed, the run folder complete,
+the model usable as a policy."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.evaluate import evaluate
+from agents.train import TrainConfig, hyperparameters, load_model, train
+
+TINY = {"objects": "bundled", "eval_objects": "bundled", "eval_episodes": 2, "n_envs": 1}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("algo", "mode", "hp"),
+    [
+        ("ppo", "select_residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}),
+        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}),
+        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}),
+    ],
+)
+def test_each_algorithm_trains_and_its_model_acts(
+    algo: str,
+    mode: str,
+    hp: dict,
+    tmp_path: Path,  # type: ignore[type-arg]
+) -> None:
+    cfg = TrainConfig(algo, mode, timesteps=64, eval_freq=32, overrides=hp, **TINY)  # type: ignore[arg-type]
+    path = train(cfg, tmp_path / "run")
+    record = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert record["config"]["algo"] == algo and record["git_revision"]
+    assert record["hyperparameters"]["n_timesteps"] == 64
+    assert (tmp_path / "run" / "eval" / "evaluations.npz").is_file()
+    assert any((tmp_path / "run" / "tb").iterdir())
+    result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode
+    assert len(result.success) == 2
+    expected = {"ppo": "PPO", "sac": "SAC", "maskable_ppo": "MaskablePPO"}[algo]
+    assert type(load_model(path)).__name__ == expected
+
+
+@pytest.mark.slow
+def test_the_same_seed_trains_the_same_model(tmp_path: Path) -> None:
+    hp = {"n_steps": 32, "batch_size": 32, "n_epochs": 2}
+    params = []
+    for run in ("a", "b"):
+        cfg = TrainConfig("ppo", "select", timesteps=64, eval_freq=10_000, overrides=hp, **TINY)  # type: ignore[arg-type]
+        model = load_model(train(cfg, tmp_path / run))
+        params.append(
+            np.concatenate([p.detach().numpy().ravel() for p in model.policy.parameters()])
+        )
+    np.testing.assert_array_equal(params[0], params[1])
+
+
+def test_hyperparameters_resolve_with_overrides() -> None:
+    hp = hyperparameters(TrainConfig("ppo", "select", timesteps=500, overrides={"n_steps": 16}))
+    assert hp["n_steps"] == 16 and hp["n_timesteps"] == 500 and hp["policy"] == "MlpPolicy"
+    with pytest.raises(ValueError, match="sac takes action modes"):
+        TrainConfig("sac", "select")
