@@ -49,8 +49,11 @@ demo: $(STAMP)
 	  $(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/$$obj-$$metric.json --trials $(SIM_TRIALS) \
 	    --pose-noise 0.005 --yaw-noise 2 || exit 1; \
 	done; done
-	@echo "== SawyerGrasp-v0: scripted baselines a learned policy has to beat"
-	@$(VENV)/bin/sawyer-grasp env --episodes 20
+	@echo "== SawyerGrasp-v0: the baselines a learned policy has to beat (same 20 seeded episodes)"
+	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy random \
+	  --policy analytic:robust_force_closure --policy oracle
+	@echo "== replaying the pawn's robust-FC plan on the Sawyer: a dry run (every motion checked)"
+	@$(VENV)/bin/sawyer-grasp replay $(OUT)/pawn-robust_force_closure.json | head -8
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
 	@echo "== the experiment report (pawn and nozzle, 3 grasps per metric, $(REPORT_TRIALS) trials each)"

@@ -131,12 +131,17 @@ def _vec_env(objects: str, action_mode: str, n: int, seed: int) -> Any:
 
 
 def _algorithm(algo: str) -> Any:
-    if algo == "maskable_ppo":
-        from sb3_contrib import MaskablePPO
+    try:
+        if algo == "maskable_ppo":
+            from sb3_contrib import MaskablePPO
 
-        return MaskablePPO
-    from stable_baselines3 import PPO, SAC
-
+            return MaskablePPO
+        from stable_baselines3 import PPO, SAC
+    except ImportError:
+        raise InputError(
+            "training and trained policies need stable-baselines3 and sb3-contrib: pip install "
+            "'sawyer-grasp[rl]' (install torch's CPU build first to avoid a CUDA download)"
+        ) from None
     return {"ppo": PPO, "sac": SAC}[algo]
 
 

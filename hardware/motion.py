@@ -15,7 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.robot import LOWER, MAX_VELOCITY, UPPER, forward_kinematics, solve_ik
+from hardware.robot import (
+    LOWER,
+    MAX_VELOCITY,
+    UPPER,
+    arm_lowest,
+    forward_kinematics,
+    solve_ik,
+)
 from hardware.sequence import GraspSequence, Motion, Step
 from meshes.errors import InputError
 
@@ -32,6 +39,9 @@ class SafetyConfig:
         Height of the table top.
     table_clearance : float
         The pads' ends must stay this far above the table.
+    arm_clearance : float
+        The arm's link envelopes (:func:`hardware.robot.arm_lowest`) must stay this far above
+        the table (the forearm of a low, level approach is what hits it first).
     pad_reach : float
         How far the pads reach past the tip frame (the gripper's ``pad_tip``).
     speed_ratio : float
@@ -48,6 +58,7 @@ class SafetyConfig:
     workspace_max: tuple[float, float, float] = (1.0, 0.6, 0.6)
     table_z: float = -0.15
     table_clearance: float = 0.002
+    arm_clearance: float = 0.01
     pad_reach: float = 0.0035
     speed_ratio: float = 0.3
     max_speed_ratio: float = 0.5
@@ -166,6 +177,11 @@ def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np
         )
     if np.any(sol.q <= LOWER + 1e-6) or np.any(sol.q >= UPPER - 1e-6):
         raise UnsafeMotion(f"{where} needs a joint at its limit")
+    if arm_lowest(sol.q) < cfg.table_z + cfg.arm_clearance:
+        raise UnsafeMotion(
+            f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
+            "the table"
+        )
     return sol.q
 
 

@@ -104,6 +104,17 @@ ARM_JOINTS: tuple[
 HAND_XYZ_RPY = ((0.0, 0.0, 0.0245), (0.0, 0.0, PI / 2))
 NEUTRAL = (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161)
 SHIPPING = (0.0, -1.57, 0.0, 2.79, 0.0, -2.79, 3.3161)
+#: capsule radius of each link's collision envelope (m)
+LINK_RADIUS = {
+    "right_arm_base_link": 0.08,
+    "right_l0": 0.07,
+    "right_l1": 0.06,
+    "right_l2": 0.055,
+    "right_l3": 0.05,
+    "right_l4": 0.045,
+    "right_l5": 0.045,
+    "right_l6": 0.04,
+}
 #: right_hand to the gripper base along z, m (the URDF's gripper mount)
 GRIPPER_BASE_OFFSET = -0.005
 #: Arm joint names, in order.
@@ -188,6 +199,20 @@ def _chain(
     elif link != "right_hand":
         raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
     return np.asarray(T), axes, origins
+
+
+def arm_lowest(q: np.ndarray | tuple[float, ...] | list[float]) -> float:
+    """Lowest point of the arm's link envelopes (capsules from each joint origin to the next,
+    and from the last to ``right_hand``, radii :data:`LINK_RADIUS`), base frame z, m. A capsule's
+    lowest point is at one of its ends, so this is exact for the envelopes.
+
+    >>> round(arm_lowest(NEUTRAL), 3)  # the shoulder's envelope at the base (table: -0.15)
+    0.01
+    """
+    T, _, origins = _chain(q, "right_hand", None)
+    ends = np.vstack([origins, T[:3, 3]])
+    radii = [LINK_RADIUS[j[2]] for j in ARM_JOINTS]  # link i runs from joint i to joint i + 1
+    return float(min(min(ends[i, 2], ends[i + 1, 2]) - r for i, r in enumerate(radii)))
 
 
 def jacobian(

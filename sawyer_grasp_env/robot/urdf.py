@@ -19,7 +19,14 @@ import numpy as np
 
 from analytic_planner.gripper import GripperSpec
 from hardware import robot
-from hardware.robot import ARM_JOINTS, GRIPPER_BASE_OFFSET, HAND_XYZ_RPY, NEUTRAL, SHIPPING
+from hardware.robot import (
+    ARM_JOINTS,
+    GRIPPER_BASE_OFFSET,
+    HAND_XYZ_RPY,
+    LINK_RADIUS,
+    NEUTRAL,
+    SHIPPING,
+)
 
 PI = math.pi
 __all__ = ["ARM_JOINTS", "HAND_XYZ_RPY", "NEUTRAL", "SHIPPING", "GripperGeometry", "sawyer_urdf"]
@@ -33,17 +40,6 @@ LINK_MASS = {
     "right_l4": 1.1136,
     "right_l5": 1.5625,
     "right_l6": 0.3292,
-}
-#: capsule radius of each link's collision envelope (m)
-LINK_RADIUS = {
-    "right_arm_base_link": 0.08,
-    "right_l0": 0.07,
-    "right_l1": 0.06,
-    "right_l2": 0.055,
-    "right_l3": 0.05,
-    "right_l4": 0.045,
-    "right_l5": 0.045,
-    "right_l6": 0.04,
 }
 #: Travel of each finger, m (the default gripper's; see GripperSpec.finger_stroke)
 FINGER_STROKE = GripperSpec().finger_stroke

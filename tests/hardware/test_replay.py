@@ -270,3 +270,23 @@ def test_robot_trials_record_each_phase(tmp_path: Path) -> None:
     extra = out[0][2].extra
     assert set(extra) >= {"pregrasp_s", "approach_s", "close_s", "lift_s", "hold_s"}
     assert extra["gripper_opening_m"] == 0.045
+
+
+def test_a_level_approach_near_the_table_is_refused_for_the_forearm() -> None:
+    """A side grasp of the cube (approach level, tip 2.5 cm above the table) keeps the pads
+    clear but not the forearm: refused before anything moves, as the simulator finds it
+    'blocked'."""
+    from analytic_planner.plan_file import PlannedGrasp
+
+    plan = cube_plan(1)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # z along +x
+    plan.grasps[0] = PlannedGrasp(
+        plan.grasps[0].contacts, plan.grasps[0].normals, 0.05, T, 0.1, {"x": 1.0}
+    )
+    robot, said = FakeRobot(), []
+    out = replay(
+        plan, FakeBackend(robot, on_table()), ReplayConfig(execute=True), None, say=said.append
+    )
+    assert robot.sent == [] and out[0][2].failure is Failure.UNSAFE
+    assert "the arm's links would come within" in said[0]
