@@ -13,7 +13,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``evaluate`` to the ``sawyer-grasp`` parser."""
     e = sub.add_parser(
         "evaluate",
-        help="a policy's success on SawyerGrasp-v0, with 95% intervals, overall and per object",
+        help="a policy's success on SawyerGrasp-v0, with 95%% intervals, overall and per object",
         description=(
             "Run --episodes seeded episodes (episode i uses seed S + i, so every policy meets "
             "the same objects, poses and calibration errors) and print the success rate with "

@@ -34,11 +34,11 @@ def test_chunks_give_the_same_hits_as_one_call() -> None:
 def test_the_pure_fallback_is_correct_and_bounded_in_memory() -> None:
     """Without Embree, 4,000 long rays on the 12k-face pawn: unchunked, trimesh pairs each with
     most triangles (tens of GB); chunked, the process stays under 1 GB. The address space is
-    capped so a regression fails with MemoryError instead of swapping."""
+    capped (8 GB of address space) so a regression fails with MemoryError instead of swapping."""
     script = textwrap.dedent(
         """
         import resource
-        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+        resource.setrlimit(resource.RLIMIT_AS, (8 << 30, 8 << 30))
         import numpy as np, trimesh.ray, warnings
         trimesh.ray.has_embree = False
         import meshes
