@@ -53,7 +53,7 @@ demo: $(STAMP)
 	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy random \
 	  --policy analytic:robust_force_closure --policy oracle
 	@echo "== replaying the pawn's robust-FC plan on the Sawyer: a dry run (every motion checked)"
-	@$(VENV)/bin/sawyer-grasp replay $(OUT)/pawn-robust_force_closure.json | head -8
+	@$(VENV)/bin/sawyer-grasp replay $(OUT)/pawn-robust_force_closure.json | grep "^grasp"
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
 	@echo "== the experiment report (pawn and nozzle, 3 grasps per metric, $(REPORT_TRIALS) trials each)"
