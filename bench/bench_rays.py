@@ -12,13 +12,14 @@ import tempfile
 from pathlib import Path
 
 _RUN = """
-import resource, sys, time
+import sys, time
 import trimesh.ray
 trimesh.ray.has_embree = sys.argv[1] == "embree"
 from sawyer_grasp_cli import main
 t = time.perf_counter()
 rc = main(["plan", "--object", "pawn", "--out", sys.argv[2]])
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+# VmHWM (this process's peak); ru_maxrss can carry the parent's size across exec on Linux
+peak = int([l for l in open("/proc/self/status") if l.startswith("VmHWM")][0].split()[1]) / 1024
 print(rc, time.perf_counter() - t, peak)
 """
 

@@ -5,8 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
+import pytest
 import trimesh
 
 import meshes
@@ -31,6 +33,7 @@ def test_chunks_give_the_same_hits_as_one_call() -> None:
     assert hits.hit.sum() > 400  # most rays aim at the object
 
 
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="peak memory via /proc (Linux)")
 def test_the_pure_fallback_is_correct_and_bounded_in_memory() -> None:
     """Without Embree, 4,000 long rays on the 12k-face pawn: unchunked, trimesh pairs each with
     most triangles (tens of GB); chunked, the process stays under 1 GB. The address space is
@@ -51,7 +54,10 @@ def test_the_pure_fallback_is_correct_and_bounded_in_memory() -> None:
             warnings.simplefilter("always")
             hits = first_hits(mesh, mesh.centroid - 0.3 * d, d)
         assert any("embreex is not installed" in str(w.message) for w in caught)
-        print(int(hits.hit.sum()), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+        # VmHWM: this process's peak. (ru_maxrss would carry the forking pytest process's
+        # size across exec on Linux.)
+        hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM")][0]
+        print(int(hits.hit.sum()), int(hwm.split()[1]) // 1024)
         """
     )
     run = subprocess.run(
