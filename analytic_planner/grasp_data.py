@@ -39,6 +39,16 @@ class GraspData:
         return np.asarray(np.linalg.norm(delta, axis=-1))
 
     @property
+    def tips(self) -> FloatArray:
+        """(n, 4, 4) float: the file's tip poses, or the course convention's from the contacts
+        (:func:`analytic_planner.poses.tip_poses_from_contacts`) when it has none."""
+        if self.tip_poses is not None:
+            return self.tip_poses
+        from analytic_planner.poses import tip_poses_from_contacts
+
+        return tip_poses_from_contacts(self.grasp_vertices)
+
+    @property
     def success_rates(self) -> FloatArray | None:
         """(n,) float: fraction of real trials that succeeded, or None without ``results``."""
         return None if self.results is None else np.asarray(self.results.mean(axis=1))

@@ -228,19 +228,13 @@ def _load_grasps(args: argparse.Namespace) -> _Grasps:
         raise InputError("give --plan PLAN.json, or --mesh/--object with --grasps FILE.npz")
     from analytic_planner.cli import mesh_from_args
     from analytic_planner.grasp_data import load_grasp_data, off_surface
-    from analytic_planner.poses import tip_poses_from_contacts
 
     loaded = mesh_from_args(args)
     data = load_grasp_data(args.grasps)
     if far := off_surface(data, loaded.mesh):
         warnings.warn(far, stacklevel=1)
-    tips = (
-        data.tip_poses
-        if data.tip_poses is not None
-        else tip_poses_from_contacts(data.grasp_vertices)
-    )
     spec = GripperSpec(slot=args.slot or 3)
-    return _Grasps(loaded, list(tips), list(data.widths), "", spec, SequenceConfig())
+    return _Grasps(loaded, list(data.tips), list(data.widths), "", spec, SequenceConfig())
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:

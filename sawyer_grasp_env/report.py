@@ -115,8 +115,7 @@ def run_report(config: ReportConfig, out: Path, fresh: bool = False, say: Any = 
     say = say or (lambda text: None)
     report = Report(config)
     for obj in config.objects:
-        source = meshes.bundled_path(obj) if obj in meshes.BUNDLED else obj
-        loaded = meshes.load(source)
+        loaded = meshes.load(obj)  # a bundled name or a path
         for metric in METRICS:
             say(f"{loaded.name}: {config.grasps_per_metric} grasps by {metric}")
             report.rows += _metric_rows(config, loaded, metric, out, fresh, report)
@@ -167,18 +166,13 @@ def _course_rows(
     from analytic_planner.config import GraspConfig
     from analytic_planner.grasp_data import load_grasp_data
     from analytic_planner.planner import with_center_of_mass
-    from analytic_planner.poses import tip_poses_from_contacts
     from analytic_planner.scoring import score_grasps
     from analytic_planner.tables import score_rows
 
-    loaded = meshes.load(meshes.bundled_path(obj) if obj in meshes.BUNDLED else obj)
+    loaded = meshes.load(obj)
     data = load_grasp_data(path)
     gcfg = with_center_of_mass(GraspConfig(), "mesh", loaded.mesh)
-    tips = (
-        data.tip_poses
-        if data.tip_poses is not None
-        else tip_poses_from_contacts(data.grasp_vertices)
-    )
+    tips = data.tips
     scores = score_grasps(
         loaded.mesh,
         data.grasp_vertices,
