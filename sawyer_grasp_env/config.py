@@ -56,6 +56,10 @@ class EnvConfig:
         Contact pairs sampled per object when building its cached candidates.
     max_simulators : int
         PyBullet clients kept at once (one per object; the least recently used is closed).
+    max_cached_objects : int
+        Objects whose mesh and candidates are kept in memory (least recently used dropped
+        first and read again from the disk cache when drawn again), so that memory does not
+        grow with the size of the object set.
     skip_unreadable : bool
         Leave an unreadable mesh file of the set out with a warning naming it (default), or
         raise a ValueError naming it.
@@ -88,6 +92,7 @@ class EnvConfig:
     eager_check_limit: int = 16
     skip_unreadable: bool = True
     max_simulators: int = 4
+    max_cached_objects: int = 64
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
     sim: SimConfig = field(default_factory=SimConfig)
@@ -105,7 +110,14 @@ class EnvConfig:
             raise InputError("weights must not all be 0")
         if self.eager_check_limit < 0:
             raise InputError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
-        for name in ("top_k", "max_attempts", "candidate_pairs", "depth_size", "max_simulators"):
+        for name in (
+            "top_k",
+            "max_attempts",
+            "candidate_pairs",
+            "depth_size",
+            "max_simulators",
+            "max_cached_objects",
+        ):
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise InputError(f"{name} must be a positive integer, got {value!r}")

@@ -289,6 +289,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         if idx in self.excluded:
             return False
         if idx in self._cands:
+            self._cands[idx] = self._cands.pop(idx)  # most recently used last
+            self._meshes[idx] = self._meshes.pop(idx)
             return True
         try:
             mesh = load_object_mesh(self._files[idx])
@@ -304,7 +306,18 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         except ValueError as err:  # too large or small, no collision-free approach
             return self._exclude(idx, err)
         self._meshes[idx] = mesh
+        self._forget_objects(keep=idx)
         return True
+
+    def _forget_objects(self, keep: int) -> None:
+        """Drop the least recently used objects' meshes and candidates beyond
+        ``max_cached_objects`` (never ``keep`` nor the current episode's object); a later draw
+        reads them again from the disk cache."""
+        for old in list(self._cands):
+            if len(self._cands) <= self.config.max_cached_objects:
+                break
+            if old not in (keep, self._current):
+                del self._cands[old], self._meshes[old]
 
     def _exclude(self, idx: int, err: Exception) -> bool:
         self.excluded[idx] = str(err)

@@ -392,6 +392,23 @@ def test_simulators_are_bounded_and_a_candidate_can_be_tried_without_a_step() ->
     env.close()
 
 
+def test_objects_in_memory_are_bounded_and_a_dropped_one_comes_back_the_same() -> None:
+    """With room for one object, drawing the three bundled ones in turn keeps at most the
+    drawn and the current one; the first object, read again from the disk cache, gives the
+    same episode as before it was dropped."""
+    env = _make(max_cached_objects=1, eager_check_limit=0).unwrapped
+    first, _ = env.reset(seed=5, options={"object": 0})
+    for idx in (1, 2, 1):
+        env.reset(seed=5, options={"object": idx})
+        assert len(env._cands) <= 2 and len(env._meshes) <= 2  # type: ignore[attr-defined]
+    assert sorted(env._cands) == [1, 2]  # type: ignore[attr-defined]
+    again, _ = env.reset(seed=5, options={"object": 0})
+    np.testing.assert_array_equal(first, again)
+    with pytest.raises(ValueError, match="max_cached_objects"):
+        _make(max_cached_objects=0)
+    env.close()
+
+
 def test_with_placing_success_needs_the_object_upright() -> None:
     from hardware.outcome import AttemptOutcome, Failure
 
