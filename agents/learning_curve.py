@@ -1,9 +1,10 @@
-"""A training run's learning curve on held-out episodes, with baselines as lines.
+"""Training runs' learning curves on held-out episodes, with baselines as lines.
 
-``python -m agents.learning_curve RUN --objects random_urdfs:test --episodes 60 --png curve.png``
-evaluates the run's cloned start (``warm_start.zip``), its checkpoints and its final model on
-the same seeded episodes (:func:`agents.evaluate.evaluate`), and the ``--baseline`` policies
-once, and draws success against environment steps with 95% Wilson intervals.
+``python -m agents.learning_curve RUN [RUN ...] --objects random_urdfs:test --episodes 60
+--png curve.png`` evaluates each run's cloned start (``warm_start.zip``), its checkpoints and
+its final model on the same seeded episodes (:func:`agents.evaluate.evaluate`), and the
+``--baseline`` policies once, and draws success against environment steps with 95% Wilson
+intervals, a line per run (labelled by its folder's name).
 """
 
 from __future__ import annotations
@@ -32,10 +33,10 @@ def run_models(run: Path) -> list[tuple[int, Path]]:
     return sorted(dict(found).items())
 
 
-def curve(
-    run: Path, objects: str, episodes: int, seed: int, baselines: list[str], backend: Backend
-) -> dict[str, Any]:
-    """Evaluations of every model of ``run`` and of the baselines, on the same episodes."""
+def run_points(
+    run: Path, objects: str, episodes: int, seed: int, backend: Backend
+) -> list[tuple[int, Evaluation]]:
+    """(steps, evaluation) of every model of ``run`` on the same seeded episodes."""
     import shutil
     import tempfile
 
@@ -49,8 +50,23 @@ def curve(
             shutil.copy(run / "config.json", copy.parent / "config.json")
             result = evaluate(str(copy), objects, episodes, seed, backend=backend)
             points.append((steps, result))
+    return points
+
+
+def curve(
+    runs: list[Path],
+    objects: str,
+    episodes: int,
+    seed: int,
+    baselines: list[str],
+    backend: Backend,
+) -> dict[str, Any]:
+    """Evaluations of every model of each run and of the baselines, on the same episodes:
+    ``{"runs": {folder name: [(steps, Evaluation), ...]}, "baselines": {policy: Evaluation}}``.
+    """
+    points = {run.name: run_points(run, objects, episodes, seed, backend) for run in runs}
     lines = {b: evaluate(b, objects, episodes, seed, backend=backend) for b in baselines}
-    return {"points": points, "baselines": lines}
+    return {"runs": points, "baselines": lines}
 
 
 def draw(data: dict[str, Any], title: str, path: Path) -> None:
@@ -61,14 +77,17 @@ def draw(data: dict[str, Any], title: str, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    points: list[tuple[int, Evaluation]] = data["points"]
-    steps = [s for s, _ in points]
-    rates = [r.success_rate for _, r in points]
-    lows = [r.success_rate - r.ci95[0] for _, r in points]
-    highs = [r.ci95[1] - r.success_rate for _, r in points]
-    ax.errorbar(steps, rates, yerr=[lows, highs], marker="o", capsize=3, label="learned policy")
+    runs: dict[str, list[tuple[int, Evaluation]]] = data["runs"]
+    for k, (name, points) in enumerate(runs.items()):
+        steps = [s for s, _ in points]
+        rates = [r.success_rate for _, r in points]
+        lows = [r.success_rate - r.ci95[0] for _, r in points]
+        highs = [r.ci95[1] - r.success_rate for _, r in points]
+        # runs side by side a little, so that their intervals do not hide each other
+        shift = [s + 60 * (k - (len(runs) - 1) / 2) for s in steps]
+        ax.errorbar(shift, rates, yerr=[lows, highs], marker="o", capsize=3, label=name)
     for k, (name, r) in enumerate(data["baselines"].items()):
-        color = f"C{k + 1}"
+        color = f"C{k + len(runs)}"
         ax.axhline(
             r.success_rate, color=color, linestyle="--", label=f"{name} {r.success_rate:.2f}"
         )
@@ -85,7 +104,7 @@ def draw(data: dict[str, Any], title: str, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("run", type=Path)
+    parser.add_argument("runs", type=Path, nargs="+", metavar="RUN")
     parser.add_argument("--objects", default="random_urdfs:test")
     parser.add_argument("--episodes", type=int, default=60)
     parser.add_argument("--seed", type=int, default=0)
@@ -94,18 +113,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--png", type=Path, required=True)
     args = parser.parse_args(argv)
     data = curve(
-        args.run,
+        args.runs,
         args.objects,
         args.episodes,
         args.seed,
         args.baseline,
         Backend("local", args.workers),
     )
-    for steps, r in data["points"]:
-        print(f"{steps:>7} steps: {r.success_rate:.3f} ({r.ci95[0]:.2f}-{r.ci95[1]:.2f})")
+    for name, points in data["runs"].items():
+        for steps, r in points:
+            rate = f"{r.success_rate:.3f} ({r.ci95[0]:.2f}-{r.ci95[1]:.2f})"
+            print(f"{name} {steps:>7} steps: {rate}")
     for name, r in data["baselines"].items():
         print(f"{name}: {r.success_rate:.3f} ({r.ci95[0]:.2f}-{r.ci95[1]:.2f})")
-    title = f"{args.run.name} on {args.objects}, {args.episodes} seeded episodes"
+    title = f"{args.objects}, {args.episodes} seeded episodes"
     draw(data, title, args.png)
     print(f"wrote {args.png}")
     return 0

@@ -27,7 +27,10 @@ def test_the_curve_is_drawn(tmp_path: Path) -> None:
         return Evaluation("p", "bundled", 0, successes, ["cube"] * len(successes))
 
     data = {
-        "points": [(0, ev([True, False])), (100, ev([True, True]))],
+        "runs": {
+            "warm": [(0, ev([True, False])), (100, ev([True, True]))],
+            "scratch": [(100, ev([False, False]))],
+        },
         "baselines": {"oracle": ev([True, True])},
     }
     draw(data, "test", tmp_path / "c.png")
