@@ -499,11 +499,12 @@ class GraspSimulator:
             self._frames.append((label, side_view(self.client, self.T_world_obj0[:3, 3])))  # type: ignore[union-attr]
 
     def close(self) -> None:
-        """Disconnect the physics client."""
-        from sawyer_grasp_env.sim.scene import quiet_stdout
+        """Disconnect the physics client and return its freed memory to the system."""
+        from sawyer_grasp_env.sim.scene import quiet_stdout, release_freed_memory
 
         with quiet_stdout(stderr=True):  # disconnecting prints PyBullet's build time again
             self.client.disconnect()
+        release_freed_memory()
 
     def __enter__(self) -> GraspSimulator:
         return self

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import ctypes
+import ctypes.util
 import hashlib
 import os
 import sys
@@ -42,6 +44,23 @@ def _atomic_write(path: Path, data: str) -> None:
     with os.fdopen(fd, "w") as fh:
         fh.write(data)
     os.replace(tmp, path)
+
+
+def release_freed_memory() -> None:
+    """Hand the C heap's freed pages back to the operating system (glibc ``malloc_trim``).
+
+    A closed PyBullet client frees its memory, but glibc keeps the freed pages; a worker that
+    opens and closes clients for hundreds of different objects then grows by fragmentation
+    alone (measured: ~170 MB to ~290 MB over 400 objects, back to ~185 MB after a trim). A
+    no-op where the C library has no ``malloc_trim`` (macOS, musl).
+    """
+    name = ctypes.util.find_library("c")
+    try:
+        trim = ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):
+        trim = None
+    if trim is not None:
+        trim(0)
 
 
 @contextlib.contextmanager
