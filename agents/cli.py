@@ -30,7 +30,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "offered candidate a success model from 'sawyer-grasp predictor' rates highest; "
             "predictor:shipped is the shipped one), pretrained (the shipped RL policy), a "
             "model.zip from 'sawyer-grasp train', and oracle (tries every offered candidate in "
-            "simulation and takes one that succeeds: the upper bound of selection). Give "
+            "simulation and takes one that succeeds: the upper bound of selection), and "
+            "oracle:residual (as oracle, also trying each candidate with a few random small "
+            "pose residuals: how much residuals could add). Give "
             "several --policy to compare them on the same episodes; --backend spreads the "
             "episodes over workers with the same results."
         ),

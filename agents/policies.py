@@ -9,6 +9,11 @@
 - ``oracle``: tries every offered candidate in simulation from the episode's state
   (:meth:`SawyerGraspEnv.simulate_candidate`) and takes the first that succeeds: the upper bound
   of selection.
+- ``oracle:residual``: as ``oracle``, and where a candidate fails as offered, also tries it with
+  ``RESIDUAL_ORACLE_DRAWS`` random residuals (uniform within ``RESIDUAL_ORACLE_SCALE`` of the
+  action's range, drawn from the episode's generator): in hindsight, how much small pose
+  corrections could add (a lower bound of what the best residual could do, since only a few are
+  tried; in the ``residual`` mode, on the top candidate alone).
 
 A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
 """
@@ -26,18 +31,28 @@ from meshes.errors import InputError
 
 Policy = Callable[[Any, Any, np.random.Generator], Any]
 
+#: Residuals ``oracle:residual`` tries on each candidate that fails as offered.
+RESIDUAL_ORACLE_DRAWS = 8
+#: Their size, a fraction of the action's range (0.5: up to 1 cm and 7.5 degrees per axis).
+RESIDUAL_ORACLE_SCALE = 0.5
 
-def action_for(env: Any, k: int) -> Any:
-    """The action choosing offered candidate ``k`` with no residual, in the env's action mode."""
+
+def action_for(env: Any, k: int, residual: np.ndarray | None = None) -> Any:
+    """The action choosing offered candidate ``k`` with ``residual`` ((6,), action units; none
+    by default), in the env's action mode."""
     mode, top_k = env.config.action_mode, env.config.top_k
+    r = np.zeros(6, dtype=np.float32) if residual is None else np.asarray(residual, np.float32)
     if mode == "select":
+        if residual is not None:
+            raise InputError("the select action mode has no residual")
         return k
     if mode == "residual":
         if k != 0:
             raise InputError("the residual action mode always takes the top candidate")
-        return np.zeros(6, dtype=np.float32)
+        return r
     action = np.zeros(top_k + 6, dtype=np.float32)
     action[k] = 1.0
+    action[top_k:] = r
     return action
 
 
@@ -80,6 +95,28 @@ def oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
     return action_for(env, 0)
 
 
+def residual_oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+    """The first (candidate, residual) that succeeds in simulation from this state: each
+    offered candidate as offered, then with ``RESIDUAL_ORACLE_DRAWS`` random residuals; else
+    the top candidate as offered."""
+    mode = env.config.action_mode
+    if mode == "select":
+        raise InputError("oracle:residual needs the select_residual or residual action mode")
+    slots = (
+        range(len(env.offered)) if mode == "select_residual" else range(min(1, len(env.offered)))
+    )
+    for k in slots:
+        # float32 as in the action, so that step() meets exactly the residual tried here
+        draws = rng.uniform(
+            -RESIDUAL_ORACLE_SCALE, RESIDUAL_ORACLE_SCALE, (RESIDUAL_ORACLE_DRAWS, 6)
+        ).astype(np.float32)
+        for residual in (None, *draws):
+            outcome = env.simulate_candidate(k, residual)
+            if outcome.lifted and (outcome.placed_upright or not env.config.place):
+                return action_for(env, k, residual)
+    return action_for(env, 0)
+
+
 def predictor_policy(path: str) -> Policy:
     """The offered candidate the success model rates highest (``path``: a model file or
     ``shipped``), no residual."""
@@ -119,8 +156,8 @@ PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "model.zip"
 
 
 def policy_named(name: str) -> Policy:
-    """``random``, ``oracle``, ``analytic:METRIC``, ``predictor:PATH``, ``pretrained`` or a
-    model file (.zip).
+    """``random``, ``oracle``, ``oracle:residual``, ``analytic:METRIC``, ``predictor:PATH``,
+    ``pretrained`` or a model file (.zip).
 
     Raises
     ------
@@ -131,6 +168,8 @@ def policy_named(name: str) -> Policy:
         return random_policy
     if name == "oracle":
         return oracle_policy
+    if name == "oracle:residual":
+        return residual_oracle_policy
     if name.startswith("analytic:"):
         return analytic_policy(name.split(":", 1)[1])
     if name.startswith("predictor:"):
@@ -142,6 +181,6 @@ def policy_named(name: str) -> Policy:
     if name.endswith(".zip"):
         return model_policy(name)
     raise InputError(
-        f"unknown policy {name!r}; expected random, oracle, analytic:METRIC "
+        f"unknown policy {name!r}; expected random, oracle, oracle:residual, analytic:METRIC "
         f"({', '.join(METRICS)}), predictor:PATH|shipped, pretrained or a model file (.zip)"
     )

@@ -64,3 +64,72 @@ def test_the_shipped_policy_runs_an_episode() -> None:
     assert model_action_mode("pretrained") == "select_residual"
     result = evaluate("pretrained", "bundled", 1, seed=0)
     assert len(result.success) == 1
+
+
+class _FakeEnv:
+    """Offers two candidates; only candidate 1 with a residual of positive x succeeds."""
+
+    def __init__(self, mode: str = "select_residual", k_wins: int = 1) -> None:
+        from types import SimpleNamespace
+
+        self.config = SimpleNamespace(action_mode=mode, top_k=3, place=False)
+        self.offered = [{}, {}]
+        self.tried: list[tuple[int, object]] = []
+        self.k_wins = k_wins
+
+    def simulate_candidate(self, k: int, residual: object = None) -> object:
+        from types import SimpleNamespace
+
+        import numpy as np
+
+        self.tried.append((k, None if residual is None else np.array(residual)))
+        wins = k == self.k_wins and residual is not None and float(residual[0]) > 0  # type: ignore[index]
+        return SimpleNamespace(lifted=wins, placed_upright=wins)
+
+
+def test_the_residual_oracle_tries_each_candidate_as_offered_then_with_residuals() -> None:
+    import numpy as np
+
+    from agents.policies import RESIDUAL_ORACLE_DRAWS, RESIDUAL_ORACLE_SCALE
+
+    act = policy_named("oracle:residual")
+    env = _FakeEnv()
+    action = act(env, None, np.random.default_rng(0))
+    assert [k for k, _ in env.tried[: RESIDUAL_ORACLE_DRAWS + 2]] == [0] * (
+        RESIDUAL_ORACLE_DRAWS + 1
+    ) + [1]
+    assert env.tried[0][1] is None and env.tried[RESIDUAL_ORACLE_DRAWS + 1][1] is None
+    found = env.tried[-1][1]
+    assert found is not None and found[0] > 0 and np.all(np.abs(found) <= RESIDUAL_ORACLE_SCALE)
+    np.testing.assert_array_equal(action, np.r_[0, 1, 0, found].astype(np.float32))
+    never = _FakeEnv(k_wins=5)
+    fallback = act(never, None, np.random.default_rng(0))
+    assert len(never.tried) == 2 * (RESIDUAL_ORACLE_DRAWS + 1)
+    np.testing.assert_array_equal(fallback, np.r_[1, 0, 0, np.zeros(6)])
+    only_top = _FakeEnv(mode="residual", k_wins=5)
+    act(only_top, None, np.random.default_rng(0))
+    assert {k for k, _ in only_top.tried} == {0}
+    with pytest.raises(ValueError, match="residual action mode"):
+        act(_FakeEnv(mode="select"), None, np.random.default_rng(0))
+
+
+def test_a_step_meets_the_outcome_simulate_candidate_gave_for_the_same_residual() -> None:
+    """What the residual oracle relies on: a float32 residual tried from the episode's state and
+    the same residual stepped give the same outcome."""
+    import numpy as np
+
+    from agents.policies import action_for
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+
+    env = SawyerGraspEnv(EnvConfig(objects="bundled"))
+    rng = np.random.default_rng(4)
+    for seed in range(3):
+        env.reset(seed=seed)
+        r = rng.uniform(-0.5, 0.5, 6).astype(np.float32)
+        tried = env.simulate_candidate(0, r)
+        _, _, _, _, info = env.step(action_for(env, 0, r))
+        assert info["is_success"] == tried.lifted
+        height = tried.min_height if np.isfinite(tried.min_height) else 0.0
+        assert info["lift_height"] == height
+    env.close()
