@@ -6,6 +6,7 @@ import atexit
 import contextlib
 import ctypes
 import ctypes.util
+import functools
 import hashlib
 import os
 import sys
@@ -54,13 +55,19 @@ def release_freed_memory() -> None:
     alone (measured: ~170 MB to ~290 MB over 400 objects, back to ~185 MB after a trim). A
     no-op where the C library has no ``malloc_trim`` (macOS, musl).
     """
-    name = ctypes.util.find_library("c")
-    try:
-        trim = ctypes.CDLL(name).malloc_trim if name else None
-    except (OSError, AttributeError):
-        trim = None
+    trim = _malloc_trim()
     if trim is not None:
         trim(0)
+
+
+@functools.cache
+def _malloc_trim() -> Any:
+    """glibc's ``malloc_trim``, or None (looked up once: ``find_library`` runs ldconfig)."""
+    name = ctypes.util.find_library("c")
+    try:
+        return ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):
+        return None
 
 
 @contextlib.contextmanager
