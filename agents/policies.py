@@ -87,32 +87,27 @@ def analytic_policy(metric: str) -> Policy:
 
 def oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
     """The first offered candidate that succeeds in simulation from this state (else the top)."""
-    for k in range(len(env.offered)):
-        outcome = env.simulate_candidate(k)
-        placed = outcome.placed_upright or not env.config.place
-        if outcome.lifted and placed:
-            return action_for(env, k)
-    return action_for(env, 0)
+    return _first_success(env, rng, draws=0)
 
 
 def residual_oracle_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:
     """The first (candidate, residual) that succeeds in simulation from this state: each
     offered candidate as offered, then with ``RESIDUAL_ORACLE_DRAWS`` random residuals; else
     the top candidate as offered."""
-    mode = env.config.action_mode
-    if mode == "select":
+    if env.config.action_mode == "select":
         raise InputError("oracle:residual needs the select_residual or residual action mode")
-    slots = (
-        range(len(env.offered)) if mode == "select_residual" else range(min(1, len(env.offered)))
-    )
-    for k in slots:
+    return _first_success(env, rng, draws=RESIDUAL_ORACLE_DRAWS)
+
+
+def _first_success(env: Any, rng: np.random.Generator, draws: int) -> Any:
+    """Try each offered candidate (the top one alone in the ``residual`` mode) as offered,
+    then with ``draws`` random residuals, and act on the first success (else the top)."""
+    n = len(env.offered)
+    for k in range(min(1, n) if env.config.action_mode == "residual" else n):
         # float32 as in the action, so that step() meets exactly the residual tried here
-        draws = rng.uniform(
-            -RESIDUAL_ORACLE_SCALE, RESIDUAL_ORACLE_SCALE, (RESIDUAL_ORACLE_DRAWS, 6)
-        ).astype(np.float32)
-        for residual in (None, *draws):
-            outcome = env.simulate_candidate(k, residual)
-            if outcome.lifted and (outcome.placed_upright or not env.config.place):
+        tries = rng.uniform(-RESIDUAL_ORACLE_SCALE, RESIDUAL_ORACLE_SCALE, (draws, 6))
+        for residual in (None, *tries.astype(np.float32)):
+            if env.is_success(env.simulate_candidate(k, residual)):
                 return action_for(env, k, residual)
     return action_for(env, 0)
 

@@ -182,7 +182,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             terms["unreachable"] = -0.1 if outcome.failure is Failure.UNREACHABLE else 0.0
             hit = outcome.collided_before_closing or outcome.failure is Failure.BLOCKED
             terms["collision"] = -0.05 if hit else 0.0
-            success = bool(outcome.lifted and (outcome.placed_upright or not self.config.place))
+            success = self.is_success(outcome)
             info.update(
                 failure=outcome.failure.value if outcome.failure else None,
                 lift_height=0.0 if not math.isfinite(outcome.min_height) else outcome.min_height,
@@ -192,6 +192,11 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         terminated = success or self._attempts >= self.config.max_attempts
         info.update(is_success=success, reward_terms=terms, attempts=self._attempts)
         return self._observation(), reward, terminated, False, info
+
+    def is_success(self, outcome: AttemptOutcome) -> bool:
+        """Whether an attempt's outcome is this env's success: lifted, and placed upright
+        when the env places."""
+        return bool(outcome.lifted and (outcome.placed_upright or not self.config.place))
 
     def simulate_candidate(self, k: int, residual: np.ndarray | None = None) -> AttemptOutcome:
         """Try offered candidate ``k`` (with a tip-frame ``residual`` in the action's units)

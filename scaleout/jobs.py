@@ -158,16 +158,14 @@ def scenes_rows(
                 _, info = env.reset(seed=s, options={"object": index})
             except InputError as err:
                 return cols, str(err)
-            for name, value in _scene_columns(env, info, trial, s, place).items():
+            for name, value in _scene_columns(env, info, trial, s).items():
                 cols[name].extend(value)
     finally:
         env.close()
     return cols, "" if cols["object"] else "no candidate was offered in any scene"
 
 
-def _scene_columns(
-    env: Any, info: dict[str, Any], trial: int, seed: int, place: bool
-) -> dict[str, list[Any]]:
+def _scene_columns(env: Any, info: dict[str, Any], trial: int, seed: int) -> dict[str, list[Any]]:
     from sawyer_grasp_env.sim.collision_shape import mesh_digest
 
     mesh = env.simulator.mesh
@@ -188,7 +186,7 @@ def _scene_columns(
             "extents": mesh.extents.tolist(),
             "lifted": bool(outcome.lifted),
             "placed_upright": outcome.placed_upright,
-            "success": bool(outcome.lifted and (outcome.placed_upright or not place)),
+            "success": env.is_success(outcome),
             "failure": outcome.failure.value if outcome.failure else None,
             "collided_before_closing": bool(outcome.collided_before_closing),
             "slip": float(outcome.slip),

@@ -86,6 +86,9 @@ class _FakeEnv:
         wins = k == self.k_wins and residual is not None and float(residual[0]) > 0  # type: ignore[index]
         return SimpleNamespace(lifted=wins, placed_upright=wins)
 
+    def is_success(self, outcome: object) -> bool:
+        return bool(outcome.lifted)  # type: ignore[attr-defined]
+
 
 def test_the_residual_oracle_tries_each_candidate_as_offered_then_with_residuals() -> None:
     import numpy as np
