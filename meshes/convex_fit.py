@@ -51,7 +51,11 @@ _ON_FACE = 2e-5
 
 
 def outer_surface_samples(
-    parts: Sequence[trimesh.Trimesh], count: int, *, rng: np.random.Generator
+    parts: Sequence[trimesh.Trimesh],
+    count: int,
+    *,
+    rng: np.random.Generator,
+    margins: Sequence[float] | None = None,
 ) -> np.ndarray:
     """Points on the outer surface of the union of convex ``parts``.
 
@@ -60,6 +64,11 @@ def outer_surface_samples(
     parts : sequence of convex trimesh.Trimesh, metres
     count : int
         Points drawn on the parts' surfaces (by area) before the inner ones are dropped.
+    margins : sequence of float, optional
+        Per part, m: a point of part ``i`` within ``margins[i] + margins[j]`` outside part
+        ``j`` counts as inside ``j``. A part that was simplified
+        (:func:`meshes.hull.simplify_hull`) gets its simplification error: its cut face moved
+        inward by up to that from its neighbour's, and both faces stay inner.
 
     Returns
     -------
@@ -68,6 +77,7 @@ def outer_surface_samples(
     areas = np.array([p.area for p in parts], dtype=np.float64)
     counts = rng.multinomial(count, areas / areas.sum())
     planes = [_planes(p) for p in parts]
+    slack = np.zeros(len(parts)) if margins is None else np.asarray(margins, dtype=np.float64)
     kept = []
     for i, (part, n) in enumerate(zip(parts, counts, strict=True)):
         if n == 0:
@@ -76,7 +86,8 @@ def outer_surface_samples(
         outside = np.ones(len(points), dtype=bool)
         for j, (normals, offsets) in enumerate(planes):
             if j != i:  # inside another part or on its boundary (a cut face shared with it)
-                outside &= ~np.all(points @ normals.T - offsets < _ON_FACE, axis=1)
+                near = _ON_FACE + slack[i] + slack[j]
+                outside &= ~np.all(points @ normals.T - offsets < near, axis=1)
         kept.append(points[outside])
     return np.concatenate(kept) if kept else np.zeros((0, 3))
 
@@ -93,8 +104,10 @@ def compound_fit(
     *,
     samples: int = 20000,
     rng: np.random.Generator,
+    margins: Sequence[float] | None = None,
 ) -> CompoundFit:
-    """Fit of the convex ``parts`` to ``mesh`` (see the module docstring).
+    """Fit of the convex ``parts`` to ``mesh`` (see the module docstring; ``margins`` as in
+    :func:`outer_surface_samples`).
 
     Examples
     --------
@@ -116,7 +129,7 @@ def compound_fit(
     >>> compound_fit(ell, [a, b], samples=4000, rng=rng).max < 1e-9
     True
     """
-    points = outer_surface_samples(parts, samples, rng=rng)
+    points = outer_surface_samples(parts, samples, rng=rng, margins=margins)
     if len(points) == 0:
         raise InputError("the compound has no outer surface to measure (no parts?)")
     _, distances, _ = trimesh.proximity.closest_point(mesh, points)

@@ -76,6 +76,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="physical friction coefficient of the object against pads and table (0.5)",
     )
     p.add_argument("--shake", action="store_true", help="shake during the hold")
+    p.add_argument(
+        "--profile",
+        choices=("reference", "fast"),
+        default="reference",
+        help=(
+            "physics profile: reference (default here: the faithful settings) or fast (what "
+            "the env, dataset and evaluate run: free space skipped, 0.5 s hold, 20 solver "
+            "iterations; the README's 'Physics profiles' gives their agreement)"
+        ),
+    )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
@@ -249,7 +259,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if not poses:
         raise InputError("no grasps to simulate")
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
-    from sawyer_grasp_env.sim.config import ContactPhysics
+    from sawyer_grasp_env.sim.config import ContactPhysics, physics_profile
     from sawyer_grasp_env.sim.frames import write_frame_strips
     from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
@@ -265,6 +275,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         object_mass=args.mass,
         show_collision=args.frames_collision,
         contact=ContactPhysics(friction=args.mu),
+        physics=physics_profile(args.profile),
     )
     if mismatch:
         warnings.warn(f"the mesh is not the one the plan was made for ({mismatch})", stacklevel=1)

@@ -355,7 +355,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             sim_cfg = dataclasses.replace(self.config.sim, place=self.config.place)
             # "human" opens the PyBullet window where there is a display to open it on
             gui = self.render_mode == "human" and bool(os.environ.get("DISPLAY"))
-            self._sims[idx] = GraspSimulator(mesh, sim_cfg, gui=gui)
+            cameras = self.render_mode is not None or self.config.obs_mode == "depth"
+            self._sims[idx] = GraspSimulator(mesh, sim_cfg, gui=gui, visuals=cameras)
         return self._sims[idx]
 
     def _belief(self, T_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -387,8 +388,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         for i in order:
             if not (clear[i] and downward[i] and c.force_closure[i]):
                 continue
-            _, err = sim.solve_ik(T_world[i], seed=np.asarray(sim.arm_positions()))
-            if err > cfg.sim.ik_tolerance:
+            if sim.pregrasp_reach(T_world[i]) > cfg.sim.ik_tolerance:  # execute's own check
                 continue
             self._slots.append(T_world[i])
             self._slot_info.append(

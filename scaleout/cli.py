@@ -25,6 +25,20 @@ def backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--address", help="Ray cluster address (ray://HOST:10001 or auto)")
 
 
+def profile_arg(p: argparse.ArgumentParser) -> None:
+    """Add --profile (the physics profile of the simulated attempts)."""
+    p.add_argument(
+        "--profile",
+        choices=("fast", "reference"),
+        default="fast",
+        help=(
+            "physics profile: fast (default; free space skipped, 0.5 s hold, 20 solver "
+            "iterations) or reference (the faithful settings); their agreement is in the "
+            "README, 'Physics profiles'"
+        ),
+    )
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``candidates`` and ``dataset`` to the ``sawyer-grasp`` parser."""
     c = sub.add_parser(
@@ -69,6 +83,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     d.add_argument("--seed", type=nonnegative_int, default=0, help="seed (0)")
     d.add_argument("--place", action="store_true", help="success needs an upright placement")
+    profile_arg(d)
     d.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     backend_args(d)
     d.set_defaults(func=_cmd_dataset)
@@ -120,6 +135,7 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         "grasps_per_object": args.grasps_per_object,
         "seed": args.seed,
         "place": args.place,
+        "profile": args.profile,
         "row_version": ROW_VERSION,
     }
     job: Callable[..., Any]
@@ -135,7 +151,7 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         job, tasks = scene_rows, [(args.objects, i, settings["trials"]) for i in range(len(files))]
     store = ShardStore(Path(args.out), settings, row_schema())
     todo = [k for k in range(len(tasks)) if not store.done(k)]
-    rest = (args.grasps_per_object, args.seed, args.place)
+    rest = (args.grasps_per_object, args.seed, args.place, args.profile)
     pending = [(*tasks[k], *rest) for k in todo]
     start, rows = time.perf_counter(), 0
     with progress_bar(len(pending), "shards") as advance:

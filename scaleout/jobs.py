@@ -107,18 +107,30 @@ def row_schema() -> Any:
 
 
 def scene_rows(
-    objects: str, index: int, trials: int, top_k: int, seed: int, place: bool
+    objects: str,
+    index: int,
+    trials: int,
+    top_k: int,
+    seed: int,
+    place: bool,
+    profile: str = "fast",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
     scenes: list[tuple[int, int, int | None]] = [
         (t, scene_seed(seed, index, t), index) for t in range(trials)
     ]
-    return scenes_rows(objects, scenes, top_k, place)
+    return scenes_rows(objects, scenes, top_k, place, profile)
 
 
 def episode_rows(
-    objects: str, first: int, count: int, top_k: int, seed: int, place: bool
+    objects: str,
+    first: int,
+    count: int,
+    top_k: int,
+    seed: int,
+    place: bool,
+    profile: str = "fast",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -126,11 +138,15 @@ def episode_rows(
     scenes: list[tuple[int, int, int | None]] = [
         (i, seed + i, None) for i in range(first, first + count)
     ]
-    return scenes_rows(objects, scenes, top_k, place)
+    return scenes_rows(objects, scenes, top_k, place, profile)
 
 
 def scenes_rows(
-    objects: str, scenes: list[tuple[int, int, int | None]], top_k: int, place: bool
+    objects: str,
+    scenes: list[tuple[int, int, int | None]],
+    top_k: int,
+    place: bool,
+    profile: str = "fast",
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -138,6 +154,8 @@ def scenes_rows(
     ----------
     scenes : list of (trial, reset seed, object index or None)
         None: the object the seed draws.
+    profile : {"fast", "reference"}
+        The physics profile (:func:`sawyer_grasp_env.sim.config.physics_profile`).
 
     Returns
     -------
@@ -149,8 +167,16 @@ def scenes_rows(
     from meshes.errors import InputError
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.sim.config import SimConfig, physics_profile
 
-    env = SawyerGraspEnv(EnvConfig(objects=objects, top_k=top_k, place=place, eager_check_limit=0))
+    cfg = EnvConfig(
+        objects=objects,
+        top_k=top_k,
+        place=place,
+        eager_check_limit=0,
+        sim=SimConfig(physics=physics_profile(profile)),
+    )
+    env = SawyerGraspEnv(cfg)
     cols: dict[str, list[Any]] = {name: [] for name in row_schema().names}
     try:
         for trial, s, index in scenes:

@@ -3,7 +3,9 @@
 Bullet collides convex parts, not the mesh. A coarse decomposition puts the pads on surfaces
 that are not there, so each decomposition is measured (:func:`meshes.convex_fit.compound_fit`)
 and refined along a ladder of finer settings until the 95th percentile of its distance from the
-mesh is within :attr:`DecompositionConfig.tolerance`. The result is cached under a key of the
+mesh is within :attr:`DecompositionConfig.tolerance`. Every part is first simplified to at
+most :attr:`DecompositionConfig.max_part_vertices` vertices (:func:`meshes.hull.simplify_hull`),
+so the fit measured is the fit of what Bullet collides. The result is cached under a key of the
 mesh, the decomposer and all its settings, with the fit in a JSON sidecar that is printed the
 first time the shape is built.
 """
@@ -27,6 +29,7 @@ import trimesh
 
 from meshes.convex_fit import CompoundFit, compound_fit
 from meshes.errors import InputError
+from meshes.hull import simplify_hull
 from sawyer_grasp_env.sim.config import DecompositionConfig
 
 
@@ -71,7 +74,7 @@ def mesh_digest(mesh: trimesh.Trimesh) -> str:
 
 
 #: Bump when the way compounds are built changes, so old cache entries are not reused.
-_RECIPE_VERSION = 2
+_RECIPE_VERSION = 3
 
 
 def _cache_key(mesh: trimesh.Trimesh, cfg: DecompositionConfig) -> str:
@@ -126,17 +129,27 @@ def _decompose(
     rng = np.random.default_rng(0)  # the fit is a property of the shape: a fixed sample
     hull = mesh.convex_hull
     if mesh.is_watertight and mesh.volume >= cfg.convex_volume_ratio * hull.volume:
-        return "hull", [hull], compound_fit(mesh, [hull], samples=cfg.fit_samples, rng=rng)
+        parts, margins = _simplified([hull], cfg)
+        fit = compound_fit(mesh, parts, samples=cfg.fit_samples, rng=rng, margins=margins)
+        return "hull", parts, fit
     best: tuple[str, list[trimesh.Trimesh], CompoundFit] | None = None
     for label, run in _ladder(mesh, cfg, client):
-        parts = run()
-        fit = compound_fit(mesh, parts, samples=cfg.fit_samples, rng=rng)
+        parts, margins = _simplified(run(), cfg)
+        fit = compound_fit(mesh, parts, samples=cfg.fit_samples, rng=rng, margins=margins)
         if best is None or fit.p95 < best[2].p95:
             best = (label, parts, fit)
         if fit.p95 <= cfg.tolerance:
             break
     assert best is not None  # the ladders are not empty (checked by the config)
     return best
+
+
+def _simplified(
+    parts: list[trimesh.Trimesh], cfg: DecompositionConfig
+) -> tuple[list[trimesh.Trimesh], list[float]]:
+    """The parts simplified to the configured vertex count, and each one's error, m."""
+    simple = [simplify_hull(p, cfg.max_part_vertices, cfg.part_tolerance) for p in parts]
+    return [s.part for s in simple], [s.error for s in simple]
 
 
 def _ladder(
@@ -151,7 +164,8 @@ def _ladder(
             method = "vhacd"
     if method == "coacd":
         return [
-            (f"coacd threshold={t:g}", partial(_run_coacd, mesh, t)) for t in cfg.coacd_thresholds
+            (f"coacd threshold={t:g}", partial(_run_coacd, mesh, t, cfg))
+            for t in cfg.coacd_thresholds
         ]
     if client is None:
         raise InputError("V-HACD needs a PyBullet client")
@@ -161,13 +175,18 @@ def _ladder(
     ]
 
 
-def _run_coacd(mesh: trimesh.Trimesh, threshold: float) -> list[trimesh.Trimesh]:
+def _run_coacd(
+    mesh: trimesh.Trimesh, threshold: float, cfg: DecompositionConfig
+) -> list[trimesh.Trimesh]:
     import coacd
 
     coacd.set_log_level("error")
     result = coacd.run_coacd(
         coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
         threshold=threshold,
+        mcts_iterations=cfg.coacd_mcts_iterations,
+        mcts_max_depth=cfg.coacd_mcts_depth,
+        mcts_nodes=cfg.coacd_mcts_nodes,
         seed=0,
     )
     return [trimesh.Trimesh(v, f).convex_hull for v, f in result]

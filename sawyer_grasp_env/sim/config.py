@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 from analytic_planner.gripper import GripperSpec
 from hardware.sequence import SequenceConfig
@@ -78,6 +78,15 @@ class DecompositionConfig:
         Largest accepted 95th percentile of the compound's distance from the mesh, m.
     coacd_thresholds : tuple of float
         CoACD concavity thresholds tried in turn, coarse to fine (relative to the mesh's size).
+    coacd_mcts_iterations, coacd_mcts_depth, coacd_mcts_nodes : int
+        CoACD's tree search for its cuts (its defaults are 150, 3 and 20). Smaller is faster
+        and can cost parts; the fit is measured either way.
+    max_part_vertices : int
+        Each convex part is simplified to at most this many of its vertices
+        (:func:`meshes.hull.simplify_hull`): contact cost grows with them, and parts this small
+        get Bullet's separating-axis test (:data:`sawyer_grasp_env.sim.scene.SAT_MAX_VERTICES`).
+    part_tolerance : float
+        A part keeps fewer vertices once every dropped one is within this of its hull, m.
     vhacd_resolutions : tuple of int
         V-HACD voxel resolutions tried in turn (with ``vhacd_concavity`` and 128 vertices per
         part).
@@ -92,6 +101,11 @@ class DecompositionConfig:
     method: Decomposer = "coacd"
     tolerance: float = 0.001
     coacd_thresholds: tuple[float, ...] = (0.05, 0.03, 0.02)
+    coacd_mcts_iterations: int = 60
+    coacd_mcts_depth: int = 2
+    coacd_mcts_nodes: int = 12
+    max_part_vertices: int = 64
+    part_tolerance: float = 0.0002
     vhacd_resolutions: tuple[int, ...] = (400_000, 4_000_000)
     vhacd_concavity: float = 5e-4
     fit_samples: int = 20_000
@@ -104,6 +118,123 @@ class DecompositionConfig:
             raise InputError(f"tolerance must be > 0 m, got {self.tolerance!r}")
         if not self.coacd_thresholds or not self.vhacd_resolutions:
             raise InputError("the refinement ladders must not be empty")
+        for name in ("coacd_mcts_iterations", "coacd_mcts_depth", "coacd_mcts_nodes"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
+                raise InputError(f"{name} must be a whole number >= 1, got {getattr(self, name)!r}")
+        if int(self.max_part_vertices) != self.max_part_vertices or self.max_part_vertices < 8:
+            raise InputError(f"max_part_vertices must be >= 8, got {self.max_part_vertices!r}")
+        if not self.part_tolerance >= 0:
+            raise InputError(f"part_tolerance must be >= 0 m, got {self.part_tolerance!r}")
+
+
+@dataclass(frozen=True)
+class PhysicsProfile:
+    """How finely an attempt is simulated: the physics steps and what may be skipped.
+
+    Two named profiles (:data:`PROFILES`): ``"reference"``, the faithful settings every other
+    figure of the simulator was validated with, and ``"fast"``, what the environment, datasets
+    and evaluations run by default. ``bench/bench_profiles.py`` measures how often the two
+    disagree on the same scenes and seeds; the closed-form checks of ``bench_fidelity`` hold in
+    both (``tests/sawyer_grasp_env/test_fidelity.py`` runs them in each).
+
+    Attributes
+    ----------
+    name : str
+    time_step : float
+        Physics step, s.
+    solver_iterations : int
+        Bullet's constraint-solver iterations per step.
+    separating_axis : bool
+        Use Bullet's separating-axis contact test for objects made of small parts (it gives a
+        flat pad on a flat face all its patch's corners at once; GJK finds them over a few
+        steps). Without it, object bodies are also made from shapes built once instead of by
+        loading their URDF every attempt.
+    skip_free_space : bool
+        Start the approach at its last waypoint that a collision query proves clear of the
+        object and the table by ``free_space_clearance`` (the arm put there moving at the
+        approach's speed), instead of simulating the motion through free space.
+    free_space_clearance : float
+        Distance the whole robot must keep from the object and the table at a skipped
+        waypoint, m.
+    hold_time : float or None
+        Simulated hold at the top of the lift, s (None: the sequence's ``hold_time``, what the
+        real robot does).
+    path_step : float or None
+        Waypoint spacing of the simulated straight-line motions, m (None: the sequence's).
+    ik_iterations : int
+        Damped-least-squares iterations per inverse-kinematics call of a straight-line
+        waypoint (:func:`sawyer_grasp_env.sim.ik.solve_tip_ik`).
+    place_settle_time : float or None
+        Wait after the retreat before judging a placement, s (None: the sequence's).
+    """
+
+    name: str
+    time_step: float = 1.0 / 240.0
+    solver_iterations: int = 50
+    separating_axis: bool = True
+    skip_free_space: bool = False
+    free_space_clearance: float = 0.01
+    hold_time: float | None = None
+    path_step: float | None = None
+    ik_iterations: int = 200
+    move_settle_time: float = 0.05
+    place_settle_time: float | None = None
+
+    def __post_init__(self) -> None:
+        check_numbers(
+            self,
+            positive=("time_step", "free_space_clearance"),
+            nonnegative=("move_settle_time",),
+        )
+        for name in ("solver_iterations", "ik_iterations"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise InputError(f"{name} must be a whole number >= 1, got {value!r}")
+        for name in ("hold_time", "path_step", "place_settle_time"):
+            value = getattr(self, name)
+            if value is not None and not value >= 0:
+                raise InputError(f"{name} must be None or >= 0, got {value!r}")
+        if self.path_step is not None and not self.path_step > 0:
+            raise InputError(f"path_step must be None or > 0 m, got {self.path_step!r}")
+
+    def sequence(self, base: SequenceConfig) -> SequenceConfig:
+        """The grasp sequence as this profile simulates it: ``base`` with the profile's hold,
+        waypoint spacing and settling time where it sets them."""
+        import dataclasses
+
+        changes: dict[str, Any] = {
+            "hold_time": self.hold_time,
+            "path_step": self.path_step,
+            "settle_time": self.place_settle_time,
+        }
+        return dataclasses.replace(base, **{k: v for k, v in changes.items() if v is not None})
+
+
+#: The faithful settings (what every fidelity figure before the fast profile was measured with).
+REFERENCE = PhysicsProfile("reference")
+#: The default of the environment, ``dataset`` and ``evaluate``; its agreement with
+#: :data:`REFERENCE` is measured by ``bench/bench_profiles.py`` (README, "Physics profiles").
+FAST = PhysicsProfile(
+    "fast",
+    time_step=1.0 / 240.0,
+    solver_iterations=20,
+    separating_axis=False,
+    skip_free_space=True,
+    hold_time=0.5,
+    path_step=0.03,
+    ik_iterations=50,
+    move_settle_time=0.02,
+    place_settle_time=0.3,
+)
+PROFILES: dict[str, PhysicsProfile] = {p.name: p for p in (REFERENCE, FAST)}
+ProfileName = Literal["reference", "fast"]
+
+
+def physics_profile(name: str) -> PhysicsProfile:
+    """The named profile; a ``ValueError`` naming the choices for any other name."""
+    if name not in PROFILES:
+        raise InputError(f"physics profile must be one of {sorted(PROFILES)}, got {name!r}")
+    return PROFILES[name]
 
 
 @dataclass(frozen=True)
@@ -115,8 +246,8 @@ class SimConfig:
 
     Attributes
     ----------
-    time_step : float
-        Physics step, s (240 Hz).
+    physics : PhysicsProfile
+        Time step, solver iterations and what is skipped (:data:`REFERENCE` or :data:`FAST`).
     table_height : float
         Table top z, m.
     object_xy : (2,) float
@@ -136,8 +267,6 @@ class SimConfig:
     sequence : SequenceConfig
         The grasp sequence's numbers (pre-grasp offset, speeds, lift height, hold, place), the
         same the real-robot replay uses (:mod:`hardware.sequence`).
-    move_settle_time : float
-        Pause after each motion, s.
     shake : bool
         Shake (+-2 cm along world y, 2 Hz) during the hold.
     place : bool
@@ -165,7 +294,7 @@ class SimConfig:
         Keep the tip position of every step of the approach (``GraspSimulator.tip_trace``).
     """
 
-    time_step: float = 1.0 / 240.0
+    physics: PhysicsProfile = REFERENCE
     table_height: float = -0.15
     object_xy: tuple[float, float] = (0.65, 0.0)
     object_yaw: float = 0.0
@@ -175,7 +304,6 @@ class SimConfig:
     grip_force: float = 20.0
     gripper: GripperSpec = field(default_factory=GripperSpec)
     sequence: SequenceConfig = field(default_factory=SequenceConfig)
-    move_settle_time: float = 0.05
     shake: bool = False
     place: bool = False
     lift_threshold: float = 0.05
@@ -192,6 +320,17 @@ class SimConfig:
     def __post_init__(self) -> None:
         check_numbers(
             self,
-            positive=("time_step", "object_mass", "grip_force"),
-            nonnegative=("pose_noise", "yaw_noise", "move_settle_time"),
+            positive=("object_mass", "grip_force"),
+            nonnegative=("pose_noise", "yaw_noise"),
         )
+
+    @property
+    def time_step(self) -> float:
+        """Physics step, s (the profile's)."""
+        return self.physics.time_step
+
+    @property
+    def motion(self) -> SequenceConfig:
+        """The grasp sequence's numbers as the profile simulates them
+        (:meth:`PhysicsProfile.sequence`)."""
+        return self.physics.sequence(self.sequence)

@@ -25,6 +25,8 @@ from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
 from sawyer_grasp_env.sim.torsion import PadTorsion
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
+#: Inverse-kinematics solutions a simulator remembers (:meth:`GraspSimulator.solve_ik`)
+IK_MEMO = 64
 #: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
 FINGER_SPEED = 0.15
 
@@ -46,10 +48,17 @@ class GraspSimulator:
     config : SimConfig, optional
     gui : bool
         Open the PyBullet GUI instead of running headless.
+    visuals : bool
+        Give the object its visual mesh (cameras see it). Without, a profile that makes bodies
+        from built shapes (no separating-axis test) recreates the object ~8x faster.
     """
 
     def __init__(
-        self, mesh: trimesh.Trimesh, config: SimConfig | None = None, gui: bool = False
+        self,
+        mesh: trimesh.Trimesh,
+        config: SimConfig | None = None,
+        gui: bool = False,
+        visuals: bool = True,
     ) -> None:
         from sawyer_grasp_env.sim.scene import quiet_stdout, silence_stdout_at_exit
 
@@ -64,7 +73,7 @@ class GraspSimulator:
         self.mesh = mesh
         self.grip_force = self.cfg.grip_force
         self.p = pybullet
-        self.ids: SceneIds = build_scene(self.client, mesh, self.cfg)
+        self.ids: SceneIds = build_scene(self.client, mesh, self.cfg, visuals or gui)
         ids = self.ids
         #: the arm's position-control target, rad (moved by every motion)
         self._target = np.asarray(NEUTRAL, dtype=float)
@@ -74,6 +83,7 @@ class GraspSimulator:
         self._torsion.reset(
             ids.obj, self.cfg.object_mass * ids.obj_shapes.inertia, self.cfg.contact.friction
         )
+        self._ik_memo: dict[bytes, tuple[np.ndarray, float]] = {}
         #: tip positions (world, m) of each physics step of the last approach (when
         #: ``record_tip_trace`` is set)
         self.tip_trace: list[np.ndarray] = []
@@ -175,7 +185,7 @@ class GraspSimulator:
         """Execute one grasp given as a tip pose in the world, from the saved settled state."""
         cfg = self.cfg
         self._reset_world()
-        seq = grasp_sequence(T_grasp, cfg.sequence, place=cfg.place)
+        seq = grasp_sequence(T_grasp, cfg.motion, place=cfg.place)
         T_pre = seq.step(Phase.PREGRASP).T_base_tip
         T_lift = seq.step(Phase.LIFT).T_base_tip
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
@@ -184,16 +194,18 @@ class GraspSimulator:
         ik_error = max(err_pre, err_grasp)
         if ik_error > cfg.ik_tolerance:
             return AttemptOutcome(False, None, Failure.UNREACHABLE, ik_error=ik_error)
-        self._reset_arm(q_pre)
+        duration = seq.step(Phase.APPROACH).duration
+        velocity = None  # the approach starts at rest at the pre-grasp pose
+        if cfg.physics.skip_free_space:
+            skipped = len(approach)
+            approach, duration = self._skip_free_space(approach, duration)
+            if len(approach) < skipped:  # joined mid-way, moving as the approach moves there
+                velocity = (approach[1] - approach[0]) * (len(approach) - 1) / duration
+        self._reset_arm(approach[0], velocity)
         self._open_fingers(reset=True)
         self._capture("pre-grasp")
         self.tip_trace.clear()
-        collided = self._follow(
-            approach,
-            seq.step(Phase.APPROACH).duration,
-            watch_contact=True,
-            trace=cfg.record_tip_trace,
-        )
+        collided = self._follow(approach, duration, watch_contact=True, trace=cfg.record_tip_trace)
         unstable = self._unstable()
         if unstable:
             return AttemptOutcome(False, None, Failure.UNSTABLE, collided, ik_error)
@@ -311,11 +323,34 @@ class GraspSimulator:
                 maxVelocity=FINGER_SPEED,
             )
 
-    def _reset_arm(self, q: np.ndarray) -> None:
-        for j, qi in zip(self.ids.arm, q, strict=True):
-            self.client.resetJointState(self.ids.robot, j, float(qi))
+    def _reset_arm(self, q: np.ndarray, velocity: np.ndarray | None = None) -> None:
+        """Put the arm at ``q`` (rad), at rest or moving with joint ``velocity`` (rad/s)."""
+        dq = np.zeros(len(q)) if velocity is None else velocity
+        for j, qi, vi in zip(self.ids.arm, q, dq, strict=True):
+            self.client.resetJointState(self.ids.robot, j, float(qi), float(vi))
         self._target = np.asarray(q, dtype=float)
         self._hold_arm()
+
+    def _skip_free_space(self, path: np.ndarray, duration: float) -> tuple[np.ndarray, float]:
+        """The part of an approach ``path`` (joint waypoints, uniform in time over ``duration``
+        s) from its last waypoint whose robot pose a collision query proves clear of the
+        object and the table by the profile's clearance, and that part's duration. The first
+        waypoint that is not clear, and all after it, are simulated."""
+        c, ids = self.client, self.ids
+        clearance = self.cfg.physics.free_space_clearance
+        start = 0
+        for k in range(len(path) - 1):
+            for j, qk in zip(ids.arm, path[k + 1], strict=True):
+                c.resetJointState(ids.robot, j, float(qk))
+            near = c.getClosestPoints(ids.robot, ids.obj, clearance) or c.getClosestPoints(
+                ids.robot, ids.table, clearance
+            )
+            if near:
+                break
+            start = k + 1
+        start = min(start, len(path) - 2)  # at least one segment is simulated
+        rest = path[start:]
+        return rest, duration * (len(rest) - 1) / (len(path) - 1)
 
     def _hold_arm(self) -> None:
         c = self.client
@@ -342,12 +377,19 @@ class GraspSimulator:
             Largest inverse-kinematics error along the way, m.
         """
         length = float(np.linalg.norm(T_goal[:3, 3] - T_start[:3, 3]))
-        n = max(1, math.ceil(length / self.cfg.sequence.path_step))
+        n = max(1, math.ceil(length / self.cfg.motion.path_step))
         path, worst, q = [np.asarray(q_start, dtype=float)], 0.0, np.asarray(q_start, dtype=float)
         for k in range(1, n + 1):
             T = T_goal.copy()
             T[:3, 3] = T_start[:3, 3] + (T_goal[:3, 3] - T_start[:3, 3]) * (k / n)
-            q, err = solve_tip_ik(self.client, self.ids, T, q, null_space=False)
+            q, err = solve_tip_ik(
+                self.client,
+                self.ids,
+                T,
+                q,
+                null_space=False,
+                iterations=self.cfg.physics.ik_iterations,
+            )
             path.append(q)
             worst = max(worst, err)
         return np.asarray(path), worst
@@ -371,7 +413,7 @@ class GraspSimulator:
                 self.tip_trace.append(self.tip_pose()[:3, 3])
             if watch_contact and k % 4 == 0 and not touched:
                 touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
-        self._steps(int(self.cfg.move_settle_time / self.cfg.time_step))
+        self._steps(int(self.cfg.physics.move_settle_time / self.cfg.time_step))
         return touched
 
     def _move(self, q_goal: np.ndarray, duration: float, watch_contact: bool = False) -> bool:
@@ -386,7 +428,7 @@ class GraspSimulator:
             self._step()
             if watch_contact and k % 4 == 0 and not touched:
                 touched = len(self.client.getContactPoints(self.ids.robot, self.ids.obj)) > 0
-        self._steps(int(self.cfg.move_settle_time / self.cfg.time_step))
+        self._steps(int(self.cfg.physics.move_settle_time / self.cfg.time_step))
         return touched
 
     def _shake_step(self, q_lift: np.ndarray, k: int) -> None:
@@ -406,8 +448,24 @@ class GraspSimulator:
     # ----------------------------------------------------------------- helpers
     def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
         """Arm angles reaching ``T_world_tip`` and the tip error they leave (see
-        :func:`sawyer_grasp_env.sim.ik.solve_tip_ik`); the arm is left as it was."""
-        return solve_tip_ik(self.client, self.ids, T_world_tip, seed)
+        :func:`sawyer_grasp_env.sim.ik.solve_tip_ik`); the arm is left as it was.
+
+        The solution is a function of the pose and the seed alone (the solver starts from the
+        seed), so the last :data:`IK_MEMO` results are kept: the environment's reachability
+        check at reset and the attempt that follows solve the same pre-grasp pose once."""
+        key = np.asarray(T_world_tip, dtype=float).tobytes() + np.asarray(seed, float).tobytes()
+        if key not in self._ik_memo:
+            if len(self._ik_memo) >= IK_MEMO:
+                self._ik_memo.pop(next(iter(self._ik_memo)))
+            self._ik_memo[key] = solve_tip_ik(self.client, self.ids, T_world_tip, seed)
+        q, err = self._ik_memo[key]
+        return q.copy(), err
+
+    def pregrasp_reach(self, T_grasp: np.ndarray) -> float:
+        """The inverse-kinematics error of the grasp's pre-grasp pose from the neutral arm, m:
+        the first check of :meth:`execute` (an attempt above ``ik_tolerance`` is unreachable)."""
+        T_pre = grasp_sequence(T_grasp, self.cfg.motion, place=False).step(Phase.PREGRASP)
+        return self.solve_ik(T_pre.T_base_tip, seed=np.asarray(NEUTRAL))[1]
 
     def believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
         """Where the robot believes the object is: its start pose with the configured

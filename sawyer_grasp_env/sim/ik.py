@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,7 @@ def solve_tip_ik(
     T_world_tip: np.ndarray,
     seed: np.ndarray,
     null_space: bool = True,
+    iterations: int = 200,
 ) -> tuple[np.ndarray, float]:
     """Arm angles that put the tip at ``T_world_tip``, and the error they leave.
 
@@ -41,7 +43,8 @@ def solve_tip_ik(
     (that picks the arm configuration), then without it from there (that converges tightly);
     the result is checked by forward kinematics. The arm is put back as it was. Without
     ``null_space`` (a waypoint near ``seed``, whose configuration is already chosen) only the
-    refinement runs.
+    refinement runs. ``iterations`` bounds each damped-least-squares call (200 reaches ~1e-7 m;
+    50 ~1e-4 m from a waypoint 1-3 cm away, at a third of the cost).
 
     Returns
     -------
@@ -69,16 +72,15 @@ def solve_tip_ik(
             ids.tip_link,
             pos,
             quat,
-            maxNumIterations=200,
+            maxNumIterations=iterations,
             residualThreshold=1e-7,
             **extra,
         )
         q = np.clip(np.asarray(sol[:7]), ids.lower, ids.upper)
         _set_arm(client, ids, q)
         T = tip_pose(client, ids)
-        angle = float(
-            np.linalg.norm(Rotation.from_matrix(T[:3, :3].T @ T_world_tip[:3, :3]).as_rotvec())
-        )
+        cos = 0.5 * (float(np.sum(T[:3, :3] * T_world_tip[:3, :3])) - 1.0)  # trace(R1^T R2)
+        angle = math.acos(min(1.0, max(-1.0, cos)))
         err = max(float(np.linalg.norm(T[:3, 3] - T_world_tip[:3, 3])), RAD_TO_M * angle)
         if err < 1e-4:
             break

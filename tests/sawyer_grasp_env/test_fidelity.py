@@ -15,11 +15,13 @@ from analytic_planner.config import STANDARD_GRAVITY
 from analytic_planner.poses import tip_poses_from_contacts
 from meshes.mass import mass_frame
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
-from sawyer_grasp_env.sim.config import ContactPhysics
+from sawyer_grasp_env.sim.config import FAST, REFERENCE, ContactPhysics, PhysicsProfile
 from sawyer_grasp_env.sim.outcome import Failure, judge_lift, judge_upright
 
 G = STANDARD_GRAVITY
 FORCE = 20.0  # N per finger (the default grip force)
+#: the closed-form checks must hold in both physics profiles (issue 22)
+BOTH = pytest.mark.parametrize("physics", [REFERENCE, FAST], ids=lambda p: p.name)
 
 
 def _grasp_at(x: float, half_width: float, z: float = 0.0) -> np.ndarray:
@@ -33,12 +35,13 @@ def _box(size: tuple[float, float, float]) -> trimesh.Trimesh:
 
 
 # ---------------------------------------------------------------- attempts independent of history
-def test_attempts_do_not_depend_on_what_ran_before() -> None:
+@BOTH
+def test_attempts_do_not_depend_on_what_ran_before(physics: PhysicsProfile) -> None:
     """A box near its friction limit (at the edge of success) and a robust grasp, interleaved:
     every repeat is bit-identical to the first run and to a fresh simulator's."""
     box = _box((0.04, 0.05, 0.06))
     limit = 2 * 0.5 * FORCE / G
-    cfg = SimConfig(object_mass=0.97 * limit)
+    cfg = SimConfig(object_mass=0.97 * limit, physics=physics)
     edge, other = _grasp_at(0.0, 0.025, 0.01), _grasp_at(0.008, 0.025, -0.01)
     with GraspSimulator(box, cfg) as sim:
         first = sim.attempt(edge)
@@ -116,12 +119,17 @@ def test_the_approach_follows_the_straight_line_the_planner_checked(tilt_deg: fl
 
 
 # ---------------------------------------------------------------- closed-form mechanics
+@BOTH
 @pytest.mark.parametrize(("fraction", "holds"), [(0.7, True), (1.4, False)])
-def test_friction_limit_of_a_squeezed_box(fraction: float, holds: bool) -> None:
+def test_friction_limit_of_a_squeezed_box(
+    fraction: float, holds: bool, physics: PhysicsProfile
+) -> None:
     """Two pads squeezing with F each hold up to m = 2 mu F / g (2.04 kg for 0.5, 20 N)."""
     mu = 0.5
     limit = 2 * mu * FORCE / G
-    cfg = SimConfig(object_mass=fraction * limit, contact=ContactPhysics(friction=mu))
+    cfg = SimConfig(
+        object_mass=fraction * limit, contact=ContactPhysics(friction=mu), physics=physics
+    )
     with GraspSimulator(_box((0.04, 0.05, 0.06)), cfg) as sim:
         out = sim.attempt(_grasp_at(0.0, 0.025, 0.01))
     assert min(out.grip_forces) > 0.9 * FORCE if holds else True
@@ -158,12 +166,13 @@ def _bar_with_apexes(d: float) -> trimesh.Trimesh:
     return trimesh.boolean.union([bar, octa], engine="manifold")
 
 
+@BOTH
 @pytest.mark.parametrize(
     ("fraction", "friction_scale", "turns"),
     [(0.7, 1.0, False), (1.4, 1.0, True), (1.4, 2.0, False)],
 )
 def test_torsional_slip_about_the_grip_axis(
-    fraction: float, friction_scale: float, turns: bool
+    fraction: float, friction_scale: float, turns: bool, physics: PhysicsProfile
 ) -> None:
     """Gripped at lever arm d from its centre of mass, the bar turns in the grip once m g d
     exceeds the two point contacts' torsional capacity gamma (N1 + N2), gamma = (2/3) mu a;
@@ -175,13 +184,13 @@ def test_torsional_slip_about_the_grip_axis(
     mesh = _bar_with_apexes(0.07)
     lever = 0.07 - float(mesh.center_mass[0])
     grasp = _grasp_at(0.07, 0.02)
-    with GraspSimulator(mesh, SimConfig(object_mass=0.05, contact=contact)) as sim:
+    with GraspSimulator(mesh, SimConfig(object_mass=0.05, contact=contact, physics=physics)) as sim:
         probe = sim.attempt(grasp)
     assert probe.lifted, probe
     gamma = 2.0 / 3.0 * contact.friction * contact.pad_patch_radius  # uniform-pressure disc
     capacity = gamma * sum(probe.grip_forces)
     mass = fraction * capacity / (G * lever)
-    with GraspSimulator(mesh, SimConfig(object_mass=mass, contact=contact)) as sim:
+    with GraspSimulator(mesh, SimConfig(object_mass=mass, contact=contact, physics=physics)) as sim:
         sim.place_object(sim.T_world_obj0, lateral_friction=friction_scale * contact.friction)
         out = sim.attempt(grasp)
         rel = np.linalg.inv(sim.tip_pose()) @ sim.object_pose()
