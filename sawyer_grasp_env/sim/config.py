@@ -144,11 +144,6 @@ class PhysicsProfile:
         Physics step, s.
     solver_iterations : int
         Bullet's constraint-solver iterations per step.
-    separating_axis : bool
-        Use Bullet's separating-axis contact test for objects made of small parts (it gives a
-        flat pad on a flat face all its patch's corners at once; GJK finds them over a few
-        steps). Without it, object bodies are also made from shapes built once instead of by
-        loading their URDF every attempt.
     skip_free_space : bool
         Start the approach at its last waypoint that a collision query proves clear of the
         object and the table by ``free_space_clearance`` (the arm put there moving at the
@@ -171,7 +166,6 @@ class PhysicsProfile:
     name: str
     time_step: float = 1.0 / 240.0
     solver_iterations: int = 50
-    separating_axis: bool = True
     skip_free_space: bool = False
     free_space_clearance: float = 0.01
     hold_time: float | None = None
@@ -212,20 +206,10 @@ class PhysicsProfile:
 
 #: The faithful settings (what every fidelity figure before the fast profile was measured with).
 REFERENCE = PhysicsProfile("reference")
-#: The default of the environment, ``dataset`` and ``evaluate``; its agreement with
-#: :data:`REFERENCE` is measured by ``bench/bench_profiles.py`` (README, "Physics profiles").
-FAST = PhysicsProfile(
-    "fast",
-    time_step=1.0 / 240.0,
-    solver_iterations=20,
-    separating_axis=False,
-    skip_free_space=True,
-    hold_time=0.5,
-    path_step=0.03,
-    ik_iterations=50,
-    move_settle_time=0.02,
-    place_settle_time=0.3,
-)
+#: The default of the environment, ``dataset`` and ``evaluate``: the reference dynamics
+#: without the motion through free space. Every other field was tried and flips outcomes
+#: (``bench/bench_profiles.py``, README "Physics profiles"), so they stay as in the reference.
+FAST = PhysicsProfile("fast", skip_free_space=True)
 PROFILES: dict[str, PhysicsProfile] = {p.name: p for p in (REFERENCE, FAST)}
 ProfileName = Literal["reference", "fast"]
 

@@ -25,6 +25,8 @@ from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
 from sawyer_grasp_env.sim.torsion import PadTorsion
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
+#: Links of the robot from this index on move with the arm (-1 is the pedestal, 0 the base)
+MOVING_LINKS_FROM = 1
 #: Inverse-kinematics solutions a simulator remembers (:meth:`GraspSimulator.solve_ik`)
 IK_MEMO = 64
 #: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
@@ -49,8 +51,8 @@ class GraspSimulator:
     gui : bool
         Open the PyBullet GUI instead of running headless.
     visuals : bool
-        Give the object its visual mesh (cameras see it). Without, a profile that makes bodies
-        from built shapes (no separating-axis test) recreates the object ~8x faster.
+        Give the object its visual mesh (cameras see it); without, each attempt's new object
+        body is cheaper.
     """
 
     def __init__(
@@ -187,10 +189,9 @@ class GraspSimulator:
         self._reset_world()
         seq = grasp_sequence(T_grasp, cfg.motion, place=cfg.place)
         T_pre = seq.step(Phase.PREGRASP).T_base_tip
-        T_lift = seq.step(Phase.LIFT).T_base_tip
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
         approach, err_grasp = self.cartesian_path(T_pre, T_grasp, q_pre)
-        lift, err_lift = self.cartesian_path(T_grasp, T_lift, approach[-1])
+        lift, err_lift = self.cartesian_path(T_grasp, seq.step(Phase.LIFT).T_base_tip, approach[-1])
         ik_error = max(err_pre, err_grasp)
         if ik_error > cfg.ik_tolerance:
             return AttemptOutcome(False, None, Failure.UNREACHABLE, ik_error=ik_error)
@@ -295,9 +296,9 @@ class GraspSimulator:
         cfg = self.cfg
         c = self.client
         self._drive_fingers(0.0)
+        self._hold_arm()  # the arm's target stays put while the fingers close
         still = 0
         for _ in range(int(cfg.sequence.close_time / cfg.time_step)):
-            self._hold_arm()
             self._step()
             v = [abs(s[1]) for s in c.getJointStates(self.ids.robot, self.ids.fingers)]
             still = still + 1 if max(v) < 2e-3 else 0
@@ -342,10 +343,11 @@ class GraspSimulator:
         for k in range(len(path) - 1):
             for j, qk in zip(ids.arm, path[k + 1], strict=True):
                 c.resetJointState(ids.robot, j, float(qk))
-            near = c.getClosestPoints(ids.robot, ids.obj, clearance) or c.getClosestPoints(
-                ids.robot, ids.table, clearance
-            )
-            if near:
+            near_table = c.getClosestPoints(ids.robot, ids.table, clearance)
+            # the pedestal and the fixed base link stand on the table: the moving links count
+            if c.getClosestPoints(ids.robot, ids.obj, clearance) or any(
+                pt[3] > MOVING_LINKS_FROM - 1 for pt in near_table
+            ):
                 break
             start = k + 1
         start = min(start, len(path) - 2)  # at least one segment is simulated
@@ -539,9 +541,8 @@ class GraspSimulator:
         the gap reached."""
         q = float(np.clip((width - self._min_gap) / 2, 0.0, self._stroke))
         self._drive_fingers(q)
-        for _ in range(int(duration / self.cfg.time_step)):
-            self._hold_arm()
-            self._step()
+        self._hold_arm()
+        self._steps(int(duration / self.cfg.time_step))
         return self.gripper_width()
 
     def record_frames(self, enabled: bool = True) -> None:

@@ -19,14 +19,13 @@ def tip_pose(client: Any, ids: SceneIds) -> np.ndarray:
     """(4, 4) float: the gripper tip frame in the world."""
     state = client.getLinkState(ids.robot, ids.tip_link, computeForwardKinematics=True)
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(state[5]).as_matrix()
+    T[:3, :3] = np.reshape(client.getMatrixFromQuaternion(state[5]), (3, 3))
     T[:3, 3] = state[4]
     return T
 
 
 def _set_arm(client: Any, ids: SceneIds, q: np.ndarray) -> None:
-    for j, qi in zip(ids.arm, q, strict=True):
-        client.resetJointState(ids.robot, j, float(qi))
+    client.resetJointStatesMultiDof(ids.robot, ids.arm, [[float(qi)] for qi in q])
 
 
 def solve_tip_ik(
@@ -39,20 +38,22 @@ def solve_tip_ik(
 ) -> tuple[np.ndarray, float]:
     """Arm angles that put the tip at ``T_world_tip``, and the error they leave.
 
-    PyBullet's damped least squares first with the null space pulled toward the neutral pose
-    (that picks the arm configuration), then without it from there (that converges tightly);
-    the result is checked by forward kinematics. The arm is put back as it was. Without
-    ``null_space`` (a waypoint near ``seed``, whose configuration is already chosen) only the
-    refinement runs. ``iterations`` bounds each damped-least-squares call (200 reaches ~1e-7 m;
-    50 ~1e-4 m from a waypoint 1-3 cm away, at a third of the cost).
+        PyBullet's damped least squares first with the null space pulled toward the neutral pose
+        (that picks the arm configuration), then without it from there (that converges tightly);
+        the result is checked by forward kinematics. The arm is put back as it was (angles and
+    velocities). Without
+        ``null_space`` (a waypoint near ``seed``, whose configuration is already chosen) only the
+        refinement runs. ``iterations`` bounds each damped-least-squares call (200 reaches ~1e-7 m;
+        50 ~1e-4 m from a waypoint 1-3 cm away, at a third of the cost).
 
-    Returns
-    -------
-    q : (7,) float, radians, within the joint limits
-    error : float
-        Tip position error plus ``RAD_TO_M`` times the orientation error, m.
+        Returns
+        -------
+        q : (7,) float, radians, within the joint limits
+        error : float
+            Tip position error plus ``RAD_TO_M`` times the orientation error, m.
     """
-    saved = np.array([s[0] for s in client.getJointStates(ids.robot, ids.arm)])
+    states = client.getJointStates(ids.robot, ids.arm)
+    saved = [[s[0]] for s in states], [[s[1]] for s in states]
     pos = T_world_tip[:3, 3].tolist()
     quat = Rotation.from_matrix(T_world_tip[:3, :3]).as_quat().tolist()
     lower = [*ids.lower.tolist(), 0.0, 0.0]
@@ -84,5 +85,6 @@ def solve_tip_ik(
         err = max(float(np.linalg.norm(T[:3, 3] - T_world_tip[:3, 3])), RAD_TO_M * angle)
         if err < 1e-4:
             break
-    _set_arm(client, ids, saved)
+    # as it was, moving as it moved: a solve during a motion (the place) leaves no trace
+    client.resetJointStatesMultiDof(ids.robot, ids.arm, *saved)
     return q, err

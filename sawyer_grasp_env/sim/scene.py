@@ -6,7 +6,6 @@ import atexit
 import contextlib
 import ctypes
 import ctypes.util
-import dataclasses
 import functools
 import hashlib
 import os
@@ -173,9 +172,9 @@ def build_scene(
     client: Any, mesh: trimesh.Trimesh, cfg: SimConfig, visuals: bool = True
 ) -> SceneIds:
     """Load the table, robot and object; the object rests on the table at ``cfg.object_xy``.
-    Without ``visuals`` an object made from built shapes (:attr:`ObjectModel.shape_ids`) has
-    no visual mesh: cameras do not see it, and each body costs ~1.5 ms instead of ~12 ms (the
-    renderer copies a visual mesh into every new body)."""
+    Without ``visuals`` the object has no visual mesh: cameras do not see it, and each
+    attempt's new body costs a few ms less (the renderer copies a visual mesh into every
+    body)."""
     c = client
     c.resetSimulation()
     c.setGravity(0, 0, -9.81)
@@ -235,14 +234,11 @@ def build_scene(
 def _load_object(
     c: Any, mesh: trimesh.Trimesh, cfg: SimConfig, visuals: bool
 ) -> tuple[int, ObjectModel]:
-    shapes = object_model(c, mesh, cfg)
+    shapes = object_model(c, mesh, cfg, visuals)
     # Bullet's separating-axis test gives a flat pad on a flat face its full contact patch (GJK
     # adds one point per step), but its cost grows fast with the part size: a 256-vertex part
-    # made one pawn attempt take a minute. So: SAT for objects made of small parts only, in the
-    # profiles that use it.
+    # made one pawn attempt take a minute. So: SAT for objects made of small parts only.
     c.setPhysicsEngineParameter(enableSAT=int(shapes.use_sat))
-    if not shapes.use_sat:  # bodies made from shapes built once (a URDF load costs ~15 ms)
-        shapes = dataclasses.replace(shapes, shape_ids=_shape_ids(c, shapes, visuals))
     yaw = cfg.object_yaw
     T_world_obj = np.eye(4)
     T_world_obj[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
@@ -269,35 +265,24 @@ class ObjectModel:
         Principal moments of inertia per kilogram of mass, m^2 (scaled by the mass in use).
     max_part_vertices : int
         Vertices of the largest convex part.
-    separating_axis : bool
-        Whether the physics profile allows the separating-axis test.
-    parts, visuals : tuple of Path
-        The collision parts' and the visual meshes' OBJ files (placed at ``T_obj_body``'s
-        inverse in the body frame, as in the URDF).
-    shape_ids : (int, int), optional
-        PyBullet collision and visual shape ids made once in the scene's client; bodies are
-        then made from them instead of by loading the URDF.
     """
 
     urdf: Path
     T_obj_body: np.ndarray
     inertia: np.ndarray
     max_part_vertices: int
-    separating_axis: bool = True
-    parts: tuple[Path, ...] = ()
-    visuals: tuple[Path, ...] = ()
-    shape_ids: tuple[int, int] | None = None
 
     @property
     def use_sat(self) -> bool:
-        """Whether Bullet's separating-axis contact test is used for this object (small parts,
-        and a profile that uses it: :attr:`PhysicsProfile.separating_axis`)."""
-        return self.separating_axis and self.max_part_vertices <= SAT_MAX_VERTICES
+        """Whether Bullet's separating-axis contact test is used for this object (small parts)."""
+        return self.max_part_vertices <= SAT_MAX_VERTICES
 
 
-def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
-    """The fitted collision compound and the visual mesh of ``mesh`` in a URDF whose link frame
-    is the mesh's principal inertia frame.
+def object_model(
+    c: Any, mesh: trimesh.Trimesh, cfg: SimConfig, visuals: bool = True
+) -> ObjectModel:
+    """The fitted collision compound and (with ``visuals``) the visual mesh of ``mesh`` in a
+    URDF whose link frame is the mesh's principal inertia frame.
 
     A URDF rather than ``createCollisionShape``: only URDF loading initializes the polyhedral
     features Bullet's separating-axis test needs (``enableSAT``), and without them a flat pad
@@ -310,46 +295,14 @@ def object_model(c: Any, mesh: trimesh.Trimesh, cfg: SimConfig) -> ObjectModel:
     frame = mass_frame(mesh, 1.0)
     T_body_obj = np.linalg.inv(frame.T_obj_principal)
     looks = shape.part_paths if cfg.show_collision else [visual]
+    if not visuals:
+        looks = []
     text = object_urdf(shape.part_paths, looks, T_body_obj, frame.inertia)
     path = cache_dir() / f"object-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.exists():
         _atomic_write(path, text)
     largest = max(len(part.vertices) for part in read_parts(shape.path))
-    return ObjectModel(
-        path,
-        frame.T_obj_principal,
-        frame.inertia,
-        largest,
-        cfg.physics.separating_axis,
-        tuple(shape.part_paths),
-        tuple(looks),
-    )
-
-
-def _shape_ids(c: Any, model: ObjectModel, visuals: bool) -> tuple[int, int]:
-    """The object's collision compound and visual shapes (-1: none, without ``visuals``) in
-    client ``c``, placed in the body frame as :func:`object_urdf` places them."""
-    T_body_obj = np.linalg.inv(model.T_obj_body)
-    pos = T_body_obj[:3, 3].tolist()
-    quat = Rotation.from_matrix(T_body_obj[:3, :3]).as_quat().tolist()
-    n, m = len(model.parts), len(model.visuals)
-    collision = c.createCollisionShapeArray(
-        [c.GEOM_MESH] * n,
-        fileNames=[str(f) for f in model.parts],
-        collisionFramePositions=[pos] * n,
-        collisionFrameOrientations=[quat] * n,
-    )
-    if not visuals:
-        return int(collision), -1
-    colours = [[float(x) for x in _PALETTE[i % len(_PALETTE)].split()] for i in range(m)]
-    visual = c.createVisualShapeArray(
-        [c.GEOM_MESH] * m,
-        fileNames=[str(f) for f in model.visuals],
-        visualFramePositions=[pos] * m,
-        visualFrameOrientations=[quat] * m,
-        rgbaColors=colours,
-    )
-    return int(collision), int(visual)
+    return ObjectModel(path, frame.T_obj_principal, frame.inertia, largest)
 
 
 _PALETTE = ("0.2 0.45 0.85 1", "0.9 0.5 0.1 1", "0.3 0.7 0.3 1", "0.8 0.25 0.3 1", "0.6 0.4 0.8 1")
@@ -392,19 +345,15 @@ def create_object_body(
     inertia, Coulomb ``friction`` (see :class:`ContactPhysics`)."""
     T_world_body = np.asarray(T_world_obj, dtype=float) @ model.T_obj_body
     quat = Rotation.from_matrix(T_world_body[:3, :3]).as_quat().tolist()
-    if model.shape_ids is not None:
-        collision, visual = model.shape_ids
-        body = int(c.createMultiBody(mass, collision, visual, T_world_body[:3, 3].tolist(), quat))
-    else:
-        body = int(
-            c.loadURDF(
-                str(model.urdf),
-                T_world_body[:3, 3].tolist(),
-                quat,
-                # polyhedral features are costly for large parts and only needed by the SAT test
-                flags=c.URDF_INITIALIZE_SAT_FEATURES if model.use_sat else 0,
-            )
+    body = int(
+        c.loadURDF(
+            str(model.urdf),
+            T_world_body[:3, 3].tolist(),
+            quat,
+            # polyhedral features are costly for large parts and only needed by the SAT test
+            flags=c.URDF_INITIALIZE_SAT_FEATURES if model.use_sat else 0,
         )
+    )
     c.changeDynamics(
         body,
         -1,
