@@ -83,7 +83,10 @@ def kuka() -> float | None:
 def main() -> None:
     single = ours_single()
     two = ours_two_workers()
-    print(f"SawyerGrasp-v0 single process: {single:.2f} episodes/s (target 10)")
+    print(
+        f"SawyerGrasp-v0 single process: {single:.2f} episodes/s (target 20, issue 22; "
+        "2.8 before the physics profiles)"
+    )
     print(f"SawyerGrasp-v0 two AsyncVectorEnv workers: {two:.2f} episodes/s")
     try:
         theirs = kuka()
@@ -94,7 +97,10 @@ def main() -> None:
         print("KukaDiverseObjectGrasping: legacy gym not installed (pip install gym==0.26.2)")
         return
     print(f"KukaDiverseObjectGrasping single process: {theirs:.2f} episodes/s")
-    print(f"ratio (ours / Kuka, single process): {single / theirs:.1f}x")
+    print(
+        f"ratio (ours / Kuka, single process, the baseline row): {single / theirs:.1f}x "
+        "(target 40x; 6.2x before the physics profiles)"
+    )
 
 
 if __name__ == "__main__":

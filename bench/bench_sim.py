@@ -1,8 +1,11 @@
-"""Benchmark of simulated grasp attempts (PyBullet, 240 Hz, one process).
+"""Benchmark of simulated grasp attempts (PyBullet, 240 Hz, one process), per physics profile.
 
 Attempts per second from restoring the settled scene to the end of the hold (the lift test), and
-with the full place sequence; on the cube (one convex hull) and the pawn (CoACD parts). Target:
-at least 10 lift attempts per second. Medians of repeated batches.
+with the full place sequence; on the cube (one convex hull) and the pawn (CoACD parts), in the
+reference and the fast profile (no visual mesh, as the environment runs them), same process, so
+the last column is a ratio measured side by side. Targets (issue 22): 20 lift and 10 place
+attempts per second on the pawn; before the profiles (same machine): cube 5.7 / 3.5, pawn
+3.5 / 2.1. Medians of repeated batches.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import meshes
 from analytic_planner.planner import PlannerConfig, plan_grasps
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
+from sawyer_grasp_env.sim.config import FAST, REFERENCE
 
 
 def rate(sim: GraspSimulator, poses: list[np.ndarray], batches: int = 3) -> float:
@@ -32,9 +36,13 @@ def rate(sim: GraspSimulator, poses: list[np.ndarray], batches: int = 3) -> floa
     return statistics.median(rates)
 
 
+BEFORE = {("cube", False): 5.7, ("cube", True): 3.5, ("pawn", False): 3.5, ("pawn", True): 2.1}
+TARGET = {("pawn", False): 20.0, ("pawn", True): 10.0}
+
+
 def main() -> None:
-    print("| object | phase | attempts/s | lifted |")
-    print("|---|---|---:|---:|")
+    print("| object | phase | before | reference | fast | fast / reference | target | lifted |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
     for name in ("cube", "pawn"):
         mesh = meshes.load(name).mesh
         plan = plan_grasps(
@@ -44,14 +52,22 @@ def main() -> None:
         )
         poses = list(plan.chosen.T_obj_tip)
         for place in (False, True):
-            cfg = SimConfig(place=place, pose_noise=0.003, yaw_noise=np.radians(2))
-            with GraspSimulator(mesh, cfg) as sim:
-                lifted = np.mean(
-                    [sim.attempt(T, np.random.default_rng(i)).lifted for i, T in enumerate(poses)]
+            rates, lifted = {}, 0.0
+            for physics in (REFERENCE, FAST):
+                cfg = SimConfig(
+                    place=place, pose_noise=0.003, yaw_noise=np.radians(2), physics=physics
                 )
-                r = rate(sim, poses)
+                with GraspSimulator(mesh, cfg, visuals=physics is REFERENCE) as sim:
+                    outs = [sim.attempt(T, np.random.default_rng(i)) for i, T in enumerate(poses)]
+                    lifted = float(np.mean([o.lifted for o in outs]))
+                    rates[physics.name] = rate(sim, poses)
             phase = "lift + hold 1 s" if not place else "lift, hold, transport, place"
-            print(f"| {name} | {phase} | {r:.1f} | {lifted:.0%} |")
+            target = TARGET.get((name, place))
+            print(
+                f"| {name} | {phase} | {BEFORE[(name, place)]:.1f} | {rates['reference']:.1f} "
+                f"| {rates['fast']:.1f} | {rates['fast'] / rates['reference']:.2f} "
+                f"| {'-' if target is None else f'{target:.0f}'} | {lifted:.0%} |"
+            )
         if name == "pawn":
             torsion_cost(mesh, poses)
 

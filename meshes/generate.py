@@ -111,6 +111,28 @@ def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.
     return {"grasp_vertices": P, "normals": N, "tip_poses": tip_poses_from_contacts(P)}
 
 
+def scan_like(
+    mesh: trimesh.Trimesh, *, edge: float, noise: float, rng: np.random.Generator
+) -> trimesh.Trimesh:
+    """A mesh with a 3-D scan's defects, for tests and benchmarks of real-world input:
+    ``mesh`` re-meshed finely (edges at most ``edge`` m), every vertex moved along its normal
+    by N(0, ``noise``) m, and every face given its own three vertices (as an STL file has).
+
+    Examples
+    --------
+    >>> scan = scan_like(trimesh.creation.box((0.05, 0.05, 0.05)), edge=0.01, noise=2e-4,
+    ...                  rng=np.random.default_rng(0))
+    >>> len(scan.vertices) == 3 * len(scan.faces), len(scan.faces) > 12 * 16
+    (True, True)
+    """
+    fine = mesh.subdivide_to_size(edge)
+    fine = trimesh.Trimesh(fine.vertices, fine.faces)  # merged, so a vertex has one normal
+    moved = fine.vertices + fine.vertex_normals * rng.normal(0.0, noise, (len(fine.vertices), 1))
+    triangles = moved[fine.faces].reshape(-1, 3)
+    faces = np.arange(len(triangles)).reshape(-1, 3)
+    return trimesh.Trimesh(triangles, faces, process=False)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Write the bundled meshes (and pawn sample grasps) into ``meshes/data``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -101,7 +101,7 @@ class DecompositionConfig:
     method: Decomposer = "coacd"
     tolerance: float = 0.001
     coacd_thresholds: tuple[float, ...] = (0.05, 0.03, 0.02)
-    coacd_mcts_iterations: int = 60
+    coacd_mcts_iterations: int = 30
     coacd_mcts_depth: int = 2
     coacd_mcts_nodes: int = 12
     max_part_vertices: int = 64

@@ -25,6 +25,9 @@ from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
 from sawyer_grasp_env.sim.torsion import PadTorsion
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
+_ARM_FORCES = ARM_EFFORT.tolist()
+#: the arm's position-control gains (Bullet's motor kp and kd)
+_ARM_KP, _ARM_KD = [0.3] * 7, [1.0] * 7
 #: Links of the robot from this index on move with the arm (-1 is the pedestal, 0 the base)
 MOVING_LINKS_FROM = 1
 #: Inverse-kinematics solutions a simulator remembers (:meth:`GraspSimulator.solve_ik`)
@@ -86,6 +89,11 @@ class GraspSimulator:
             ids.obj, self.cfg.object_mass * ids.obj_shapes.inertia, self.cfg.contact.friction
         )
         self._ik_memo: dict[bytes, tuple[np.ndarray, float]] = {}
+        # bound once: BulletClient builds a new partial on every attribute access, and these
+        # run every physics step
+        self._step_simulation = self.client.stepSimulation
+        self._motor_array = self.client.setJointMotorControlArray
+        self._position_control = self.client.POSITION_CONTROL
         #: tip positions (world, m) of each physics step of the last approach (when
         #: ``record_tip_trace`` is set)
         self.tip_trace: list[np.ndarray] = []
@@ -355,15 +363,15 @@ class GraspSimulator:
         return rest, duration * (len(rest) - 1) / (len(path) - 1)
 
     def _hold_arm(self) -> None:
-        c = self.client
-        c.setJointMotorControlArray(
+        """Position-control the arm toward :attr:`_target` (runs every step of a motion)."""
+        self._motor_array(
             self.ids.robot,
             self.ids.arm,
-            c.POSITION_CONTROL,
+            self._position_control,
             targetPositions=self._target.tolist(),
-            forces=ARM_EFFORT.tolist(),
-            positionGains=[0.3] * 7,
-            velocityGains=[1.0] * 7,
+            forces=_ARM_FORCES,
+            positionGains=_ARM_KP,
+            velocityGains=_ARM_KD,
         )
 
     def cartesian_path(
@@ -445,7 +453,7 @@ class GraspSimulator:
     def _step(self) -> None:
         """One physics step, with the pads' torsional friction (Bullet lacks it)."""
         self._torsion.apply()
-        self.client.stepSimulation()
+        self._step_simulation()
 
     # ----------------------------------------------------------------- helpers
     def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
