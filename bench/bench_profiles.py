@@ -10,8 +10,11 @@ Prints the agreement on the lift and on the full success (lifted and placed upri
 disagreements by failure kind (reference -> fast), and each profile's attempts per second; writes
 the rows to ``--json`` (default ``bench/results/profiles.json``).
 
-Run: ``python bench/bench_profiles.py [--random 28] [--trials 4] [--workers 2]`` (``make bench``
-runs a smaller set; the README quotes the full one).
+With ``--ablation`` each change of :data:`ABLATION` alone (the reference with one setting
+changed) is compared with the reference in the same way: what a saving costs in agreement.
+
+Run: ``python bench/bench_profiles.py [--random 28] [--trials 4] [--workers 2] [--ablation]``
+(``make bench`` runs a smaller set; the README quotes the full one).
 """
 
 from __future__ import annotations
@@ -29,27 +32,59 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from scaleout.backends import Backend, run_tasks
 from scaleout.jobs import scene_rows
 
-PROFILES = ("reference", "fast")
+#: Single changes from the reference, each measured alone with ``--ablation``.
+ABLATION: dict[str, dict[str, Any]] = {
+    "solver iterations 100": {"solver_iterations": 100},
+    "solver iterations 35": {"solver_iterations": 35},
+    "solver iterations 20": {"solver_iterations": 20},
+    "hold 0.5 s": {"hold_time": 0.5},
+    "waypoints 3 cm, IK 50 iterations": {"path_step": 0.03, "ik_iterations": 50},
+    "settle 0.02 s after motions, 0.3 s after placing": {
+        "move_settle_time": 0.02,
+        "place_settle_time": 0.3,
+    },
+    "120 Hz": {"time_step": 1.0 / 120.0},
+    "free space skipped, 1 cm clearance (fast)": {"skip_free_space": True},
+    "free space skipped, 5 cm clearance": {
+        "skip_free_space": True,
+        "free_space_clearance": 0.05,
+    },
+}
 
 
-def tasks(random: int, trials: int) -> list[tuple[str, int, int, int, int, bool, str]]:
-    """(objects, index, trials, top_k, seed, place, profile) for every object and profile."""
+def tasks(
+    random: int, trials: int, variants: dict[str, dict[str, Any]]
+) -> list[tuple[str, int, int, int, int, bool, str, str]]:
+    """(objects, index, trials, top_k, seed, place, variant, its overrides as JSON) for every
+    object, the reference and each variant."""
     from sawyer_grasp_env.candidates import object_files
 
     sets = [("bundled", len(object_files("bundled")))]
     if random:
         sets.append((f"random_urdfs:train:{random}", random))
+    runs = {"reference": {}, **variants}
     return [
-        (spec, i, trials, 8, 0, True, profile)
-        for profile in PROFILES
+        (spec, i, trials, 8, 0, True, name, json.dumps(changes))
+        for name, changes in runs.items()
         for spec, count in sets
         for i in range(count)
     ]
 
 
 def _timed(*args: Any) -> tuple[dict[str, list[Any]], float]:
+    """Rows of one object under a variant of the reference (registered in this process, so
+    that workers of any backend build the same profile)."""
+    import dataclasses
+
+    from sawyer_grasp_env.sim import config
+
+    *rest, name, changes = args
+    if name != "reference":
+        config.PROFILES[name] = dataclasses.replace(
+            config.REFERENCE, name=name, **json.loads(changes)
+        )
     start = time.perf_counter()
-    columns, _ = scene_rows(*args)
+    columns, _ = scene_rows(*rest, name)
     return columns, time.perf_counter() - start
 
 
@@ -65,22 +100,41 @@ def main() -> None:
     parser.add_argument("--random", type=int, default=28, help="random_urdfs training objects")
     parser.add_argument("--trials", type=int, default=4, help="seeded scenes per object")
     parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--json", default=str(Path(__file__).parent / "results" / "profiles.json"))
+    parser.add_argument("--ablation", action="store_true", help="each change of ABLATION alone")
+    parser.add_argument("--json", help="write the paired outcomes here")
     args = parser.parse_args()
-    todo = tasks(args.random, args.trials)
-    # the first pass builds collision shapes and candidates: warm both profiles' caches first
-    warm = [(*t[:6], "fast") for t in todo if t[6] == "reference"]
-    for _ in run_tasks(_warm, [(t[0], t[1]) for t in warm], Backend("local", args.workers)):
+    from dataclasses import asdict
+
+    from sawyer_grasp_env.sim.config import FAST, REFERENCE
+
+    fast = {k: v for k, v in asdict(FAST).items() if v != getattr(REFERENCE, k) and k != "name"}
+    variants = ABLATION if args.ablation else {"fast": fast}
+    todo = tasks(args.random, args.trials, variants)
+    # the first pass builds collision shapes and candidates: fill the caches first
+    objects = sorted({(t[0], t[1]) for t in todo})
+    for _ in run_tasks(_warm, objects, Backend("local", args.workers)):
         pass
-    outcomes: dict[str, dict[tuple[str, int, int], str]] = {p: {} for p in PROFILES}
-    seconds = dict.fromkeys(PROFILES, 0.0)
+    outcomes: dict[str, dict[tuple[str, int, int], str]] = {}
+    seconds: dict[str, float] = {}
     for i, (columns, spent) in run_tasks(_timed, todo, Backend("local", args.workers)):
-        profile = todo[i][6]
-        seconds[profile] += spent
+        name = todo[i][6]
+        seconds[name] = seconds.get(name, 0.0) + spent
         for k in range(len(columns["object"])):
             key = (columns["object"][k], columns["trial"][k], columns["slot"][k])
-            outcomes[profile][key] = _outcome(columns, k)
-    report(outcomes, seconds, Path(args.json))
+            outcomes.setdefault(name, {})[key] = _outcome(columns, k)
+    for name in variants:
+        report(outcomes, seconds, name)
+    if args.json:
+        rows = [
+            {
+                "object": k[0],
+                "trial": k[1],
+                "slot": k[2],
+                **{n: o.get(k) for n, o in outcomes.items()},
+            }
+            for k in sorted(outcomes["reference"])
+        ]
+        Path(args.json).write_text(json.dumps({"seconds": seconds, "rows": rows}, indent=1))
 
 
 def _warm(objects: str, index: int) -> None:
@@ -90,34 +144,30 @@ def _warm(objects: str, index: int) -> None:
 
 
 def report(
-    outcomes: dict[str, dict[tuple[str, int, int], str]], seconds: dict[str, float], out: Path
+    outcomes: dict[str, dict[tuple[str, int, int], str]], seconds: dict[str, float], name: str
 ) -> None:
-    ref, fast = outcomes["reference"], outcomes["fast"]
-    keys = sorted(set(ref) & set(fast))
+    """Agreement of variant ``name`` with the reference, its disagreements, its speed."""
+    ref, other = outcomes.get("reference", {}), outcomes.get(name, {})
+    keys = sorted(set(ref) & set(other))
     if not keys:
-        print("no paired attempts")
+        print(f"{name}: no paired attempts")
         return
-    lift_same = sum(
-        (ref[k] in ("success", "toppled")) == (fast[k] in ("success", "toppled")) for k in keys
-    )
-    same = sum((ref[k] == "success") == (fast[k] == "success") for k in keys)
-    flips = Counter(
-        f"{ref[k]} -> {fast[k]}" for k in keys if (ref[k] == "success") != (fast[k] == "success")
-    )
+
+    def lifted(o: str) -> bool:
+        return o in ("success", "toppled")
+
+    lift = sum(lifted(ref[k]) == lifted(other[k]) for k in keys) / len(keys)
+    same = sum((ref[k] == "success") == (other[k] == "success") for k in keys) / len(keys)
+    flips = Counter(f"{ref[k]} -> {other[k]}" for k in keys if ref[k] != other[k])
     objects = len({k[0] for k in keys})
-    print(f"paired attempts (lift and place): {len(keys)} on {objects} objects")
-    print(f"agreement on the lift: {lift_same / len(keys):.1%}")
-    print(f"agreement on success (lifted and placed upright): {same / len(keys):.1%} (target 97%)")
+    speed = seconds["reference"] / seconds[name]
+    print(
+        f"{name}: {len(keys)} paired attempts (lift and place) on {objects} objects; agreement "
+        f"on the lift {lift:.1%}, on success (lifted and placed upright) {same:.1%} (target "
+        f"97%); {speed:.2f}x the reference's rows per second"
+    )
     for flip, n in flips.most_common():
         print(f"  {flip}: {n}")
-    for p in PROFILES:
-        print(f"{p}: {len(outcomes[p]) / seconds[p]:.2f} attempts/s (scenes included)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    rows = [
-        {"object": k[0], "trial": k[1], "slot": k[2], "reference": ref[k], "fast": fast[k]}
-        for k in keys
-    ]
-    out.write_text(json.dumps({"seconds": seconds, "rows": rows}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -2,10 +2,10 @@
 
 Attempts per second from restoring the settled scene to the end of the hold (the lift test), and
 with the full place sequence; on the cube (one convex hull) and the pawn (CoACD parts), in the
-reference and the fast profile (no visual mesh, as the environment runs them), same process, so
-the last column is a ratio measured side by side. Targets (issue 22): 20 lift and 10 place
-attempts per second on the pawn; before the profiles (same machine): cube 5.7 / 3.5, pawn
-3.5 / 2.1. Medians of repeated batches.
+reference and the fast profile (no visual mesh, as the environment runs them), batches taken in
+turn in one process, so the ratio column is measured side by side; "lifted" is the reference's.
+Targets (issue 22): 20 lift and 10 place attempts per second on the pawn; before the profiles
+(same machine): cube 5.7 / 3.5, pawn 3.5 / 2.1. Medians of repeated batches.
 """
 
 from __future__ import annotations
@@ -26,14 +26,23 @@ from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.config import FAST, REFERENCE
 
 
-def rate(sim: GraspSimulator, poses: list[np.ndarray], batches: int = 3) -> float:
-    rates = []
+def rates(
+    sims: dict[str, GraspSimulator], poses: list[np.ndarray], batches: int = 5
+) -> dict[str, float]:
+    """Attempts per second of each simulator, median of ``batches`` batches taken in turn (the
+    machine's speed drifts: interleaving makes the ratio fair)."""
+    out: dict[str, list[float]] = {name: [] for name in sims}
     for b in range(batches):
-        t = time.perf_counter()
-        for i, T in enumerate(poses):
-            sim.attempt(T, np.random.default_rng(100 * b + i))
-        rates.append(len(poses) / (time.perf_counter() - t))
-    return statistics.median(rates)
+        for name, sim in sims.items():
+            t = time.perf_counter()
+            for i, T in enumerate(poses):
+                sim.attempt(T, np.random.default_rng(100 * b + i))
+            out[name].append(len(poses) / (time.perf_counter() - t))
+    return {name: statistics.median(r) for name, r in out.items()}
+
+
+def rate(sim: GraspSimulator, poses: list[np.ndarray], batches: int = 3) -> float:
+    return rates({"sim": sim}, poses, batches)["sim"]
 
 
 BEFORE = {("cube", False): 5.7, ("cube", True): 3.5, ("pawn", False): 3.5, ("pawn", True): 2.1}
@@ -52,20 +61,26 @@ def main() -> None:
         )
         poses = list(plan.chosen.T_obj_tip)
         for place in (False, True):
-            rates, lifted = {}, 0.0
-            for physics in (REFERENCE, FAST):
-                cfg = SimConfig(
-                    place=place, pose_noise=0.003, yaw_noise=np.radians(2), physics=physics
+            sims = {
+                p.name: GraspSimulator(
+                    mesh,
+                    SimConfig(place=place, pose_noise=0.003, yaw_noise=np.radians(2), physics=p),
+                    visuals=False,  # as the environment runs them
                 )
-                with GraspSimulator(mesh, cfg, visuals=physics is REFERENCE) as sim:
-                    outs = [sim.attempt(T, np.random.default_rng(i)) for i, T in enumerate(poses)]
-                    lifted = float(np.mean([o.lifted for o in outs]))
-                    rates[physics.name] = rate(sim, poses)
+                for p in (REFERENCE, FAST)
+            }
+            outs = [
+                sims["reference"].attempt(T, np.random.default_rng(i)) for i, T in enumerate(poses)
+            ]
+            lifted = float(np.mean([o.lifted for o in outs]))
+            measured = rates(sims, poses)
+            for sim in sims.values():
+                sim.close()
             phase = "lift + hold 1 s" if not place else "lift, hold, transport, place"
             target = TARGET.get((name, place))
             print(
-                f"| {name} | {phase} | {BEFORE[(name, place)]:.1f} | {rates['reference']:.1f} "
-                f"| {rates['fast']:.1f} | {rates['fast'] / rates['reference']:.2f} "
+                f"| {name} | {phase} | {BEFORE[(name, place)]:.1f} | {measured['reference']:.1f} "
+                f"| {measured['fast']:.1f} | {measured['fast'] / measured['reference']:.2f} "
                 f"| {'-' if target is None else f'{target:.0f}'} | {lifted:.0%} |"
             )
         if name == "pawn":

@@ -81,9 +81,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=("reference", "fast"),
         default="reference",
         help=(
-            "physics profile: reference (default here: the faithful settings) or fast (what "
-            "the env, dataset and evaluate run: free space skipped, 0.5 s hold, 20 solver "
-            "iterations; the README's 'Physics profiles' gives their agreement)"
+            "physics profile: reference (default: the faithful settings) or fast (the "
+            "approach through free space skipped; the README's 'Physics profiles' gives how "
+            "often the two agree)"
         ),
     )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)")

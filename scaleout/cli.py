@@ -29,12 +29,12 @@ def profile_arg(p: argparse.ArgumentParser) -> None:
     """Add --profile (the physics profile of the simulated attempts)."""
     p.add_argument(
         "--profile",
-        choices=("fast", "reference"),
-        default="fast",
+        choices=("reference", "fast"),
+        default="reference",
         help=(
-            "physics profile: fast (default; free space skipped, 0.5 s hold, 20 solver "
-            "iterations) or reference (the faithful settings); their agreement is in the "
-            "README, 'Physics profiles'"
+            "physics profile: reference (default: the faithful settings) or fast (the approach "
+            "through free space skipped: 1.26x the rows per second, 92%% of the labels the "
+            "same; README, 'Physics profiles')"
         ),
     )
 

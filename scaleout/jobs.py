@@ -113,7 +113,7 @@ def scene_rows(
     top_k: int,
     seed: int,
     place: bool,
-    profile: str = "fast",
+    profile: str = "reference",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
@@ -130,7 +130,7 @@ def episode_rows(
     top_k: int,
     seed: int,
     place: bool,
-    profile: str = "fast",
+    profile: str = "reference",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -146,7 +146,7 @@ def scenes_rows(
     scenes: list[tuple[int, int, int | None]],
     top_k: int,
     place: bool,
-    profile: str = "fast",
+    profile: str = "reference",
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -154,7 +154,7 @@ def scenes_rows(
     ----------
     scenes : list of (trial, reset seed, object index or None)
         None: the object the seed draws.
-    profile : {"fast", "reference"}
+    profile : {"reference", "fast"}
         The physics profile (:func:`sawyer_grasp_env.sim.config.physics_profile`).
 
     Returns

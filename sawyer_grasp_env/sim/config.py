@@ -101,7 +101,7 @@ class DecompositionConfig:
     method: Decomposer = "coacd"
     tolerance: float = 0.001
     coacd_thresholds: tuple[float, ...] = (0.05, 0.03, 0.02)
-    coacd_mcts_iterations: int = 30
+    coacd_mcts_iterations: int = 60
     coacd_mcts_depth: int = 2
     coacd_mcts_nodes: int = 12
     max_part_vertices: int = 64
@@ -132,10 +132,11 @@ class PhysicsProfile:
     """How finely an attempt is simulated: the physics steps and what may be skipped.
 
     Two named profiles (:data:`PROFILES`): ``"reference"``, the faithful settings every other
-    figure of the simulator was validated with, and ``"fast"``, what the environment, datasets
-    and evaluations run by default. ``bench/bench_profiles.py`` measures how often the two
-    disagree on the same scenes and seeds; the closed-form checks of ``bench_fidelity`` hold in
-    both (``tests/sawyer_grasp_env/test_fidelity.py`` runs them in each).
+    figure of the simulator was validated with and the default everywhere, and ``"fast"``, an
+    opt-in that skips the approach through free space. ``bench/bench_profiles.py`` measures how
+    often the two disagree on the same scenes and seeds; the closed-form checks of
+    ``bench_fidelity`` hold in both (``tests/sawyer_grasp_env/test_fidelity.py`` runs them in
+    each).
 
     Attributes
     ----------
@@ -206,9 +207,10 @@ class PhysicsProfile:
 
 #: The faithful settings (what every fidelity figure before the fast profile was measured with).
 REFERENCE = PhysicsProfile("reference")
-#: The default of the environment, ``dataset`` and ``evaluate``: the reference dynamics
-#: without the motion through free space. Every other field was tried and flips outcomes
-#: (``bench/bench_profiles.py``, README "Physics profiles"), so they stay as in the reference.
+#: The reference dynamics without the motion through free space: 1.26x the reference's
+#: dataset rate, but 92.3% of its success labels (698 paired attempts; README "Physics
+#: profiles"), under the 97% a default needs, so it is opt-in. Every other field was tried
+#: and flips more (``bench/bench_profiles.py``).
 FAST = PhysicsProfile("fast", skip_free_space=True)
 PROFILES: dict[str, PhysicsProfile] = {p.name: p for p in (REFERENCE, FAST)}
 ProfileName = Literal["reference", "fast"]

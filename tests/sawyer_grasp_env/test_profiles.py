@@ -30,8 +30,10 @@ def _top_down(x: float, half_width: float) -> np.ndarray:
 def test_profiles_are_named_and_defaults_are_where_the_issue_puts_them() -> None:
     assert physics_profile("reference") is REFERENCE
     assert physics_profile("fast") is FAST
-    assert SimConfig().physics is REFERENCE  # the simulator alone: the faithful settings
-    assert EnvConfig().sim.physics is FAST  # the env, dataset and evaluate: the fast ones
+    # the fast profile agrees with the reference on 92% of the labels, under the 97% a default
+    # needs (README, "Physics profiles"): the faithful settings stay the default everywhere
+    assert SimConfig().physics is REFERENCE
+    assert EnvConfig().sim.physics is REFERENCE
     with pytest.raises(ValueError, match=r"physics profile must be one of \['fast', 'ref"):
         physics_profile("quick")
 
