@@ -354,7 +354,7 @@ class GraspSimulator:
             near_table = c.getClosestPoints(ids.robot, ids.table, clearance)
             # the pedestal and the fixed base link stand on the table: the moving links count
             if c.getClosestPoints(ids.robot, ids.obj, clearance) or any(
-                pt[3] > MOVING_LINKS_FROM - 1 for pt in near_table
+                pt[3] >= MOVING_LINKS_FROM for pt in near_table
             ):
                 break
             start = k + 1
