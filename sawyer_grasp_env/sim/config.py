@@ -150,8 +150,8 @@ class PhysicsProfile:
         object and the table by ``free_space_clearance`` (the arm put there moving at the
         approach's speed), instead of simulating the motion through free space.
     free_space_clearance : float
-        Distance the whole robot must keep from the object and the table at a skipped
-        waypoint, m.
+        Distance the robot's moving links must keep from the object and the table at a
+        skipped waypoint, m.
     hold_time : float or None
         Simulated hold at the top of the lift, s (None: the sequence's ``hold_time``, what the
         real robot does).
@@ -160,6 +160,8 @@ class PhysicsProfile:
     ik_iterations : int
         Damped-least-squares iterations per inverse-kinematics call of a straight-line
         waypoint (:func:`sawyer_grasp_env.sim.ik.solve_tip_ik`).
+    move_settle_time : float
+        Pause after each motion, s.
     place_settle_time : float or None
         Wait after the retreat before judging a placement, s (None: the sequence's).
     """
@@ -209,11 +211,10 @@ class PhysicsProfile:
 REFERENCE = PhysicsProfile("reference")
 #: The reference dynamics without the motion through free space: 1.26x the reference's
 #: dataset rate, but 92.3% of its success labels (698 paired attempts; README "Physics
-#: profiles"), under the 97% a default needs, so it is opt-in. Every other field was tried
-#: and flips more (``bench/bench_profiles.py``).
+#: profiles"), under the 97% a default needs, so it is opt-in. Each other field's saving,
+#: tried alone, flips labels too (``bench/bench_profiles.py --ablation``).
 FAST = PhysicsProfile("fast", skip_free_space=True)
 PROFILES: dict[str, PhysicsProfile] = {p.name: p for p in (REFERENCE, FAST)}
-ProfileName = Literal["reference", "fast"]
 
 
 def physics_profile(name: str) -> PhysicsProfile:
