@@ -101,6 +101,9 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=4, help="seeded scenes per object")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--ablation", action="store_true", help="each change of ABLATION alone")
+    parser.add_argument(
+        "--variant", action="append", choices=sorted(ABLATION), help="only these of ABLATION"
+    )
     parser.add_argument("--json", help="write the paired outcomes here")
     args = parser.parse_args()
     from dataclasses import asdict
@@ -109,6 +112,8 @@ def main() -> None:
 
     fast = {k: v for k, v in asdict(FAST).items() if v != getattr(REFERENCE, k) and k != "name"}
     variants = ABLATION if args.ablation else {"fast": fast}
+    if args.variant:
+        variants = {name: ABLATION[name] for name in args.variant}
     todo = tasks(args.random, args.trials, variants)
     # the first pass builds collision shapes and candidates: fill the caches first
     objects = sorted({(t[0], t[1]) for t in todo})
