@@ -49,6 +49,9 @@ demo: $(STAMP)
 	  $(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/$$obj-$$metric.json --trials $(SIM_TRIALS) \
 	    --pose-noise 0.005 --yaw-noise 2 || exit 1; \
 	done; done
+	@echo "== the pawn's robust-FC plan again in the opt-in fast physics profile (README: 'Physics profiles')"
+	@$(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/pawn-robust_force_closure.json --trials 3 \
+	  --pose-noise 0.005 --yaw-noise 2 --profile fast
 	@echo "== SawyerGrasp-v0: the baselines a learned policy has to beat (same 20 seeded episodes)"
 	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy random \
 	  --policy analytic:robust_force_closure --policy oracle
