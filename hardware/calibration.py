@@ -21,6 +21,11 @@ from analytic_planner.poses import check_rigid
 from meshes.errors import InputError
 
 
+class ObjectNotSeen(InputError):
+    """The object's tag was not seen well enough to find it (too few readings, or readings
+    that disagree)."""
+
+
 @dataclass(frozen=True)
 class TagOffset:
     """How an object carries its tag.
@@ -32,11 +37,15 @@ class TagOffset:
         ar_track_alvar marker id.
     T_tag_obj : (4, 4) float
         The object's mesh frame in the tag frame (metres).
+    finger_slot : int or None
+        The slot the gripper's fingers are mounted in on this robot (2, 3 or 4), a lab
+        setting the replay checks against the plan's; None when the file does not say.
     """
 
     object_name: str
     tag_id: int
     T_tag_obj: np.ndarray
+    finger_slot: int | None = None
 
 
 def pose_matrix(position: object, quaternion_xyzw: object) -> np.ndarray:
@@ -65,6 +74,7 @@ def load_tag_offset(path: str | Path) -> TagOffset:
         tag_id: 3
         translation: [0.0, 0.0, -0.03]      # object origin in the tag frame, m
         rotation_xyzw: [0.0, 0.0, 0.0, 1.0]
+        finger_slot: 3                      # where the fingers are mounted (2, 3 or 4)
 
     Raises
     ------
@@ -93,7 +103,31 @@ def load_tag_offset(path: str | Path) -> TagOffset:
         T = pose_matrix(doc["translation"], doc["rotation_xyzw"])
     except (InputError, ValueError, TypeError) as exc:
         raise InputError(f"{path}: {exc}") from None
-    return TagOffset(str(doc["object"]), int(doc["tag_id"]), T)
+    slot = doc.get("finger_slot")
+    if slot is not None and slot not in (2, 3, 4):
+        raise InputError(f"{path}: finger_slot must be 2, 3 or 4, got {slot!r}")
+    return TagOffset(str(doc["object"]), int(doc["tag_id"]), T, slot)
+
+
+def check_finger_slot(tag: TagOffset, plan_slot: int, source: str) -> None:
+    """Refuse a plan made for another finger slot than the robot's (the tag file's
+    ``finger_slot``, which a robot replay needs): its widths and clearances would be wrong.
+
+    Raises
+    ------
+    InputError
+        The tag file does not say the slot, or says another than ``plan_slot``.
+    """
+    if tag.finger_slot is None:
+        raise InputError(
+            f"{source}: say which slot the fingers are mounted in on this robot "
+            f"('finger_slot: 2', 3 or 4; the plan is for slot {plan_slot})"
+        )
+    if tag.finger_slot != plan_slot:
+        raise InputError(
+            f"the plan is for finger slot {plan_slot} but {source} says the robot's fingers "
+            f"are in slot {tag.finger_slot}: re-plan with --slot {tag.finger_slot}"
+        )
 
 
 @dataclass(frozen=True)
@@ -168,7 +202,7 @@ def calibrate(
     """
     T = np.asarray(T_base_tag, dtype=np.float64).reshape(-1, 4, 4)
     if len(T) < min_readings:
-        raise InputError(f"need at least {min_readings} tag readings, got {len(T)}")
+        raise ObjectNotSeen(f"need at least {min_readings} tag readings, got {len(T)}")
     check_rigid(T, "tag reading")
     T_obj = T @ offset.T_tag_obj
     p = T_obj[:, :3, 3]
@@ -178,7 +212,7 @@ def calibrate(
         angle = Rotation.from_matrix(np.einsum("ij,njk->nik", R_mean.T, T_obj[:, :3, :3]))
         keep &= angle.magnitude() <= max_angle
     if keep.sum() < min_readings:
-        raise InputError(
+        raise ObjectNotSeen(
             f"only {int(keep.sum())} of {len(T)} tag readings agree (within "
             f"{1000 * max_translation:.0f} mm and {np.degrees(max_angle):.0f} degrees); "
             f"need {min_readings}: is the tag steady and in view?"

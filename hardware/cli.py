@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -52,7 +53,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument(
         "--auto",
         action="store_true",
-        help="take the gripper's holding guess instead of asking the operator after each trial",
+        help=(
+            "no operator: take the gripper's holding guess instead of asking after each trial, "
+            "calibrate an uncalibrated gripper without asking, and when the object's tag is "
+            "not seen before a trial wait --object-wait s for it instead of asking"
+        ),
+    )
+    r.add_argument(
+        "--object-wait",
+        type=positive_float,
+        default=60.0,
+        help="--auto: seconds to wait for the object's tag to come back before stopping (60)",
     )
     r.add_argument("--trials", type=positive_int, default=1, help="attempts per grasp (1)")
     r.add_argument("--place", action="store_true", help="also place each lifted object")
@@ -87,7 +98,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from analytic_planner import __version__
     from analytic_planner.plan_file import load_plan
     from hardware.motion import SafetyConfig
-    from hardware.replay import ReplayConfig, replay
+    from hardware.replay import GripperFault, ReplayConfig, TrialProtocol, replay
     from hardware.trial_log import TrialWriter, read_log
 
     if args.execute and not args.log:
@@ -102,9 +113,16 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         execute=args.execute,
         sequence=sequence,
         safety=safety,
+        protocol=TrialProtocol(object_wait=args.object_wait),
     )
-    backend = _backend(args, plan, sequence, args.speed)
+    ask = None if args.auto else input
+    backend = _backend(args, plan, sequence, config.protocol)
     try:
+        if args.execute and hasattr(backend, "prepare"):
+            try:
+                backend.prepare(ask)
+            except GripperFault as exc:
+                raise InputError(f"the gripper is not ready: {exc}") from None
         calibration = backend.calibrate()
         header = {
             "plan": str(Path(args.plan).resolve()),
@@ -118,33 +136,35 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         writer = TrialWriter(args.log, header, resume=args.resume) if args.execute else None
         done = read_log(args.log).done() if args.execute and args.resume else set()
         results = replay(
-            plan, backend, config, writer, calibration=calibration, done=done, say=_say
+            plan, backend, config, writer, calibration=calibration, done=done, say=_say, ask=ask
         )
     finally:
         backend.close()
     if args.execute:
         lifted = sum(o.lifted for _, _, o in results)
-        print(f"{len(results)} trials run, {lifted} lifted; logged to {args.log}")
+        kinds = Counter(o.failure.value for _, _, o in results if o.failure is not None)
+        failed = "".join(f", {n} {kind}" for kind, n in sorted(kinds.items()))
+        print(f"{len(results)} trials run, {lifted} lifted{failed}; logged to {args.log}")
     return 0
 
 
-def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, speed: float) -> Any:
+def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, protocol: Any) -> Any:
     if args.backend in ("rosbridge", "ros"):
         from analytic_planner.gripper import GripperSpec
-        from hardware.calibration import load_tag_offset
+        from hardware.calibration import check_finger_slot, load_tag_offset
         from hardware.replay import auto_judge
         from hardware.streaming import RobotBackend, StreamingRobot
 
         if not args.tag:
             raise InputError(f"--backend {args.backend} finds the object by its AR tag: give --tag")
         tag = load_tag_offset(args.tag)
-        spec = GripperSpec.from_settings(plan.settings["gripper"])
+        check_finger_slot(tag, GripperSpec.from_settings(plan.settings["gripper"]).slot, args.tag)
         judge = auto_judge if args.auto else _ask_operator
         transport = _transport(args)
-        robot = StreamingRobot(transport, speed)
+        robot = StreamingRobot(transport, args.speed)
         scene = _scene_hook(transport, plan) if args.backend == "ros" else None
         return RobotBackend(
-            args.backend, robot, tag, judge, spec.closed_gap, args.readings, on_calibrated=scene
+            args.backend, robot, tag, judge, protocol, args.readings, on_calibrated=scene
         )
     from analytic_planner.plan_file import load_plan_mesh
     from hardware.sim_backend import SimBackend

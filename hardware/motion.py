@@ -133,6 +133,10 @@ def plan_motion(
         else:
             targets = []
         waypoints = []
+        if step.q_goal is not None:
+            q = _check_joints(np.asarray(step.q_goal, dtype=np.float64), step, cfg)
+            waypoints.append(q)
+            targets = []
         for T in targets:
             q = _reach(T, q, step, cfg)
             waypoints.append(q)
@@ -183,6 +187,25 @@ def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np
             "the table"
         )
     return sol.q
+
+
+def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig) -> np.ndarray:
+    """A joint-space goal (the safe pose) inside the joint limits, its tip inside the workspace
+    box and its links above the table."""
+    where = f"{step.phase.value}: joint angles {np.round(q, 3).tolist()}"
+    if np.any(q <= LOWER + 1e-6) or np.any(q >= UPPER - 1e-6):
+        raise UnsafeMotion(f"{where} need a joint at its limit")
+    p = forward_kinematics(q, "right_gripper_tip")[:3, 3]
+    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
+        raise UnsafeMotion(
+            f"{where} put the tip outside the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
+        )
+    if arm_lowest(q) < cfg.table_z + cfg.arm_clearance:
+        raise UnsafeMotion(
+            f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
+            "the table"
+        )
+    return q
 
 
 def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:

@@ -31,6 +31,19 @@ class Failure(str, enum.Enum):
     ABORTED = "aborted"
     #: the connection to the robot was lost during the attempt
     CONNECTION_LOST = "connection lost"
+    #: a motion did not reach its goal in time: the arm was stopped (a collision, an obstacle,
+    #: the e-stop); the run stops
+    STALLED = "stalled"
+    #: the gripper did not do what it was told (no acknowledgement, not calibrated, or it did
+    #: not confirm open before the grasp); the run stops
+    GRIPPER_FAULT = "gripper fault"
+
+
+#: Failures that say nothing about the grasp: the trial was cut short by the robot, the link or
+#: the operator (the sim-to-real numbers leave them out; the log and the summary keep them).
+INTERRUPTIONS = frozenset(
+    {Failure.ABORTED, Failure.CONNECTION_LOST, Failure.STALLED, Failure.GRIPPER_FAULT}
+)
 
 
 @dataclass(frozen=True)

@@ -23,15 +23,28 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hardware.calibration import Calibration
+from hardware import intera
+from hardware.calibration import Calibration, ObjectNotSeen
+from hardware.intera import GRIPPER_OPEN
 from hardware.motion import SafetyConfig, StepPlan, UnsafeMotion, describe, plan_motion
 from hardware.outcome import AttemptOutcome, Failure
 from hardware.sequence import GraspSequence, Motion, Phase, SequenceConfig, grasp_sequence
 from hardware.trial_log import TrialWriter
+from meshes.errors import check_numbers
 
 
 class ConnectionLost(RuntimeError):
     """The robot stopped answering during an attempt."""
+
+
+class Stalled(RuntimeError):
+    """A motion did not reach its goal in time: the arm was stopped (a collision, an obstacle,
+    the e-stop)."""
+
+
+class GripperFault(RuntimeError):
+    """The gripper did not do what it was told: no acknowledgement of a command, not
+    calibrated, an error, or not open before a grasp."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +54,8 @@ class GripperReading:
     Attributes
     ----------
     position : float
-        Measured opening between the fingers, m (``position_response_m``).
+        ``position_response_m``: the measured opening *beyond fully closed*, m (0 closed,
+        :data:`hardware.intera.GRIPPER_OPEN` open), not the gap between the pads.
     gripping : bool
         The gripper's own ``is_gripping`` signal.
     force : float
@@ -53,6 +67,36 @@ class GripperReading:
     force: float = math.nan
 
 
+@dataclass(frozen=True)
+class TrialProtocol:
+    """How the lab runs a trial on the real robot (the numbers of its judging and resetting).
+
+    Attributes
+    ----------
+    holding_margin : float
+        The gripper's guess "holding" needs ``is_gripping`` and the fingers stopped more than
+        this short of fully closed, m.
+    open_tolerance : float
+        The opening at the start of a trial must be within this of fully open, m (else the
+        gripper is faulty or still holds something, and the run stops).
+    object_wait : float
+        Without an operator (``--auto``): how long to wait for the object's tag to come back
+        into view before stopping the run, s.
+    recalibrate : bool
+        Re-read the tag before every trial (the object moves when placed or when it slips).
+    """
+
+    holding_margin: float = 0.002
+    open_tolerance: float = 0.002
+    object_wait: float = 60.0
+    recalibrate: bool = True
+
+    def __post_init__(self) -> None:
+        check_numbers(
+            self, positive=("holding_margin", "open_tolerance"), nonnegative=("object_wait",)
+        )
+
+
 class RobotPrimitives(Protocol):
     """What a real-robot backend must do (rosbridge and ROS implement it)."""
 
@@ -61,11 +105,17 @@ class RobotPrimitives(Protocol):
         ...
 
     def follow(self, waypoints: np.ndarray, duration: float) -> None:
-        """Move through joint waypoints (m, 7) in ``duration`` s; raise ConnectionLost."""
+        """Move through joint waypoints (m, 7) in ``duration`` s; raise ConnectionLost or
+        Stalled."""
         ...
 
-    def gripper(self, close: bool) -> GripperReading:
-        """Close or open the gripper and report it."""
+    def gripper(self, close: bool, min_time: float = 0.0) -> GripperReading:
+        """Close or open the gripper, wait (at least ``min_time`` s) until it has stopped, and
+        report it; raise GripperFault."""
+        ...
+
+    def reading(self) -> GripperReading:
+        """The gripper's latest state, without commanding it."""
         ...
 
     def wait(self, seconds: float) -> None:
@@ -73,7 +123,7 @@ class RobotPrimitives(Protocol):
         ...
 
     def stop(self) -> None:
-        """Stop the arm now (cancel the goal, stop streaming)."""
+        """Stop the arm now (command the angles it is at)."""
         ...
 
 
@@ -83,7 +133,8 @@ class Backend(Protocol):
     name: str
 
     def calibrate(self) -> Calibration:
-        """The object's pose in the robot base frame."""
+        """The object's pose in the robot base frame; raise
+        :class:`hardware.calibration.ObjectNotSeen` when its tag is not seen."""
         ...
 
     def joint_positions(self) -> np.ndarray:
@@ -110,40 +161,61 @@ def auto_judge(holding: bool, placed: bool) -> tuple[bool, bool | None]:
 
 
 def execute_on_robot(
-    robot: RobotPrimitives, plans: list[StepPlan], judge: Judge, closed_gap: float
+    robot: RobotPrimitives,
+    plans: list[StepPlan],
+    judge: Judge,
+    protocol: TrialProtocol | None = None,
 ) -> AttemptOutcome:
     """Run a checked plan on a real robot's primitives and judge the result.
 
-    The "holding" guess: after the hold the gripper reports ``is_gripping`` and its fingers
-    stopped more than 2 mm short of fully closed (``closed_gap``); the operator confirms or
-    corrects it (``judge``). Each phase's time (``<phase>_s``) and the fingers' opening go into
-    the outcome's ``extra`` (and so into the trial log).
+    The trial starts at the safe pose with the gripper opened and confirmed open (else
+    :class:`GripperFault`). The "holding" guess after the hold is Intera's: ``is_gripping``
+    and the fingers stopped more than ``holding_margin`` short of fully closed
+    (:func:`hardware.intera.holding`); the operator confirms or corrects it (``judge``) when
+    the trial has ended. When the gripper holds nothing after the hold, the motions that
+    would carry or put back the object are skipped and the fingers open where they are. Each
+    phase's time (``<phase>_s``) and the fingers' opening go into the outcome's ``extra``
+    (and so into the trial log).
     """
-    reading: GripperReading | None = None
-    placed = False
-    holding = False
+    proto = protocol or TrialProtocol()
+    closed: GripperReading | None = None
+    holding, hold_done = False, False
+    placing = any(p.step.phase is Phase.TRANSPORT for p in plans)
     seconds: dict[str, float] = {}
     for p in plans:
         started = time.monotonic()
-        motion = p.step.motion
+        motion, phase = p.step.motion, p.step.phase
+        if hold_done and not holding and motion is Motion.MOVE:
+            continue  # nothing in the hand to carry or put back
         if motion in (Motion.MOVE, Motion.LINE):
             robot.follow(p.waypoints, p.duration)
         elif motion is Motion.CLOSE:
-            reading = robot.gripper(close=True)
+            closed = robot.gripper(close=True, min_time=p.duration)
         elif motion is Motion.OPEN:
-            robot.gripper(close=False)
-            placed = True
+            opened = robot.gripper(close=False)
+            if phase is Phase.OPEN and opened.position < GRIPPER_OPEN - proto.open_tolerance:
+                raise GripperFault(
+                    f"the gripper did not open before the grasp (opening "
+                    f"{opened.position * 1000:.1f} mm of {GRIPPER_OPEN * 1000:.1f}): is it "
+                    "still holding something?"
+                )
         else:
             robot.wait(p.duration)
-        if p.step.phase is Phase.HOLD and reading is not None:
-            holding = reading.gripping and reading.position > closed_gap + 0.002
-        seconds[f"{p.step.phase.value}_s"] = time.monotonic() - started
+        if phase is Phase.HOLD:  # what the fingers say after the lift and the hold
+            hold_done, held = True, robot.reading()
+            holding = closed is not None and intera.holding(
+                {"is_gripping": held.gripping, "position_response_m": held.position},
+                proto.holding_margin,
+            )
+            seconds["held_opening_m"] = held.position
+        seconds[f"{phase.value}_s"] = time.monotonic() - started
+    placed = placing and holding
     lifted, upright = judge(holding, placed)
     failure = None if lifted else Failure.DROPPED
     if lifted and placed and upright is False:
         failure = Failure.TOPPLED
-    force = reading.force if reading else math.nan
-    seconds["gripper_opening_m"] = reading.position if reading else math.nan
+    force = closed.force if closed else math.nan
+    seconds["gripper_opening_m"] = closed.position if closed else math.nan
     return AttemptOutcome(
         lifted, upright if placed else None, failure, grip_forces=(force, force), extra=seconds
     )
@@ -158,13 +230,14 @@ class ReplayConfig:
     trials : int
         Attempts per grasp.
     place : bool
-        Also place each lifted object.
+        Also place each lifted object (otherwise each lift-only trial puts it back).
     execute : bool
         Move the robot (False: the dry run, which plans and checks every motion and moves
         nothing).
     sequence : SequenceConfig
         The sequence's numbers (each plan grasp's own pre-grasp offset replaces the default).
     safety : SafetyConfig
+    protocol : TrialProtocol
     """
 
     trials: int = 1
@@ -172,6 +245,18 @@ class ReplayConfig:
     execute: bool = False
     sequence: SequenceConfig = field(default_factory=SequenceConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    protocol: TrialProtocol = field(default_factory=TrialProtocol)
+
+
+#: Failures after which the run stops: the robot, the link or the operator needs a person.
+STOPS_THE_RUN = frozenset(
+    {Failure.ABORTED, Failure.CONNECTION_LOST, Failure.STALLED, Failure.GRIPPER_FAULT}
+)
+
+
+class RunStopped(RuntimeError):
+    """The run ended before its last trial for a reason that is not a trial's (the object was
+    not seen again)."""
 
 
 def replay(
@@ -183,32 +268,92 @@ def replay(
     calibration: Calibration | None = None,
     done: set[tuple[int, int]] | None = None,
     say: Callable[[str], None] = print,
+    ask: Callable[[str], str] | None = None,
 ) -> list[tuple[int, int, AttemptOutcome]]:
     """Replay every grasp of ``plan`` ``config.trials`` times (skipping ``done`` trials).
 
     Returns the (grasp, trial, outcome) of every trial run. In a dry run (``execute`` off)
     nothing moves and nothing is logged: each grasp's checked plan is printed through ``say``.
-    ``calibration`` defaults to the backend's.
+    ``calibration`` (default: the backend's) places the first trial; every later trial re-reads
+    the tag first (``protocol.recalibrate``). When the tag is not seen, ``ask`` (the operator)
+    is asked to put the object back; without an operator (``ask`` None) the replay waits up to
+    ``protocol.object_wait`` s for it and then stops the run, saying so. Each trial is logged
+    with the calibration it used.
     """
     calibration = calibration or backend.calibrate()
     done = done or set()
-    results = []
+    results: list[tuple[int, int, AttemptOutcome]] = []
+    fresh = True  # the calibration has not been used by a trial yet
     for i, grasp in enumerate(plan.grasps):
-        T_base_grasp = calibration.T_base_obj @ grasp.T_obj_tip
         seq_cfg = replace(config.sequence, pregrasp_offset=grasp.pregrasp_offset)
-        seq = grasp_sequence(T_base_grasp, seq_cfg, place=config.place)
         for k in range(config.trials):
             if (i, k) in done:
                 continue
+            if config.execute and config.protocol.recalibrate and not fresh:
+                try:
+                    calibration = find_object(backend, config.protocol, say, ask)
+                except RunStopped as exc:
+                    say(f"the run stopped before grasp {i} trial {k}: {exc}")
+                    return results
+            fresh = False
+            seq = grasp_sequence(
+                calibration.T_base_obj @ grasp.T_obj_tip, seq_cfg, place=config.place
+            )
             outcome = _attempt(backend, seq, seq_cfg, config, i, say)
             if outcome is None:  # dry run
                 break
             results.append((i, k, outcome))
             if log is not None:
-                log.record(i, k, outcome, backend=backend.name, time=_now())
-            if outcome.failure in (Failure.ABORTED, Failure.CONNECTION_LOST):
+                log.record(
+                    i,
+                    k,
+                    outcome,
+                    backend=backend.name,
+                    time=_now(),
+                    calibration=calibration.to_json(),
+                )
+            if outcome.failure in STOPS_THE_RUN:
                 return results
     return results
+
+
+def find_object(
+    backend: Backend,
+    protocol: TrialProtocol,
+    say: Callable[[str], None],
+    ask: Callable[[str], str] | None,
+    clock: Callable[[], float] = time.monotonic,
+    sleep: Callable[[float], None] = time.sleep,
+) -> Calibration:
+    """The object's calibration, read again; while its tag is not seen, the operator (``ask``)
+    is asked to put it back (``q`` stops), or without one the tag is read again until
+    ``protocol.object_wait`` s have passed.
+
+    Raises
+    ------
+    RunStopped
+        The operator stopped, or the object did not come back in time.
+    """
+    end = clock() + protocol.object_wait
+    told = False
+    while True:
+        try:
+            return backend.calibrate()
+        except ObjectNotSeen as exc:
+            if ask is not None:
+                answer = ask(f"{exc}\nput the object back in view and press Enter (q stops) ")
+                if answer.strip().lower().startswith("q"):
+                    raise RunStopped("stopped by the operator") from None
+                continue
+            if clock() >= end:
+                raise RunStopped(
+                    f"the object was not seen for {protocol.object_wait:.0f} s ({exc}); "
+                    "resume with --resume once it is back"
+                ) from None
+            if not told:
+                say(f"object not seen ({exc}); waiting up to {protocol.object_wait:.0f} s")
+                told = True
+            sleep(1.0)
 
 
 def _attempt(
@@ -236,6 +381,14 @@ def _attempt(
     except ConnectionLost as exc:
         say(f"grasp {index}: connection lost ({exc}); the trial is logged as such")
         return AttemptOutcome(False, None, Failure.CONNECTION_LOST)
+    except Stalled as exc:
+        backend.stop()
+        say(f"grasp {index}: the arm stalled ({exc}); the run stops: check the arm and its path")
+        return AttemptOutcome(False, None, Failure.STALLED)
+    except GripperFault as exc:
+        backend.stop()
+        say(f"grasp {index}: gripper fault ({exc}); the run stops")
+        return AttemptOutcome(False, None, Failure.GRIPPER_FAULT)
 
 
 def _now() -> str:

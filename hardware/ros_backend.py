@@ -47,9 +47,13 @@ class RosTransport:
         """Cap the joint speed."""
         self.calls.set_speed_ratio(ratio)
 
-    def send_gripper(self, position: float) -> None:
-        """Command the fingers' opening, m."""
-        self.calls.set_gripper(position)
+    def command_gripper(self, signals: dict[str, float | bool]) -> bool:
+        """Set ``position_m`` or ``calibrate`` through intera_interface's Gripper (which
+        republishes each command until it is acknowledged)."""
+        if "calibrate" in signals:
+            return bool(self.calls.calibrate_gripper())
+        self.calls.set_gripper(float(signals["position_m"]))
+        return True
 
     def gripper_signals(self) -> dict[str, Any]:
         """The gripper's signals."""

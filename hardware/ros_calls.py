@@ -64,8 +64,12 @@ class RosCalls:
         self.limb.set_joint_position_speed(ratio)
 
     def set_gripper(self, position: float) -> None:
-        """``Gripper.set_position`` (m)."""
+        """``Gripper.set_position`` (m beyond closed)."""
         self.gripper.set_position(position)
+
+    def calibrate_gripper(self) -> bool:
+        """``Gripper.calibrate`` (waits up to 5 s for ``is_calibrated``)."""
+        return bool(self.gripper.calibrate())
 
     def gripper_signals(self) -> dict[str, Any]:
         """The gripper's state through intera_interface."""
@@ -75,6 +79,8 @@ class RosCalls:
             "is_gripping": g.is_gripping(),
             "is_moving": g.is_moving(),
             "force_response_n": g.get_force(),
+            "is_calibrated": g.is_calibrated(),
+            "has_error": g.has_error(),
         }
 
     def tag_pose(self, tag_id: int, timeout: float) -> tuple[list[float], list[float]]:

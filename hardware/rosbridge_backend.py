@@ -8,9 +8,11 @@ Interfaces (Intera 5.x; see the project's ROS interface notes):
   stop for 0.2 s), through the checked waypoints in the planned time; the latched
   ``/robot/limb/right/set_speed_ratio`` caps the joint speed;
 - gripper: ``intera_core_msgs/IOComponentCommand`` on ``/io/end_effector/right_gripper/command``
-  setting ``position_m`` (0 closed, 0.041667 open), state from
-  ``/io/end_effector/right_gripper/state`` (``position_response_m``, ``is_gripping``,
-  ``force_response_n``, ``is_moving``);
+  setting ``position_m`` (the opening beyond closed: 0 closed, 0.041667 open) or ``calibrate``,
+  republished every 0.1 s until its time is in the state's ``commands`` (the acknowledgement);
+  state from ``/io/end_effector/right_gripper/state`` (``position_response_m``,
+  ``is_gripping``, ``force_response_n``, ``is_moving``, ``is_calibrated``, ``has_error``;
+  published on change);
 - the object: ``/ar_pose_marker`` (``ar_track_alvar_msgs/AlvarMarkers``; launch ar_track_alvar
   with ``output_frame:=base`` so the poses are in the robot base frame).
 
@@ -21,7 +23,6 @@ The motion logic (streaming, settling, waiting for the gripper) is
 from __future__ import annotations
 
 import contextlib
-import json
 import threading
 import time
 from collections.abc import Callable
@@ -29,7 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from hardware.calibration import pose_matrix
+from hardware import intera
+from hardware.calibration import ObjectNotSeen, pose_matrix
 from hardware.replay import ConnectionLost
 from hardware.robot import JOINT_NAMES
 from meshes.errors import InputError
@@ -50,34 +52,6 @@ def _roslibpy() -> Any:
             "the rosbridge backend needs roslibpy: pip install 'sawyer-grasp[robot]'"
         ) from None
     return roslibpy
-
-
-def gripper_command(position: float, stamp: float) -> dict[str, Any]:
-    """An IOComponentCommand setting the gripper's ``position_m`` (its ``args`` is a JSON
-    string, as Intera's IO framework expects).
-
-    >>> gripper_command(0.0, 12.5)["time"]
-    {'secs': 12, 'nsecs': 500000000}
-    """
-    args = {"signals": {"position_m": {"format": {"type": "float"}, "data": [float(position)]}}}
-    secs = int(stamp)
-    return {
-        "time": {"secs": secs, "nsecs": round((stamp - secs) * 1e9)},
-        "op": "set",
-        "args": json.dumps(args),
-    }
-
-
-def gripper_signals(msg: dict[str, Any]) -> dict[str, Any]:
-    """Signal name to value from an ``IODeviceStatus`` message (each ``data`` is a JSON array
-    string)."""
-    out = {}
-    for s in msg.get("signals", []):
-        try:
-            out[s["name"]] = json.loads(s["data"])[0]
-        except (KeyError, ValueError, IndexError, TypeError):
-            continue
-    return out
 
 
 class RosbridgeTransport:
@@ -103,6 +77,7 @@ class RosbridgeTransport:
         self._lock = threading.Lock()
         self._joints: dict[str, float] = {}
         self._gripper: dict[str, Any] = {}
+        self._acks: list[dict[str, Any]] = []
         self._topics: list[Any] = []
         self._subscribe(JOINT_STATES, self._on_joints)
         self._subscribe(GRIPPER_STATE, self._on_gripper)
@@ -123,7 +98,8 @@ class RosbridgeTransport:
 
     def _on_gripper(self, msg: dict[str, Any]) -> None:
         with self._lock:
-            self._gripper.update(gripper_signals(msg))
+            self._gripper.update(intera.status_signals(msg))
+            self._acks = list(msg.get("commands", []))
 
     def connected(self) -> bool:
         """Whether the websocket is open."""
@@ -151,9 +127,22 @@ class RosbridgeTransport:
         """The latched ``set_speed_ratio``."""
         self._topic(SPEED_RATIO, latch=True).publish(self._lib.Message({"data": ratio}))
 
-    def send_gripper(self, position: float) -> None:
-        """Set ``position_m``."""
-        self._gripper_command.publish(self._lib.Message(gripper_command(position, time.time())))
+    def command_gripper(self, signals: dict[str, float | bool]) -> bool:
+        """Set gripper signals, republished until the gripper acknowledges the command's time
+        (:func:`hardware.intera.publish_until_acked`)."""
+        msg = intera.set_signals(signals, time.time())
+
+        def acked() -> bool:
+            with self._lock:
+                return any(intera.same_time(a, msg["time"]) for a in self._acks)
+
+        return intera.publish_until_acked(
+            lambda: self._gripper_command.publish(self._lib.Message(msg)),
+            acked,
+            self.connected,
+            time.monotonic,
+            time.sleep,
+        )
 
     def gripper_signals(self) -> dict[str, Any]:
         """The latest gripper signals."""
@@ -179,7 +168,7 @@ class RosbridgeTransport:
             if not self.connected():
                 raise ConnectionLost("the rosbridge websocket closed")
             if time.monotonic() > end:
-                raise InputError(
+                raise ObjectNotSeen(
                     f"saw AR tag {tag_id} {len(readings)} times in {timeout:.0f} s, needed "
                     f"{count}: is it in the camera's view, and ar_track_alvar running with "
                     "output_frame base?"

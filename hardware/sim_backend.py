@@ -4,7 +4,9 @@ The simulated object rests where the simulator put it; a simulated AR tag on it 
 ``readings`` times with ``tag_noise`` (m, and the same in radians) and calibrated like a real
 one, so the replay aims at the calibrated pose, as on the robot. Execution is the simulator's
 own run of the same grasp sequence (PyBullet's IK and motors); the outcome is measured (lift,
-upright placing), not guessed.
+upright placing), not guessed. Trials follow on from each other as on the robot: the object
+stays where the last trial put it back, placed or dropped it, and each calibration reads the
+tag where the object is now (not seen once it has left the table).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from hardware.calibration import Calibration, TagOffset, calibrate
+from hardware.calibration import Calibration, ObjectNotSeen, TagOffset, calibrate
 from hardware.motion import StepPlan
 from hardware.outcome import AttemptOutcome
 from hardware.robot import NEUTRAL
@@ -54,14 +56,15 @@ class SimBackend:
         self.rng, self.tag_noise, self.readings = rng, tag_noise, readings
 
     def calibrate(self) -> Calibration:
-        """A simulated tag at the object's mesh frame, read with noise, then calibrated."""
-        truth = self.sim.T_world_obj0
-        readings = []
-        for _ in range(self.readings):
-            noise = np.eye(4)
-            noise[:3, :3] = Rotation.from_rotvec(self.rng.normal(0, self.tag_noise, 3)).as_matrix()
-            noise[:3, 3] = self.rng.normal(0, self.tag_noise, 3)
-            readings.append(truth @ noise)
+        """A simulated tag at the object's mesh frame, where the object is now, read with
+        noise, then calibrated; :class:`hardware.calibration.ObjectNotSeen` once the object
+        has left the table."""
+        truth = self.sim.object_pose()
+        if not on_table(truth, self.sim.cfg.table_height):
+            raise ObjectNotSeen(
+                f"the simulated object left the table (at {np.round(truth[:3, 3], 3).tolist()} m)"
+            )
+        readings = noisy_readings(truth, self.readings, self.tag_noise, self.rng)
         return calibrate(readings, TagOffset("simulated", 0, np.eye(4)))
 
     def joint_positions(self) -> np.ndarray:
@@ -69,8 +72,9 @@ class SimBackend:
         return np.asarray(NEUTRAL, dtype=np.float64)
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
-        """The simulator runs the sequence's grasp (PyBullet's own IK and motors)."""
-        return self.sim.execute(sequence.step(Phase.APPROACH).T_base_tip)
+        """The simulator runs the sequence's grasp (PyBullet's own IK and motors), following on
+        from the last trial."""
+        return self.sim.execute(sequence.step(Phase.APPROACH).T_base_tip, follow_on=True)
 
     def stop(self) -> None:
         """Nothing keeps moving between simulated steps."""
@@ -78,3 +82,24 @@ class SimBackend:
     def close(self) -> None:
         """Disconnect the simulator."""
         self.sim.close()
+
+
+def noisy_readings(
+    T_base_tag: np.ndarray, count: int, noise: float, rng: np.random.Generator
+) -> list[np.ndarray]:
+    """``count`` simulated readings of a tag at ``T_base_tag``: each perturbed in its own frame
+    by a rotation vector and a translation drawn from N(0, ``noise``) per axis (rad, m)."""
+    out = []
+    for _ in range(count):
+        delta = np.eye(4)
+        delta[:3, :3] = Rotation.from_rotvec(rng.normal(0.0, noise, 3)).as_matrix()
+        delta[:3, 3] = rng.normal(0.0, noise, 3)
+        out.append(T_base_tag @ delta)
+    return out
+
+
+def on_table(T_base_obj: np.ndarray, table_z: float, below: float = 0.05) -> bool:
+    """Whether an object is still on (or above) the table top at ``table_z`` and within the
+    table's reach of the robot: what the camera watching the table can see."""
+    p = T_base_obj[:3, 3]
+    return bool(p[2] > table_z - below and np.linalg.norm(p[:2]) < 1.5)

@@ -17,15 +17,22 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from hardware import intera
 from hardware.calibration import Calibration, TagOffset, calibrate
+from hardware.intera import GRIPPER_OPEN
 from hardware.motion import StepPlan
 from hardware.outcome import AttemptOutcome
-from hardware.replay import ConnectionLost, GripperReading, Judge, execute_on_robot
+from hardware.replay import (
+    ConnectionLost,
+    GripperFault,
+    GripperReading,
+    Judge,
+    Stalled,
+    TrialProtocol,
+    execute_on_robot,
+)
 from hardware.robot import JOINT_NAMES
 from hardware.sequence import GraspSequence
-
-#: Fully open gripper command, m (intera_interface Gripper.MAX_POSITION).
-GRIPPER_OPEN = 0.041667
 
 
 class Transport(Protocol):
@@ -48,8 +55,9 @@ class Transport(Protocol):
         """Cap the joint speed (Intera's latched speed ratio)."""
         ...
 
-    def send_gripper(self, position: float) -> None:
-        """Command the fingers' opening, m."""
+    def command_gripper(self, signals: dict[str, float | bool]) -> bool:
+        """Set gripper signals (``position_m``: the opening beyond closed, m; ``calibrate``)
+        and return once the gripper has acknowledged the command (False: it did not)."""
         ...
 
     def gripper_signals(self) -> dict[str, Any]:
@@ -118,7 +126,8 @@ class StreamingRobot:
 
     def follow(self, waypoints: np.ndarray, duration: float) -> None:
         """Stream position commands through the waypoints in ``duration`` s, then the goal until
-        the arm is within 0.5 degrees of it (or ``timeout`` s: a collision or an e-stop)."""
+        the arm is within 0.5 degrees of it; :class:`hardware.replay.Stalled` when it is not
+        there ``timeout`` s later (a collision, an obstacle or the e-stop)."""
         self._alive()
         if self._speed_ratio is not None:
             self.transport.set_speed_ratio(self._speed_ratio)
@@ -131,7 +140,11 @@ class StreamingRobot:
         goal, end = path[-1], self._clock() + self.timeout
         while np.abs(self.joint_positions() - goal).max() > math.radians(0.5):
             if self._clock() > end:
-                raise ConnectionLost("the arm did not reach its goal (collision or e-stop?)")
+                off = math.degrees(float(np.abs(self.joint_positions() - goal).max()))
+                raise Stalled(
+                    f"the arm stopped {off:.1f} degrees short of its goal for "
+                    f"{self.timeout:.0f} s (a collision, an obstacle or the e-stop?)"
+                )
             self._send(goal)
             self._sleep(1.0 / self.rate)
 
@@ -139,12 +152,72 @@ class StreamingRobot:
         self._alive()
         self.transport.send_joints([float(v) for v in q])
 
-    def gripper(self, close: bool) -> GripperReading:
-        """Command the fingers closed (0 m) or open and wait for them to stop."""
+    def prepare_gripper(self, ask: Callable[[str], str] | None) -> None:
+        """Before the first trial: the gripper must report ``is_calibrated`` and no
+        ``has_error``. An uncalibrated gripper is calibrated when the operator agrees (``ask``;
+        without an operator, as intera_interface's ``Gripper()`` does, at once).
+
+        Raises
+        ------
+        GripperFault
+            An error, a refused or failed calibration, or no gripper state at all.
+        """
+        try:
+            self._wait_for(lambda: "is_calibrated" in self.transport.gripper_signals(), "gripper")
+        except ConnectionLost:
+            if not self.transport.connected():
+                raise
+            raise GripperFault(f"no gripper state within {self.timeout:.0f} s") from None
+        g = self.transport.gripper_signals()
+        if g.get("has_error"):
+            raise GripperFault("the gripper reports an error: reboot it and calibrate it")
+        if g.get("is_calibrated"):
+            return
+        if ask is not None:
+            answer = ask(
+                "the gripper is not calibrated: calibrate it now (the fingers move)? [y/N] "
+            )
+            if not answer.strip().lower().startswith("y"):
+                raise GripperFault("the gripper is not calibrated")
+        if not self.transport.command_gripper({"calibrate": True}):
+            raise GripperFault("the gripper did not acknowledge the calibrate command")
+        end = self._clock() + intera.CALIBRATE_TIMEOUT
+        while not self.transport.gripper_signals().get("is_calibrated"):
+            self._alive()
+            if self._clock() > end:
+                raise GripperFault(
+                    f"the gripper did not calibrate within {intera.CALIBRATE_TIMEOUT:.0f} s"
+                )
+            self._sleep(0.01)
+
+    def gripper(self, close: bool, min_time: float = 0.0) -> GripperReading:
+        """Command the fingers closed (0 m) or open, republishing until the gripper acknowledges
+        it; then wait at least ``min_time`` s and until ``is_moving`` is false with the opening
+        steady for :data:`hardware.intera.SETTLED_TIME` s."""
         self._alive()
-        self.transport.send_gripper(0.0 if close else GRIPPER_OPEN)
-        self._sleep(0.1)  # let is_moving rise
-        self._wait_for(lambda: not self.transport.gripper_signals().get("is_moving"), "gripper")
+        if not self.transport.command_gripper({"position_m": 0.0 if close else GRIPPER_OPEN}):
+            self._alive()
+            raise GripperFault(
+                f"the gripper did not acknowledge a command within {intera.ACK_TIMEOUT:.0f} s"
+            )
+        start = self._clock()
+        last, changed = math.nan, start
+        while True:
+            self._alive()
+            g = self.transport.gripper_signals()
+            now = self._clock()
+            opening = float(g.get("position_response_m", math.nan))
+            if not abs(opening - last) <= 1e-5:
+                last, changed = opening, now
+            settled = not g.get("is_moving") and now - changed >= intera.SETTLED_TIME
+            if now - start >= min_time and settled:
+                return self.reading()
+            if now - start > self.timeout:
+                raise GripperFault(f"the fingers did not settle within {self.timeout:.0f} s")
+            self._sleep(0.01)
+
+    def reading(self) -> GripperReading:
+        """The gripper's latest signals."""
         g = self.transport.gripper_signals()
         return GripperReading(
             float(g.get("position_response_m", math.nan)),
@@ -160,7 +233,19 @@ class StreamingRobot:
             self._sleep(0.01)
 
     def stop(self) -> None:
-        """Stop streaming: the robot holds its pose 0.2 s after the last command."""
+        """Stop the arm where it is: command its current joint angles for 0.2 s (what
+        intera_interface's ``exit_control_mode`` does), so the last streamed target is not
+        what it holds. Nothing is sent when the link is already gone."""
+        if not self.transport.connected():
+            return
+        try:
+            q = self.joint_positions()
+            end = self._clock() + intera.COMMAND_TIMEOUT
+            while self._clock() < end and self.transport.connected():
+                self.transport.send_joints([float(v) for v in q])
+                self._sleep(1.0 / self.rate)
+        except ConnectionLost:
+            return
 
     def close(self) -> None:
         """Disconnect."""
@@ -188,8 +273,8 @@ class RobotBackend:
     robot : StreamingRobot
     tag : TagOffset
     judge : Judge
-    closed_gap : float
-        The gripper's closed gap, m (for the holding guess).
+    protocol : TrialProtocol
+        The holding guess's margin, the open check.
     readings : int
         AR-tag readings per calibration.
     on_calibrated : callable, optional
@@ -202,13 +287,17 @@ class RobotBackend:
         robot: StreamingRobot,
         tag: TagOffset,
         judge: Judge,
-        closed_gap: float,
+        protocol: TrialProtocol,
         readings: int = 10,
         on_calibrated: Callable[[Calibration], None] | None = None,
     ) -> None:
         self.name, self.robot, self.tag, self.judge = name, robot, tag, judge
-        self.closed_gap, self.readings = closed_gap, readings
+        self.protocol, self.readings = protocol, readings
         self._on_calibrated = on_calibrated
+
+    def prepare(self, ask: Callable[[str], str] | None) -> None:
+        """Before the first trial: a calibrated gripper without errors."""
+        self.robot.prepare_gripper(ask)
 
     def calibrate(self) -> Calibration:
         """The object from ``readings`` poses of its AR tag."""
@@ -225,7 +314,7 @@ class RobotBackend:
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
         """Run the checked plan; the gripper and the operator judge it."""
-        return execute_on_robot(self.robot, plans, self.judge, self.closed_gap)
+        return execute_on_robot(self.robot, plans, self.judge, self.protocol)
 
     def stop(self) -> None:
         """Stop the arm."""

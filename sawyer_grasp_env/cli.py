@@ -82,8 +82,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="reference",
         help=(
             "physics profile: reference (default: the faithful settings) or fast (the "
-            "approach through free space skipped; the README's 'Physics profiles' gives how "
-            "often the two agree)"
+            "environment's: the hold simulated for 0.5 s instead of 1 s; the README's "
+            "'Physics profiles' gives how often the two agree)"
         ),
     )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)")

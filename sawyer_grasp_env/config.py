@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from meshes.errors import InputError
-from sawyer_grasp_env.sim.config import SimConfig
+from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
 
 ActionMode = Literal["select_residual", "select", "residual"]
 ObsMode = Literal["state", "depth"]
@@ -69,7 +69,8 @@ class EnvConfig:
         Side of the depth image, pixels.
     sim : SimConfig
         Physics and motion of the attempts (``place`` is taken from this config's ``place``);
-        ``SimConfig(physics=FAST)`` opts into the fast profile.
+        the fast physics profile by default (:data:`sawyer_grasp_env.sim.config.ENV_PROFILE`),
+        ``SimConfig()`` for the reference.
     """
 
     objects: str = "bundled"
@@ -96,7 +97,7 @@ class EnvConfig:
     max_cached_objects: int = 64
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
-    sim: SimConfig = field(default_factory=SimConfig)
+    sim: SimConfig = field(default_factory=lambda: SimConfig(physics=ENV_PROFILE))
 
     def __post_init__(self) -> None:
         if self.action_mode not in ("select_residual", "select", "residual"):

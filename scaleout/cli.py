@@ -27,14 +27,16 @@ def backend_args(p: argparse.ArgumentParser) -> None:
 
 def profile_arg(p: argparse.ArgumentParser) -> None:
     """Add --profile (the physics profile of the simulated attempts)."""
+    from sawyer_grasp_env.sim.config import ENV_PROFILE
+
     p.add_argument(
         "--profile",
         choices=("reference", "fast"),
-        default="reference",
+        default=ENV_PROFILE.name,
         help=(
-            "physics profile: reference (default: the faithful settings) or fast (the approach "
-            "through free space skipped: 1.26x the rows per second, 92%% of the labels the "
-            "same; README, 'Physics profiles')"
+            "physics profile: fast (default, the environment's: a 0.5 s hold instead of 1 s, "
+            "1.25x the lift rows per second, 97.3%% of the labels the reference's) or "
+            "reference (the faithful settings); README, 'Physics profiles'"
         ),
     )
 

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from sawyer_grasp_env.sim.config import ENV_PROFILE
+
 #: Bump when a row's meaning changes (stored in the dataset manifest).
 ROW_VERSION = 1
 #: Episodes per shard of a dataset made with ``--episodes``.
@@ -113,7 +115,7 @@ def scene_rows(
     top_k: int,
     seed: int,
     place: bool,
-    profile: str = "reference",
+    profile: str = ENV_PROFILE.name,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
@@ -130,7 +132,7 @@ def episode_rows(
     top_k: int,
     seed: int,
     place: bool,
-    profile: str = "reference",
+    profile: str = ENV_PROFILE.name,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -146,7 +148,7 @@ def scenes_rows(
     scenes: list[tuple[int, int, int | None]],
     top_k: int,
     place: bool,
-    profile: str = "reference",
+    profile: str = ENV_PROFILE.name,
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -154,8 +156,9 @@ def scenes_rows(
     ----------
     scenes : list of (trial, reset seed, object index or None)
         None: the object the seed draws.
-    profile : {"reference", "fast"}
-        The physics profile (:func:`sawyer_grasp_env.sim.config.physics_profile`).
+    profile : {"fast", "reference"}
+        The physics profile (:func:`sawyer_grasp_env.sim.config.physics_profile`; the
+        environment's by default).
 
     Returns
     -------

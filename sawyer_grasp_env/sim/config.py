@@ -132,11 +132,12 @@ class PhysicsProfile:
     """How finely an attempt is simulated: the physics steps and what may be skipped.
 
     Two named profiles (:data:`PROFILES`): ``"reference"``, the faithful settings every other
-    figure of the simulator was validated with and the default everywhere, and ``"fast"``, an
-    opt-in that skips the approach through free space. ``bench/bench_profiles.py`` measures how
-    often the two disagree on the same scenes and seeds; the closed-form checks of
-    ``bench_fidelity`` hold in both (``tests/sawyer_grasp_env/test_fidelity.py`` runs them in
-    each).
+    figure of the simulator was validated with (the default of :class:`SimConfig`, and so of
+    ``simulate`` and the replay), and ``"fast"``, which holds the lifted object for 0.5 s
+    instead of 1 s (the default of the environment, :data:`ENV_PROFILE`).
+    ``bench/bench_profiles.py`` measures how often the two disagree on the same scenes and
+    seeds; the closed-form checks of ``bench_fidelity`` hold in both
+    (``tests/sawyer_grasp_env/test_fidelity.py`` runs them in each).
 
     Attributes
     ----------
@@ -209,12 +210,16 @@ class PhysicsProfile:
 
 #: The faithful settings (what every fidelity figure before the fast profile was measured with).
 REFERENCE = PhysicsProfile("reference")
-#: The reference dynamics without the motion through free space: 1.26x the reference's
-#: dataset rate, but 92.3% of its success labels (698 paired attempts; README "Physics
-#: profiles"), under the 97% a default needs, so it is opt-in. Each other field's saving,
-#: tried alone, flips labels too (``bench/bench_profiles.py --ablation``).
-FAST = PhysicsProfile("fast", skip_free_space=True)
+#: The reference dynamics with the hold at the top of the lift simulated for 0.5 s instead of
+#: the sequence's 1 s (the real robot still holds 1 s): 1.26x the reference's dataset rate at
+#: 98.3% of its success labels (698 paired attempts on 27 objects; README "Physics profiles").
+#: Skipping the approach through free space (``skip_free_space``) is as fast but flips 7.7%.
+FAST = PhysicsProfile("fast", hold_time=0.5)
 PROFILES: dict[str, PhysicsProfile] = {p.name: p for p in (REFERENCE, FAST)}
+#: The profile of the environment, and so of ``dataset``, ``evaluate`` and training: the fast
+#: one, which agrees with the reference on 97.3% of 1,012 paired attempts on 38 objects
+#: (README "Physics profiles"). ``simulate`` and the replay's simulator keep the reference.
+ENV_PROFILE = FAST
 
 
 def physics_profile(name: str) -> PhysicsProfile:

@@ -8,12 +8,13 @@ independent and cheap.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from hardware.sequence import GraspSequence, Motion, Phase, grasp_sequence
+from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.errors import InputError
 from meshes.mass import require_solid
 from sawyer_grasp_env.robot.urdf import NEUTRAL
@@ -34,6 +35,9 @@ MOVING_LINKS_FROM = 1
 IK_MEMO = 64
 #: Finger speed while opening and closing, m/s (the URDF allows 5; the real gripper is slower)
 FINGER_SPEED = 0.15
+#: After a follow-on attempt (:meth:`GraspSimulator.execute`) the object is left this long to
+#: come to rest, s (the real robot's move back to the safe pose takes longer)
+CONTINUE_SETTLE_TIME = 0.3
 
 
 def _pose(position: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -191,11 +195,34 @@ class GraspSimulator:
         T_believed = self.believed_object_pose(rng)
         return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float), planned_width)
 
-    def execute(self, T_grasp: np.ndarray, planned_width: float | None = None) -> AttemptOutcome:
-        """Execute one grasp given as a tip pose in the world, from the saved settled state."""
+    def execute(
+        self, T_grasp: np.ndarray, planned_width: float | None = None, *, follow_on: bool = False
+    ) -> AttemptOutcome:
+        """Execute one grasp given as a tip pose in the world, from the saved settled state.
+
+        With ``follow_on`` the attempt runs as trials on the robot do, one after the other: it
+        starts from the world as the last one left it (the object where it was put back,
+        placed or dropped becomes the start; the arm at the safe pose with the fingers open,
+        the sequence's first two steps), and it ends by putting a lifted object of a lift-only
+        attempt back (the sequence's reset steps), opening the fingers and letting the object
+        settle. The outcome is judged as without it."""
+        if follow_on:
+            self._continue_world()
+        else:
+            self._reset_world()
+        seq = grasp_sequence(T_grasp, self.cfg.motion, place=self.cfg.place)
+        out = self._run_attempt(seq, T_grasp, planned_width)
+        if follow_on:
+            if out.lifted and seq.reset_steps:
+                self._run_steps(seq.reset_steps, self._target.copy())
+            self._open_fingers()
+            self._steps(int(CONTINUE_SETTLE_TIME / self.cfg.time_step))
+        return out
+
+    def _run_attempt(
+        self, seq: GraspSequence, T_grasp: np.ndarray, planned_width: float | None
+    ) -> AttemptOutcome:
         cfg = self.cfg
-        self._reset_world()
-        seq = grasp_sequence(T_grasp, cfg.motion, place=cfg.place)
         T_pre = seq.step(Phase.PREGRASP).T_base_tip
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
         approach, err_grasp = self.cartesian_path(T_pre, T_grasp, q_pre)
@@ -232,6 +259,15 @@ class GraspSimulator:
                 False, None, Failure.MISSED, collided, ik_error, contact_error=contact_error
             )
         return self._lift_and_hold(seq, lift, collided, max(ik_error, err_lift), contact_error)
+
+    def _continue_world(self) -> None:
+        """The start of a follow-on attempt: the object where it is now, the arm at the safe
+        pose with the fingers open."""
+        self.T_world_obj0 = self.object_pose()
+        mass, friction = self._dynamics
+        self._torsion.reset(self.ids.obj, mass * self.ids.obj_shapes.inertia, friction)
+        self._reset_arm(np.asarray(self.cfg.motion.safe_pose))
+        self._open_fingers(reset=True)
 
     def _lift_and_hold(
         self,
@@ -282,9 +318,20 @@ class GraspSimulator:
     def _place(self, seq: GraspSequence, q_lift: np.ndarray) -> bool:
         """Transport, lower, release, retreat and settle (the sequence's place steps)."""
         cfg = self.cfg
-        q = q_lift
-        for phase in (Phase.TRANSPORT, Phase.LOWER, Phase.RELEASE, Phase.RETREAT, Phase.SETTLE):
-            step = seq.step(phase)
+        phases = (Phase.TRANSPORT, Phase.LOWER, Phase.RELEASE, Phase.RETREAT, Phase.SETTLE)
+        self._run_steps([seq.step(phase) for phase in phases], q_lift)
+        self._capture("placed")
+        if self._unstable():
+            return False
+        return judge_upright(
+            self.T_world_obj0, self.object_pose(), cfg.upright_tolerance, cfg.rest_height_tolerance
+        )
+
+    def _run_steps(self, steps: Sequence[Step], q: np.ndarray) -> None:
+        """Joint moves (each solved from the last), gripper openings and waits, from arm
+        angles ``q``."""
+        cfg = self.cfg
+        for step in steps:
             if step.motion is Motion.MOVE:
                 q, _ = self.solve_ik(step.T_base_tip, seed=q)
                 self._move(q, step.duration)
@@ -293,12 +340,6 @@ class GraspSimulator:
                 self._steps(int(step.duration / cfg.time_step))
             else:
                 self._steps(int(step.duration / cfg.time_step))
-        self._capture("placed")
-        if self._unstable():
-            return False
-        return judge_upright(
-            self.T_world_obj0, self.object_pose(), cfg.upright_tolerance, cfg.rest_height_tolerance
-        )
 
     def _close(self) -> None:
         cfg = self.cfg

@@ -13,29 +13,51 @@ import pytest
 from replay_helpers import cube_plan, on_table
 
 from analytic_planner.plan_file import load_plan
-from hardware.calibration import Calibration
+from hardware.calibration import Calibration, ObjectNotSeen
+from hardware.intera import GRIPPER_OPEN
 from hardware.motion import SafetyConfig, StepPlan
 from hardware.outcome import AttemptOutcome, Failure
 from hardware.replay import (
     ConnectionLost,
     GripperReading,
     ReplayConfig,
+    RunStopped,
+    TrialProtocol,
     auto_judge,
     execute_on_robot,
+    find_object,
     replay,
 )
 from hardware.robot import NEUTRAL
-from hardware.sequence import GraspSequence
+from hardware.sequence import GraspSequence, SequenceConfig
 from hardware.trial_log import TrialWriter, read_log, summarize, to_course_npz
 from sawyer_grasp_cli import main
 
+#: Slot 3's inner-pad gap with the fingers closed, m (GripperSpec().closed_gap)
+CLOSED_GAP = 0.0345
+
 
 class FakeRobot:
-    """Records every primitive it is sent; can fail on the n-th motion."""
+    """Records every primitive it is sent and answers with Intera's gripper signals: the
+    opening is *beyond fully closed* (0 closed, 0.041667 open), so fingers that close on an
+    object of ``width`` in slot 3 stop at ``width - 0.0345`` with ``is_gripping``; on nothing
+    they close to 0 without it. ``holds`` says whether the object is between the pads when
+    they close; ``stuck_open`` makes the fingers stop short of open. Can fail on the n-th
+    motion."""
 
-    def __init__(self, fail_at: int | None = None, error: type[BaseException] = ConnectionLost):
+    def __init__(
+        self,
+        fail_at: int | None = None,
+        error: type[BaseException] = ConnectionLost,
+        width: float = 0.05,
+        holds: bool = True,
+    ):
         self.sent: list[tuple[str, object]] = []
+        self.waypoints: list[np.ndarray] = []
         self.fail_at, self.error = fail_at, error
+        self.width, self.holds = width, holds
+        self.opening, self.gripping = 0.0, False  # as a lift-only trial used to leave it
+        self.stuck_open = False
         self.stopped = False
 
     def joint_positions(self) -> np.ndarray:
@@ -45,10 +67,20 @@ class FakeRobot:
         if self.fail_at is not None and len(self.sent) == self.fail_at:
             raise self.error("socket closed")
         self.sent.append(("follow", len(waypoints)))
+        self.waypoints.append(np.asarray(waypoints))
 
-    def gripper(self, close: bool) -> GripperReading:
+    def gripper(self, close: bool, min_time: float = 0.0) -> GripperReading:
         self.sent.append(("gripper", "close" if close else "open"))
-        return GripperReading(position=0.045, gripping=True, force=12.0)
+        if close:
+            self.gripping = self.holds
+            self.opening = self.width - CLOSED_GAP if self.holds else 0.0
+        else:
+            self.gripping = False
+            self.opening = 0.03 if self.stuck_open else GRIPPER_OPEN
+        return self.reading()
+
+    def reading(self) -> GripperReading:
+        return GripperReading(self.opening, self.gripping, 12.0 if self.gripping else 0.0)
 
     def wait(self, seconds: float) -> None:
         self.sent.append(("wait", round(seconds, 3)))
@@ -58,22 +90,33 @@ class FakeRobot:
 
 
 class FakeBackend:
+    """A robot whose object is found at ``T`` (each calibration counted; ``moves`` shifts the
+    object by this much (m, base x) after each trial, as placing does)."""
+
     name = "fake"
 
-    def __init__(self, robot: FakeRobot, T_base_obj: np.ndarray) -> None:
-        self.robot, self.T = robot, T_base_obj
+    def __init__(self, robot: FakeRobot, T_base_obj: np.ndarray, moves: float = 0.0) -> None:
+        self.robot, self.T = robot, T_base_obj.copy()
+        self.moves, self.calibrations = moves, 0
 
     def calibrate(self) -> Calibration:
-        return Calibration(self.T, 5, 0, 0.0)
+        self.calibrations += 1
+        return Calibration(self.T.copy(), 5, 0, 0.0)
 
     def joint_positions(self) -> np.ndarray:
         return self.robot.joint_positions()
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
-        return execute_on_robot(self.robot, plans, auto_judge, closed_gap=0.0345)
+        out = execute_on_robot(self.robot, plans, auto_judge)
+        self.T[0, 3] += self.moves
+        return out
 
     def stop(self) -> None:
         self.robot.stop()
+
+
+def _kinds(robot: FakeRobot) -> list[str]:
+    return [f"{kind} {arg}" if kind == "gripper" else kind for kind, arg in robot.sent]
 
 
 def test_the_command_sequence_on_a_robot(tmp_path: Path) -> None:
@@ -82,12 +125,152 @@ def test_the_command_sequence_on_a_robot(tmp_path: Path) -> None:
     log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
     results = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, log, say=lambda s: None)
     assert [r[2].lifted for r in results] == [True]
-    assert [kind for kind, _ in robot.sent] == [
-        "follow", "follow", "gripper", "follow", "wait",
-        "follow", "follow", "gripper", "follow", "wait",
+    assert _kinds(robot) == [
+        "follow", "gripper open",  # the safe pose, the gripper opened
+        "follow", "follow", "gripper close", "follow", "wait",  # pre-grasp ... hold
+        "follow", "follow", "gripper open", "follow", "wait",  # transport ... settle
     ]  # fmt: skip
-    assert robot.sent[2] == ("gripper", "close") and robot.sent[7] == ("gripper", "open")
-    assert robot.sent[1] == ("follow", 10)  # the 10 cm approach in 1 cm waypoints
+    assert robot.sent[3] == ("follow", 10)  # the 10 cm approach in 1 cm waypoints
+    np.testing.assert_allclose(robot.waypoints[0][-1], NEUTRAL)
+
+
+def test_a_held_object_narrower_than_the_open_gap_is_judged_held() -> None:
+    """Intera's opening is beyond fully closed: a 5 cm cube held in slot 3 reads 15.5 mm, a
+    3.6 cm one 1.5 mm (fingers stopped 1.5 mm short of closed, below the 2 mm margin: not
+    holding), and fingers closed on nothing read 0."""
+    cfg = ReplayConfig(execute=True)
+    for width, holds, lifted in [
+        (0.05, True, True),
+        (0.0385, True, True),  # 4.0 mm beyond closed
+        (0.0355, True, False),  # 1.0 mm: as good as closed, whatever is_gripping says
+        (0.05, False, False),
+    ]:
+        robot = FakeRobot(width=width, holds=holds)
+        out = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, None, say=lambda s: None)
+        assert out[0][2].lifted is lifted, (width, holds)
+        assert out[0][2].failure is (None if lifted else Failure.DROPPED)
+
+
+def test_a_lift_only_trial_puts_the_object_back_and_opens_first() -> None:
+    """Lift-only: after the hold the object is lowered back to 5 mm above where it was
+    grasped, released, and the arm retreats; the next trial starts by opening the gripper."""
+    from hardware.robot import forward_kinematics
+
+    robot = FakeRobot()
+    cfg = ReplayConfig(trials=2, execute=True)
+    out = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, None, say=lambda s: None)
+    assert [o.lifted for _, _, o in out] == [True, True]
+    one_trial = [
+        "follow", "gripper open", "follow", "follow", "gripper close", "follow", "wait",
+        "follow", "gripper open", "follow",  # lower, release, retreat
+    ]  # fmt: skip
+    assert _kinds(robot) == one_trial * 2
+    grasp_z = forward_kinematics(robot.waypoints[2][-1], "right_gripper_tip")[2, 3]
+    lowered_z = forward_kinematics(robot.waypoints[4][-1], "right_gripper_tip")[2, 3]
+    retreat_z = forward_kinematics(robot.waypoints[5][-1], "right_gripper_tip")[2, 3]
+    assert lowered_z - grasp_z == pytest.approx(SequenceConfig().place_clearance, abs=1e-4)
+    assert retreat_z - lowered_z == pytest.approx(SequenceConfig().retreat_height, abs=1e-4)
+
+
+def test_a_gripper_that_does_not_open_stops_the_run(tmp_path: Path) -> None:
+    robot = FakeRobot()
+    robot.stuck_open = True
+    log_path = tmp_path / "t.jsonl"
+    log = TrialWriter(log_path, {"plan_sha256": "x"})
+    said: list[str] = []
+    cfg = ReplayConfig(trials=3, execute=True)
+    out = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, log, say=said.append)
+    assert [o.failure for _, _, o in out] == [Failure.GRIPPER_FAULT]
+    assert _kinds(robot) == ["follow", "gripper open"] and robot.stopped
+    assert "did not open before the grasp" in said[0]
+    assert read_log(log_path).trials[0]["failure"] == "gripper fault"
+
+
+def test_when_nothing_is_held_nothing_is_carried_or_put_back() -> None:
+    robot = FakeRobot(holds=False)
+    cfg = ReplayConfig(execute=True, place=True)
+    out = replay(cube_plan(1), FakeBackend(robot, on_table()), cfg, None, say=lambda s: None)
+    assert out[0][2].failure is Failure.DROPPED
+    assert _kinds(robot)[7:] == ["gripper open", "wait"]  # no transport, lower or retreat
+
+
+def test_each_trial_finds_the_object_again(tmp_path: Path) -> None:
+    """Placing moves the object 15 cm: the second trial re-reads the tag and grasps it where
+    it now is, and the log keeps each trial's calibration."""
+    from hardware.robot import forward_kinematics
+
+    robot = FakeRobot()
+    backend = FakeBackend(robot, on_table(), moves=-0.15)
+    log_path = tmp_path / "t.jsonl"
+    cfg = ReplayConfig(trials=2, execute=True, place=True)
+    replay(cube_plan(1), backend, cfg, TrialWriter(log_path, {"plan_sha256": "x"}), say=print)
+    assert backend.calibrations == 2
+    first, second = (
+        forward_kinematics(robot.waypoints[k][-1], "right_gripper_tip")[:3, 3] for k in (2, 9)
+    )  # the end of each approach
+    np.testing.assert_allclose(second - first, [-0.15, 0.0, 0.0], atol=2e-3)
+    xs = [t["calibration"]["T_base_obj"][0][3] for t in read_log(log_path).trials]
+    assert xs == pytest.approx([0.65, 0.50])
+
+
+class Vanishing(FakeBackend):
+    """The tag is seen for the first ``seen`` calibrations only."""
+
+    def __init__(self, robot: FakeRobot, seen: int) -> None:
+        super().__init__(robot, on_table())
+        self.seen = seen
+
+    def calibrate(self) -> Calibration:
+        if self.calibrations >= self.seen:
+            self.calibrations += 1
+            raise ObjectNotSeen("saw AR tag 3 0 times in 10 s, needed 10")
+        return super().calibrate()
+
+
+def test_an_object_not_seen_again_stops_the_run_cleanly_without_an_operator() -> None:
+    clock = iter(np.arange(0.0, 1000.0, 7.0))
+    said: list[str] = []
+    backend = Vanishing(FakeRobot(), seen=1)
+    backend.calibrate()  # the run's first calibration; then the tag is gone
+    with pytest.raises(RunStopped, match="not seen for 20 s"):
+        find_object(
+            backend, TrialProtocol(object_wait=20), said.append, None, lambda: next(clock), print
+        )
+    assert backend.calibrations == 1 + 3  # read again at t = 7, 14 and 21 s
+    assert "waiting up to 20 s" in said[0]
+    out = replay(
+        cube_plan(1),
+        Vanishing(FakeRobot(), seen=1),
+        ReplayConfig(trials=3, execute=True, protocol=TrialProtocol(object_wait=0)),
+        None,
+        say=said.append,
+    )
+    assert [o.lifted for _, _, o in out] == [True]
+    assert "the run stopped before grasp 0 trial 1" in said[-1]
+
+
+def test_the_operator_is_asked_to_put_the_object_back() -> None:
+    asked: list[str] = []
+    backend = Vanishing(FakeRobot(), seen=1)
+    backend.calibrate()
+    answers = iter(["", "q"])  # Enter without putting it back, then stop
+
+    def ask(prompt: str) -> str:
+        asked.append(prompt)
+        return next(answers)
+
+    with pytest.raises(RunStopped, match="by the operator"):
+        find_object(backend, TrialProtocol(), print, ask)
+    assert len(asked) == 2 and "put the object back in view" in asked[0]
+
+    def put_back(prompt: str) -> str:
+        backend.seen = 100
+        return ""
+
+    backend = Vanishing(FakeRobot(), seen=1)
+    backend.calibrate()
+    assert find_object(backend, TrialProtocol(), print, put_back).used == 5
+    assert backend.calibrations == 3
 
 
 def test_a_dry_run_sends_nothing_and_logs_nothing(tmp_path: Path) -> None:
@@ -135,7 +318,7 @@ def test_a_lost_connection_or_ctrl_c_ends_the_run_and_is_logged(
 
     def follow(waypoints: np.ndarray, duration: float) -> None:
         calls["n"] += 1
-        if calls["n"] == 2 * 3 + 2:  # the second motion of the third trial
+        if calls["n"] == 2 * 6 + 2:  # the second motion (pre-grasp) of the third trial
             raise error("socket closed")
         original(waypoints, duration)
 
@@ -268,8 +451,8 @@ def test_robot_trials_record_each_phase(tmp_path: Path) -> None:
         say=lambda s: None,
     )
     extra = out[0][2].extra
-    assert set(extra) >= {"pregrasp_s", "approach_s", "close_s", "lift_s", "hold_s"}
-    assert extra["gripper_opening_m"] == 0.045
+    assert set(extra) >= {"ready_s", "open_s", "pregrasp_s", "approach_s", "close_s", "hold_s"}
+    assert extra["gripper_opening_m"] == pytest.approx(0.05 - CLOSED_GAP)
 
 
 def test_a_level_approach_near_the_table_is_refused_for_the_forearm() -> None:

@@ -10,7 +10,7 @@ import pytest
 from replay_helpers import cube_plan
 
 from hardware.calibration import TagOffset
-from hardware.replay import ReplayConfig, auto_judge, replay
+from hardware.replay import ReplayConfig, TrialProtocol, auto_judge, replay
 from hardware.robot import JOINT_NAMES, NEUTRAL
 from hardware.ros_backend import RosTransport
 from hardware.streaming import RobotBackend, StreamingRobot
@@ -18,13 +18,14 @@ from hardware.trial_log import TrialWriter, read_log
 
 
 class FakeCalls:
-    """Plays intera_interface and TF: joints follow each command at once; the gripper stops on
-    a 5 cm object; the tag sits on the table."""
+    """Plays intera_interface and TF: joints follow each command at once; the gripper reports
+    Intera's opening beyond fully closed and stops on a 5 cm object in slot 3 at 15.5 mm;
+    the tag sits on the table."""
 
     def __init__(self, lose_after: int | None = None) -> None:
         self.q = dict(zip(JOINT_NAMES, NEUTRAL, strict=True))
         self.log: list[tuple[str, Any]] = []
-        self.opening, self.lose_after, self.up = 0.041667, lose_after, True
+        self.opening, self.lose_after, self.up = 0.0, lose_after, True
         self.scene: list[tuple[Any, ...]] = []
 
     def connected(self) -> bool:
@@ -47,14 +48,21 @@ class FakeCalls:
 
     def set_gripper(self, position: float) -> None:
         self.log.append(("gripper", position))
-        self.opening = max(position, 0.05) if position < self.opening else position
+        on_cube = 0.05 - 0.0345
+        self.opening = max(position, on_cube) if position < self.opening else position
+
+    def calibrate_gripper(self) -> bool:
+        self.log.append(("calibrate", True))
+        return True
 
     def gripper_signals(self) -> dict[str, Any]:
         return {
             "position_response_m": self.opening,
-            "is_gripping": self.opening == 0.05,
+            "is_gripping": self.opening == pytest.approx(0.0155),
             "is_moving": False,
             "force_response_n": 14.0,
+            "is_calibrated": True,
+            "has_error": False,
         }
 
     def tag_pose(self, tag_id: int, timeout: float) -> tuple[list[float], list[float]]:
@@ -75,9 +83,8 @@ def _backend(calls: FakeCalls) -> RobotBackend:
     def scene(cal: Any) -> None:
         calls.add_scene(float(cal.T_base_obj[2, 3] - 0.025), "cube.obj", 1.0, cal.T_base_obj)
 
-    return RobotBackend(
-        "ros", robot, TagOffset("cube", 3, np.eye(4)), auto_judge, 0.0345, 3, on_calibrated=scene
-    )
+    tag = TagOffset("cube", 3, np.eye(4), finger_slot=3)
+    return RobotBackend("ros", robot, tag, auto_judge, TrialProtocol(), 3, on_calibrated=scene)
 
 
 def test_a_trial_through_intera_interface(tmp_path: Path) -> None:
@@ -88,7 +95,8 @@ def test_a_trial_through_intera_interface(tmp_path: Path) -> None:
     assert [o.lifted for _, _, o in out] == [True]
     kinds = [k for k, _ in calls.log]
     assert kinds[0] == "speed" and calls.log[0][1] == 0.3
-    assert kinds.count("gripper") == 1 and ("gripper", 0.0) in calls.log
+    grips = [v for k, v in calls.log if k == "gripper"]
+    assert grips == [0.041667, 0.0, 0.041667]  # opened first, closed, released (put back)
     assert kinds.count("joints") > 50  # streamed through the motions
     assert sorted(calls.log[1][1]) == sorted(JOINT_NAMES)
     assert calls.scene and calls.scene[0][0] == pytest.approx(-0.15)  # the table under it

@@ -40,6 +40,7 @@ def _tag(folder: Path) -> Path:
     path = folder / "cube_tag.yaml"
     path.write_text(
         "object: cube\ntag_id: 3\ntranslation: [0, 0, 0]\nrotation_xyzw: [0, 0, 0, 1]\n"
+        "finger_slot: 3\n"
     )
     return path
 
@@ -62,11 +63,13 @@ def test_a_trial_streams_joint_commands_and_drives_the_gripper(
     assert first["mode"] == 1 and first["names"] == [f"right_j{i}" for i in range(7)]
     assert sawyer.published("/robot/limb/right/set_speed_ratio") == [{"data": 0.3}]
     grip = sawyer.published("/io/end_effector/right_gripper/command")
-    assert len(grip) == 1 and grip[0]["op"] == "set"
-    assert json.loads(grip[0]["args"])["signals"]["position_m"]["data"] == [0.0]
+    assert all(g["op"] == "set" for g in grip)
+    targets = [json.loads(g["args"])["signals"]["position_m"]["data"][0] for g in grip]
+    distinct = [t for k, t in enumerate(targets) if k == 0 or t != targets[k - 1]]
+    assert distinct == [0.041667, 0.0, 0.041667]  # opened first, closed, released
     assert {"/robot/joint_states", "/ar_pose_marker"} <= sawyer.subscribed
     [trial] = read_log(log).trials
-    assert trial["lifted"] is True and trial["backend"] == "rosbridge"  # gripping at 5 cm
+    assert trial["lifted"] is True and trial["backend"] == "rosbridge"  # 15.5 mm beyond closed
     header = read_log(log).header
     assert header["calibration"]["used"] == 5
     assert header["calibration"]["T_base_obj"][0][3] == pytest.approx(0.65)

@@ -23,10 +23,11 @@ def test_the_steps_and_their_geometry() -> None:
     T = _grasp()
     seq = grasp_sequence(T, cfg, place=True)
     assert [p.value for p in seq.phases] == [
-        "pregrasp", "approach", "close", "lift", "hold",
+        "ready", "open", "pregrasp", "approach", "close", "lift", "hold",
         "transport", "lower", "release", "retreat", "settle",
     ]  # fmt: skip
-    pose = {s.phase: s.T_base_tip for s in seq.steps}
+    assert seq.judged_by is Phase.SETTLE and seq.reset_steps == ()
+    pose = {s.phase: s.T_base_tip for s in seq.steps[2:]}  # after the safe pose
     # every pose keeps the grasp's orientation
     for P in pose.values():
         np.testing.assert_allclose(P[:3, :3], T[:3, :3])
@@ -50,9 +51,33 @@ def test_the_steps_and_their_geometry() -> None:
     assert step[Phase.CLOSE].motion is Motion.CLOSE and step[Phase.RELEASE].motion is Motion.OPEN
 
 
-def test_without_placing_it_ends_with_the_hold() -> None:
-    seq = grasp_sequence(_grasp(), place=False)
-    assert seq.phases[-1] is Phase.HOLD and Phase.RELEASE not in seq.phases
+def test_without_placing_the_object_is_put_back_where_it_was_grasped() -> None:
+    cfg = SequenceConfig(lift_height=0.12, place_clearance=0.004)
+    T = _grasp()
+    seq = grasp_sequence(T, cfg, place=False)
+    assert seq.judged_by is Phase.HOLD
+    assert [s.phase for s in seq.reset_steps] == [Phase.LOWER, Phase.RELEASE, Phase.RETREAT]
+    lower, release, retreat = seq.reset_steps
+    np.testing.assert_allclose(lower.T_base_tip[:3, 3], T[:3, 3] + [0, 0, 0.004])
+    np.testing.assert_allclose(lower.T_base_tip[:3, :3], T[:3, :3])
+    assert release.motion is Motion.OPEN
+    np.testing.assert_allclose(retreat.T_base_tip[:3, 3], T[:3, 3] + [0, 0, 0.004 + 0.10])
+    assert lower.duration == pytest.approx((0.12 - 0.004) / cfg.lift_speed)
+
+
+def test_every_trial_starts_at_the_safe_pose_with_the_gripper_opened() -> None:
+    from hardware.robot import forward_kinematics
+
+    cfg = SequenceConfig(safe_pose=(0.1, -1.0, 0.0, 2.0, 0.0, 0.6, 3.3))
+    seq = grasp_sequence(_grasp(), cfg, place=False)
+    ready, opened = seq.steps[:2]
+    assert ready.motion is Motion.MOVE and ready.q_goal == cfg.safe_pose
+    np.testing.assert_allclose(
+        ready.T_base_tip, forward_kinematics(np.asarray(cfg.safe_pose), "right_gripper_tip")
+    )
+    assert opened.phase is Phase.OPEN and opened.motion is Motion.OPEN
+    with pytest.raises(ValueError, match="safe_pose must be 7 joint angles"):
+        SequenceConfig(safe_pose=(0.0, 9.0, 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize(

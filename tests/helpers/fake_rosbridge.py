@@ -2,8 +2,11 @@
 
 It answers ``subscribe`` / ``advertise`` / ``publish`` / ``call_service`` like rosbridge, records
 every frame the client sends, moves its joints to each streamed JointCommand, opens and closes
-its gripper (stopping on an object of ``object_width``), and publishes joint states, gripper
-state and AR markers every 10 ms to the topics the client subscribed.
+its gripper with Intera's signals (the opening is beyond fully closed: on an object of
+``object_width`` in slot 3 the fingers stop at ``object_width - 0.0345``; each command's time
+comes back in the state's ``commands``), and publishes joint states, gripper state and AR
+markers every 10 ms to the topics the client subscribed. Commands take effect at once: the
+timing of the real robot is ``sawyer-grasp sim-robot``'s (tests/hardware/test_sim_robot.py).
 """
 
 from __future__ import annotations
@@ -17,12 +20,15 @@ import numpy as np
 
 NEUTRAL = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161]
 NAMES = [f"right_j{i}" for i in range(7)]
+OPEN = 0.041667
+SLOT3_CLOSED_GAP = 0.0345
 
 
 class FakeSawyer:
     def __init__(self, tag_pose: tuple[list[float], list[float]], object_width: float = 0.05):
         self.q = list(NEUTRAL)
-        self.opening, self.gripping, self.moving = 0.041667, False, False
+        self.opening, self.gripping, self.moving = 0.0, False, False
+        self.acks: list[dict[str, int]] = []
         self.object_width = object_width
         self.tag_pose = tag_pose
         self.frames: list[dict[str, Any]] = []
@@ -88,11 +94,15 @@ class FakeSawyer:
         if topic == "/robot/limb/right/joint_command":
             self.q = list(msg["position"])
         elif topic == "/io/end_effector/right_gripper/command":
-            target = json.loads(msg["args"])["signals"]["position_m"]["data"][0]
+            self.acks.append(msg["time"])
+            signals = json.loads(msg["args"])["signals"]
+            if "position_m" not in signals:
+                return
+            target = signals["position_m"]["data"][0]
+            on_object = self.object_width - SLOT3_CLOSED_GAP
             closing = target < self.opening
-            self.gripping = closing and target < self.object_width
-            self.opening = max(target, self.object_width) if closing else target
-            self.gripping = self.gripping and closing
+            self.gripping = closing and target < on_object
+            self.opening = max(target, on_object) if self.gripping else target
 
     async def _tick(self, ws: Any) -> None:
         while True:
@@ -107,6 +117,8 @@ class FakeSawyer:
             "is_gripping": self.gripping,
             "is_moving": False,
             "force_response_n": 15.0 if self.gripping else 0.0,
+            "is_calibrated": True,
+            "has_error": False,
         }
         p, o = self.tag_pose
         marker = {
@@ -125,7 +137,10 @@ class FakeSawyer:
             ("/robot/joint_states", {"name": [*NAMES, "head_pan"], "position": [*self.q, 0.0]}),
             (
                 "/io/end_effector/right_gripper/state",
-                {"signals": [{"name": k, "data": json.dumps([v])} for k, v in signals.items()]},
+                {
+                    "signals": [{"name": k, "data": json.dumps([v])} for k, v in signals.items()],
+                    "commands": self.acks[-100:],
+                },
             ),
             ("/ar_pose_marker", {"header": {"frame_id": "base"}, "markers": [marker]}),
         ]

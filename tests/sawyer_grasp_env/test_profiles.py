@@ -30,10 +30,11 @@ def _top_down(x: float, half_width: float) -> np.ndarray:
 def test_profiles_are_named_and_defaults_are_where_the_issue_puts_them() -> None:
     assert physics_profile("reference") is REFERENCE
     assert physics_profile("fast") is FAST
-    # the fast profile agrees with the reference on 92% of the labels, under the 97% a default
-    # needs (README, "Physics profiles"): the faithful settings stay the default everywhere
+    # the fast profile (0.5 s hold) agrees with the reference on 97.3% of the labels, over the
+    # 97% a default needs (README, "Physics profiles"): the environment's default; simulate
+    # and the replay keep the faithful settings
     assert SimConfig().physics is REFERENCE
-    assert EnvConfig().sim.physics is REFERENCE
+    assert EnvConfig().sim.physics is FAST  # the environment's, and so dataset's and evaluate's
     with pytest.raises(ValueError, match=r"physics profile must be one of \['fast', 'ref"):
         physics_profile("quick")
 
@@ -61,13 +62,23 @@ def test_a_profile_changes_only_the_sequence_fields_it_sets() -> None:
     assert dataclasses.replace(short, hold_time=1.0, settle_time=0.5) == base
 
 
-def test_the_fast_profile_simulates_the_approach_only_near_the_object() -> None:
-    """A centred top-down cube grasp: the fast profile starts the approach at its last waypoint
-    clear of the cube, so its first simulated tip position is below the pre-grasp pose, and
-    the outcome is the reference's."""
+def test_the_fast_profile_holds_half_as_long() -> None:
+    base = SequenceConfig()
+    assert FAST.sequence(base) == dataclasses.replace(base, hold_time=0.5)
+    assert (FAST.time_step, FAST.solver_iterations) == (REFERENCE.time_step, 50)
+
+
+#: the free-space skip, measured as a profile (README: 92.3% agreement, so it is not one)
+SKIP = PhysicsProfile("fast", skip_free_space=True)
+
+
+def test_the_skip_simulates_the_approach_only_near_the_object() -> None:
+    """A centred top-down cube grasp: skipping free space starts the approach at its last
+    waypoint clear of the cube, so its first simulated tip position is below the pre-grasp
+    pose, and the outcome is the reference's."""
     T = _top_down(0.0, 0.025)
     traces, outcomes = {}, {}
-    for physics in (REFERENCE, FAST):
+    for physics in (REFERENCE, SKIP):
         cfg = SimConfig(record_tip_trace=True, physics=physics)
         with GraspSimulator(CUBE, cfg, visuals=False) as sim:
             outcomes[physics.name] = sim.attempt(T)
@@ -83,11 +94,11 @@ def test_the_fast_profile_simulates_the_approach_only_near_the_object() -> None:
 
 def test_the_skip_stops_before_the_first_waypoint_near_the_object() -> None:
     """Off-centre by 3 cm, one open finger lands on the cube's top face part-way down: the
-    fast profile must still simulate that contact (the collision is seen and the tip does not
-    reach the grasp), as the reference does."""
+    skip must still simulate that contact (the collision is seen and the tip does not reach
+    the grasp), as the reference does."""
     T = _top_down(0.03, 0.025)
     out = {}
-    for physics in (REFERENCE, FAST):
+    for physics in (REFERENCE, SKIP):
         with GraspSimulator(CUBE, SimConfig(physics=physics), visuals=False) as sim:
             out[physics.name] = sim.attempt(T)
     assert out["reference"].collided_before_closing
@@ -118,7 +129,7 @@ def test_ik_is_memoized_exactly_and_leaves_the_arm_as_it_was() -> None:
 def test_repeated_place_attempts_are_identical_with_the_memo() -> None:
     """The place's inverse kinematics runs mid-motion; a memo hit and a fresh solve must leave
     the same dynamics (the solve restores the arm's velocities)."""
-    cfg = SimConfig(place=True, physics=FAST)
+    cfg = SimConfig(place=True, physics=SKIP)
     T = _top_down(0.0, 0.025)
     with GraspSimulator(CUBE, cfg, visuals=False) as sim:
         first = sim.attempt(T)

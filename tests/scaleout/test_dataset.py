@@ -96,18 +96,18 @@ def test_other_settings_are_refused_not_mixed(tmp_path: Path) -> None:
 def test_the_physics_profile_is_part_of_the_settings(
     tmp_path: Path, reference: list[tuple[object, ...]]
 ) -> None:
-    """--profile fast is recorded in the manifest, gives the reference run's rows for the same
-    scenes and offers (only outcomes may differ), and a reference re-run into its folder is
-    refused rather than mixed."""
+    """--profile reference is recorded in the manifest, gives the default (fast) run's rows for
+    the same scenes and offers (only outcomes may differ), and a fast re-run into its folder
+    is refused rather than mixed."""
     import json
 
     out = tmp_path / "ds"
-    _run(out, "--workers", "1", "--profile", "fast")
-    assert json.loads((out / "manifest.json").read_text())["profile"] == "fast"
+    _run(out, "--workers", "1", "--profile", "reference")
+    assert json.loads((out / "manifest.json").read_text())["profile"] == "reference"
     names = row_schema().names
     scene = [names.index(n) for n in ("object", "trial", "slot", "candidate", "T_world_tip")]
     assert [[r[i] for i in scene] for r in _rows(out)] == [[r[i] for i in scene] for r in reference]
-    proc = _cli(out, "--workers", "1", "--profile", "reference")
+    proc = _cli(out, "--workers", "1", "--profile", "fast")
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 2
     assert "other settings" in stderr and "Traceback" not in stderr
