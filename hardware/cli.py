@@ -11,7 +11,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from analytic_planner.cli_args import nonnegative_int, positive_float, positive_int
+from analytic_planner.cli_args import (
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 from hardware.sequence import SequenceConfig
 from meshes.errors import InputError
 
@@ -90,6 +95,99 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     t.add_argument("--out", help="course .npz file to write (for to-npz)")
     t.add_argument("--json", action="store_true", help="print JSON instead of a table")
     t.set_defaults(func=_cmd_trials)
+    _register_sim_robot(sub)
+
+
+def _register_sim_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    s = sub.add_parser(
+        "sim-robot",
+        help="a simulated Sawyer behind a rosbridge websocket, to rehearse 'replay --backend "
+        "rosbridge' on a laptop",
+        description=(
+            "Run the PyBullet Sawyer with the object on its table in real time, serving the "
+            "topics the real robot's rosbridge serves: /robot/joint_states, JointCommand "
+            "position streams driving the arm (with Intera's speed ratio and 0.2 s command "
+            "timeout), the gripper's IO command and state topics (Intera's signals: the "
+            "opening beyond fully closed, acknowledgements, state at 5 Hz on change, "
+            "is_moving while the fingers travel), /ar_pose_marker from the object's true pose "
+            "with reading noise, and collision_detection_state when the arm pushes the table "
+            "or an obstacle (it then holds still for 2 s). 'sawyer-grasp replay PLAN --backend "
+            "rosbridge --host localhost --port PORT --tag TAG.yaml' then runs against it. "
+            "Runs until Ctrl-C."
+        ),
+    )
+    what = s.add_mutually_exclusive_group(required=True)
+    what.add_argument("--object", help="a bundled object (pawn, nozzle, cube)")
+    what.add_argument("--mesh", help="a mesh file (.obj/.stl/.ply/.off)")
+    s.add_argument(
+        "--tag",
+        required=True,
+        help="the object's AR-tag file (the one 'replay --tag' reads): the marker is published "
+        "where it puts the tag on the simulated object",
+    )
+    s.add_argument("--port", type=nonnegative_int, default=9090, help="port (9090; 0: any free)")
+    s.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1)")
+    s.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the tag noise (0)")
+    s.add_argument(
+        "--tag-noise",
+        type=nonnegative_float,
+        default=0.001,
+        help="standard deviation of each tag reading, m per axis and rad (0.001)",
+    )
+    s.add_argument(
+        "--obstacle",
+        action="append",
+        default=[],
+        metavar="X,Y,Z,SX,SY,SZ",
+        help="a static box (centre and size, m, robot base frame) the arm can run into; repeat "
+        "for more",
+    )
+    s.add_argument(
+        "--uncalibrated",
+        action="store_true",
+        help="start with the gripper uncalibrated, as after power-up",
+    )
+    s.set_defaults(func=_cmd_sim_robot)
+
+
+def _cmd_sim_robot(args: argparse.Namespace) -> int:
+    import signal
+
+    import meshes
+    from hardware.calibration import load_tag_offset
+    from hardware.sim_robot.bridge import SimRobotServer
+    from hardware.sim_robot.device import Box, SimRobotConfig, SimulatedSawyer
+    from sawyer_grasp_env.candidates import load_object_mesh
+
+    tag = load_tag_offset(args.tag)
+    obstacles = [Box.parse(text) for text in args.obstacle]
+    if args.object:
+        mesh = meshes.load(args.object).mesh
+        name = args.object
+    else:
+        mesh = load_object_mesh(Path(args.mesh))
+        name = Path(args.mesh).name
+    config = SimRobotConfig(tag_noise=args.tag_noise, calibrated=not args.uncalibrated)
+    device = SimulatedSawyer(mesh, tag, config, np.random.default_rng(args.seed), obstacles)
+    server = SimRobotServer(device, args.host, args.port)
+    signal.signal(signal.SIGTERM, lambda *_: server.stop())
+
+    def ready(port: int) -> None:
+        p = device.object_pose()[:3, 3]
+        print(
+            f"sim-robot: the Sawyer with {name} on its table (at {p[0]:.3f} {p[1]:.3f} "
+            f"{p[2]:.3f} m, AR tag {tag.tag_id}) on ws://{args.host}:{port}; Ctrl-C stops",
+            flush=True,
+        )
+
+    try:
+        server.run(ready)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        device.close()
+    print(f"sim-robot: stopped ({server.dropped_lag:.2f} s of physics lag dropped)", flush=True)
+    return 0
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:

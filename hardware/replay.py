@@ -275,7 +275,9 @@ def replay(
     Returns the (grasp, trial, outcome) of every trial run. In a dry run (``execute`` off)
     nothing moves and nothing is logged: each grasp's checked plan is printed through ``say``.
     ``calibration`` (default: the backend's) places the first trial; every later trial re-reads
-    the tag first (``protocol.recalibrate``). When the tag is not seen, ``ask`` (the operator)
+    the tag first (``protocol.recalibrate``). Placing moves the object by the sequence's
+    ``place_offset``, and every other trial of the run by its opposite, so a run of places
+    keeps the object near where it started. When the tag is not seen, ``ask`` (the operator)
     is asked to put the object back; without an operator (``ask`` None) the replay waits up to
     ``protocol.object_wait`` s for it and then stops the run, saying so. Each trial is logged
     with the calibration it used.
@@ -287,6 +289,11 @@ def replay(
     for i, grasp in enumerate(plan.grasps):
         seq_cfg = replace(config.sequence, pregrasp_offset=grasp.pregrasp_offset)
         for k in range(config.trials):
+            if len(results) % 2 == 1:  # every other place goes back: the object walks to and fro
+                dx, dy = config.sequence.place_offset
+                seq_cfg = replace(seq_cfg, place_offset=(-dx, -dy))
+            else:
+                seq_cfg = replace(seq_cfg, place_offset=config.sequence.place_offset)
             if (i, k) in done:
                 continue
             if config.execute and config.protocol.recalibrate and not fresh:

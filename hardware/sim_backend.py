@@ -74,7 +74,8 @@ class SimBackend:
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
         """The simulator runs the sequence's grasp (PyBullet's own IK and motors), following on
         from the last trial."""
-        return self.sim.execute(sequence.step(Phase.APPROACH).T_base_tip, follow_on=True)
+        T_grasp = sequence.step(Phase.APPROACH).T_base_tip
+        return self.sim.execute(T_grasp, follow_on=True, sequence=sequence)
 
     def stop(self) -> None:
         """Nothing keeps moving between simulated steps."""

@@ -41,6 +41,7 @@ _COMMANDS = {
     "train": "agents.cli",
     "replay": "hardware.cli",
     "trials": "hardware.cli",
+    "sim-robot": "hardware.cli",
     "candidates": "scaleout.cli",
     "dataset": "scaleout.cli",
 }

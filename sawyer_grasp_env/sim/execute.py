@@ -196,7 +196,12 @@ class GraspSimulator:
         return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float), planned_width)
 
     def execute(
-        self, T_grasp: np.ndarray, planned_width: float | None = None, *, follow_on: bool = False
+        self,
+        T_grasp: np.ndarray,
+        planned_width: float | None = None,
+        *,
+        follow_on: bool = False,
+        sequence: GraspSequence | None = None,
     ) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the world, from the saved settled state.
 
@@ -205,12 +210,14 @@ class GraspSimulator:
         placed or dropped becomes the start; the arm at the safe pose with the fingers open,
         the sequence's first two steps), and it ends by putting a lifted object of a lift-only
         attempt back (the sequence's reset steps), opening the fingers and letting the object
-        settle. The outcome is judged as without it."""
+        settle. The outcome is judged as without it. ``sequence`` gives the steps to run (a
+        replay's, with its own place offset); by default they are built from ``T_grasp`` and
+        the configured sequence."""
         if follow_on:
             self._continue_world()
         else:
             self._reset_world()
-        seq = grasp_sequence(T_grasp, self.cfg.motion, place=self.cfg.place)
+        seq = sequence or grasp_sequence(T_grasp, self.cfg.motion, place=self.cfg.place)
         out = self._run_attempt(seq, T_grasp, planned_width)
         if follow_on:
             if out.lifted and seq.reset_steps:
@@ -495,6 +502,34 @@ class GraspSimulator:
         """One physics step, with the pads' torsional friction (Bullet lacks it)."""
         self._torsion.apply()
         self._step_simulation()
+
+    # ----------------------------------------------------------------- driven step by step
+    def drive(self, q_arm: np.ndarray, finger_target: float) -> None:
+        """Position-control the arm toward ``q_arm`` (7, rad) and each finger toward
+        ``finger_target`` (m of its stroke, 0 closed) with the grip force, for the following
+        :meth:`step` calls (a robot driven from outside, as ``sawyer-grasp sim-robot`` does)."""
+        self._target = np.asarray(q_arm, dtype=float)
+        self._hold_arm()
+        self._drive_fingers(float(np.clip(finger_target, 0.0, self._stroke)))
+
+    def step(self) -> None:
+        """One physics step (with the pads' torsional friction)."""
+        self._step()
+
+    def finger_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(2,) each: the fingers' positions (m, 0 closed), velocities (m/s) and motor forces
+        (N)."""
+        states = self.client.getJointStates(self.ids.robot, self.ids.fingers)
+        return (
+            np.array([s[0] for s in states]),
+            np.array([s[1] for s in states]),
+            np.array([s[3] for s in states]),
+        )
+
+    def push_force(self, body: int) -> float:
+        """Total normal force between the robot's moving links and ``body``, N."""
+        points = self.client.getContactPoints(self.ids.robot, body)
+        return float(sum(pt[9] for pt in points if pt[3] >= MOVING_LINKS_FROM))
 
     # ----------------------------------------------------------------- helpers
     def solve_ik(self, T_world_tip: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
