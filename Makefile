@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TORCH_VERSION ?= 2.13.0
 
-.PHONY: install test lint typecheck browser demo bench meshes clean
+.PHONY: install test lint typecheck browser demo bench meshes clean rehearsal
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -37,6 +37,7 @@ browser:
 OUT ?= out
 SIM_TRIALS ?= 10
 REPORT_TRIALS ?= 3
+SIM_ROBOT_PORT ?= 9097
 
 # The handout's 18 grasps: three per metric on the pawn and the nozzle, with plans and pictures,
 # each then executed on the simulated Sawyer (lift, and place without toppling).
@@ -49,7 +50,7 @@ demo: $(STAMP)
 	  $(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/$$obj-$$metric.json --trials $(SIM_TRIALS) \
 	    --pose-noise 0.005 --yaw-noise 2 || exit 1; \
 	done; done
-	@echo "== the pawn's robust-FC plan again in the opt-in fast physics profile (README: 'Physics profiles')"
+	@echo "== the pawn's robust-FC plan again in the environment's fast physics profile (README: 'Physics profiles')"
 	@$(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/pawn-robust_force_closure.json --trials 3 \
 	  --pose-noise 0.005 --yaw-noise 2 --profile fast
 	@echo "== SawyerGrasp-v0: the baselines a learned policy has to beat (same 20 seeded episodes)"
@@ -57,6 +58,7 @@ demo: $(STAMP)
 	  --policy analytic:robust_force_closure --policy oracle
 	@echo "== replaying the pawn's robust-FC plan on the Sawyer: a dry run (every motion checked)"
 	@$(VENV)/bin/sawyer-grasp replay $(OUT)/pawn-robust_force_closure.json | grep "^grasp"
+	@$(MAKE) --no-print-directory rehearsal OUT=$(OUT)
 	@echo "== course-format sample grasps of the pawn, scored"
 	@$(VENV)/bin/sawyer-grasp score --object pawn --grasps meshes/data/pawn_grasps.npz
 	@echo "== the experiment report (pawn and nozzle, 3 grasps per metric, $(REPORT_TRIALS) trials each)"
@@ -71,6 +73,25 @@ demo: $(STAMP)
 	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy analytic:robust_force_closure \
 	  --policy predictor:shipped --policy pretrained
 	@echo "plans and pictures are in $(OUT)/"
+
+# One lift-only and one place trial of the cube's plan over rosbridge against the simulated
+# Sawyer (sawyer-grasp sim-robot, in real time): the whole real-robot path, on a laptop.
+rehearsal: $(STAMP)
+	@echo "== rehearsing a lab session: the cube's plan over rosbridge against sawyer-grasp sim-robot (real time)"
+	@mkdir -p $(OUT)
+	@printf 'object: cube\ntag_id: 3\ntranslation: [0, 0, 0]\nrotation_xyzw: [0, 0, 0, 1]\nfinger_slot: 3\n' \
+	  > $(OUT)/cube-tag.yaml
+	@$(VENV)/bin/sawyer-grasp plan --object cube --top 1 --out $(OUT)/cube.json > /dev/null
+	@rm -f $(OUT)/rehearsal-lift.jsonl $(OUT)/rehearsal-place.jsonl
+	@$(VENV)/bin/sawyer-grasp sim-robot --object cube --tag $(OUT)/cube-tag.yaml --port $(SIM_ROBOT_PORT) \
+	  > $(OUT)/sim-robot.log 2>&1 & pid=$$!; \
+	  for i in $$(seq 120); do grep -q "on ws://" $(OUT)/sim-robot.log && break; sleep 0.5; done; \
+	  head -c 300 $(OUT)/sim-robot.log | grep "on ws://"; \
+	  replay="$(VENV)/bin/sawyer-grasp replay $(OUT)/cube.json --backend rosbridge --host 127.0.0.1 \
+	    --port $(SIM_ROBOT_PORT) --tag $(OUT)/cube-tag.yaml --execute --auto"; \
+	  $$replay --log $(OUT)/rehearsal-lift.jsonl && $$replay --place --log $(OUT)/rehearsal-place.jsonl; \
+	  status=$$?; kill $$pid; wait $$pid; exit $$status
+	@$(VENV)/bin/sawyer-grasp trials summarize $(OUT)/rehearsal-lift.jsonl
 
 bench: $(STAMP)
 	$(PY) bench/bench_metrics.py

@@ -44,7 +44,7 @@ ABLATION: dict[str, dict[str, Any]] = {
         "place_settle_time": 0.3,
     },
     "120 Hz": {"time_step": 1.0 / 120.0},
-    "free space skipped, 1 cm clearance (fast)": {"skip_free_space": True},
+    "free space skipped, 1 cm clearance": {"skip_free_space": True},
     "free space skipped, 5 cm clearance": {
         "skip_free_space": True,
         "free_space_clearance": 0.05,

@@ -138,17 +138,29 @@ def summarize(log: TrialLog) -> list[dict[str, Any]]:
 def to_course_npz(log: TrialLog, plan: Any, out: str | Path) -> None:
     """The plan's grasps in the course format with the log's lift outcomes as ``results``.
 
-    ``results`` is (n, t): grasp ``i``'s first ``t`` trials (``t`` = the fewest trials any
-    grasp has, so the array is rectangular); grasps without trials are left out.
+    ``results`` is (n, t): grasp ``i``'s first ``t`` judged trials (``t`` = the fewest any
+    grasp has, so the array is rectangular); grasps without judged trials are left out.
+    Trials cut short by the robot, the link or the operator (stalled, connection lost,
+    aborted, gripper fault: :data:`hardware.outcome.INTERRUPTIONS`) say nothing about the grasp
+    and are not in ``results``. Beside it, ``failures`` (n, t) gives each result's failure
+    kind ("" for a success) and ``interrupted`` (n,) how many of each grasp's trials were cut
+    short.
     """
     from analytic_planner.outputs import atomic_outputs
+    from hardware.outcome import INTERRUPTIONS
 
-    by_grasp: dict[int, list[int]] = {}
+    cut_short = {f.value for f in INTERRUPTIONS}
+    by_grasp: dict[int, list[tuple[int, str]]] = {}
+    interrupted: dict[int, int] = {}
     for t in log.trials:
-        by_grasp.setdefault(int(t["grasp"]), []).append(int(bool(t["lifted"])))
+        g = int(t["grasp"])
+        if t.get("failure") in cut_short:
+            interrupted[g] = interrupted.get(g, 0) + 1
+            continue
+        by_grasp.setdefault(g, []).append((int(bool(t["lifted"])), t.get("failure") or ""))
     grasps = sorted(g for g in by_grasp if g < len(plan.grasps))
     if not grasps:
-        raise InputError("the log has no trials of this plan's grasps")
+        raise InputError("the log has no judged trials of this plan's grasps")
     n_trials = min(len(by_grasp[g]) for g in grasps)
     with atomic_outputs() as outputs:
         tmp = outputs.path(out)
@@ -157,5 +169,9 @@ def to_course_npz(log: TrialLog, plan: Any, out: str | Path) -> None:
             grasp_vertices=np.stack([plan.grasps[g].contacts for g in grasps]),
             normals=np.stack([plan.grasps[g].normals for g in grasps]),
             tip_poses=np.stack([plan.grasps[g].T_obj_tip for g in grasps]),
-            results=np.array([by_grasp[g][:n_trials] for g in grasps], dtype=np.int64),
+            results=np.array(
+                [[r for r, _ in by_grasp[g][:n_trials]] for g in grasps], dtype=np.int64
+            ),
+            failures=np.array([[f for _, f in by_grasp[g][:n_trials]] for g in grasps], dtype=str),
+            interrupted=np.array([interrupted.get(g, 0) for g in grasps], dtype=np.int64),
         )

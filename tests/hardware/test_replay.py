@@ -411,7 +411,7 @@ def test_speed_ratio_is_capped() -> None:
 def test_to_course_npz_needs_trials_of_thecube_plan(tmp_path: Path) -> None:
     path = tmp_path / "t.jsonl"
     TrialWriter(path, {"plan_sha256": "x"})
-    with pytest.raises(ValueError, match="no trials"):
+    with pytest.raises(ValueError, match="no judged trials"):
         to_course_npz(read_log(path), cube_plan(), tmp_path / "x.npz")
 
 
@@ -473,3 +473,22 @@ def test_a_level_approach_near_the_table_is_refused_for_the_forearm() -> None:
     )
     assert robot.sent == [] and out[0][2].failure is Failure.UNSAFE
     assert "the arm's links would come within" in said[0]
+
+
+def test_the_course_export_keeps_failure_kinds_and_leaves_out_cut_short_trials(
+    tmp_path: Path,
+) -> None:
+    """A stall or a lost link says nothing about the grasp: not a result, but counted."""
+    path = tmp_path / "t.jsonl"
+    log = TrialWriter(path, {"plan_sha256": "x"})
+    log.record(0, 0, AttemptOutcome(True, None, None))
+    log.record(0, 1, AttemptOutcome(False, None, Failure.STALLED))
+    log.record(0, 2, AttemptOutcome(False, None, Failure.DROPPED))
+    log.record(1, 0, AttemptOutcome(False, None, Failure.CONNECTION_LOST))
+    out = tmp_path / "real.npz"
+    to_course_npz(read_log(path), cube_plan(2), out)
+    with np.load(out) as data:
+        assert data["results"].tolist() == [[1, 0]]
+        assert data["failures"].tolist() == [["", "dropped"]]
+        assert data["interrupted"].tolist() == [1]
+    assert summarize(read_log(path))[0]["failures"] == {"stalled": 1, "dropped": 1}
