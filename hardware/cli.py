@@ -78,6 +78,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument(
         "--speed", type=positive_float, default=0.3, help="joint speed ratio (0.3, at most 0.5)"
     )
+    r.add_argument(
+        "--table-z",
+        type=float,
+        help=(
+            "the table top's height in the robot base frame, m, as measured in the lab "
+            "(default: from each calibration, where the object stands on the plan's table "
+            "plane); every motion keeps the pads 2 mm and the arm 1 cm above it"
+        ),
+    )
     r.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sim's tag noise")
     r.set_defaults(func=_cmd_replay)
     t = sub.add_parser(
@@ -143,6 +152,13 @@ def _register_sim_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser]
         "for more",
     )
     s.add_argument(
+        "--collision-force",
+        type=positive_float,
+        default=30.0,
+        help="push of a moving link on the table or an obstacle that the robot reports as a "
+        "collision, N (30)",
+    )
+    s.add_argument(
         "--uncalibrated",
         action="store_true",
         help="start with the gripper uncalibrated, as after power-up",
@@ -167,7 +183,11 @@ def _cmd_sim_robot(args: argparse.Namespace) -> int:
     else:
         mesh = load_object_mesh(Path(args.mesh))
         name = Path(args.mesh).name
-    config = SimRobotConfig(tag_noise=args.tag_noise, calibrated=not args.uncalibrated)
+    config = SimRobotConfig(
+        tag_noise=args.tag_noise,
+        calibrated=not args.uncalibrated,
+        collision_force=args.collision_force,
+    )
     device = SimulatedSawyer(mesh, tag, config, np.random.default_rng(args.seed), obstacles)
     server = SimRobotServer(device, args.host, args.port)
     signal.signal(signal.SIGTERM, lambda *_: server.stop())
@@ -201,7 +221,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     if args.execute and not args.log:
         raise InputError("--execute records every trial: give --log TRIALS.jsonl")
-    safety = SafetyConfig(speed_ratio=args.speed)  # refuses a speed over the cap first
+    # refuses a speed over the cap first
+    safety = SafetyConfig(speed_ratio=args.speed, table_z=args.table_z)
     plan = load_plan(args.plan)
     offsets = {g.pregrasp_offset for g in plan.grasps}
     sequence = SequenceConfig(pregrasp_offset=offsets.pop() if len(offsets) == 1 else 0.1)
@@ -283,9 +304,10 @@ def _transport(args: argparse.Namespace) -> Any:
 
 def _scene_hook(transport: Any, plan: Plan) -> Any:
     """Put the table and the calibrated object into MoveIt's planning scene."""
+    from hardware.motion import table_height
 
     def add(calibration: Any) -> None:
-        table_z = float(calibration.T_base_obj[2, 3] + plan.table_z)
+        table_z = table_height(calibration.T_base_obj, plan.table_z)
         transport.calls.add_scene(table_z, plan.mesh_path, plan.mesh_scale, calibration.T_base_obj)
 
     return add

@@ -3,13 +3,17 @@
 Every step of a :class:`hardware.sequence.GraspSequence` becomes joint waypoints by the pure
 inverse kinematics of :mod:`hardware.robot` (straight-line steps every ``path_step``, seeded from
 the waypoint before). Before a motion is allowed, every waypoint must reach its pose, stay
-within the joint limits, keep the tip inside the workspace box and the pads above the table,
-and consecutive waypoints must not jump; durations follow the joint velocity limits at the
-(capped) speed ratio. A dry run is exactly this plan, printed.
+within the joint limits, keep the tip inside the workspace box and the pads and the arm's links
+above the table, and consecutive waypoints must not jump. The joint-space line the robot is
+streamed along between waypoints (a MOVE's whole motion) is checked too, every
+``path_check_step`` rad: the tip in the box, the pads and the links above the table. Durations
+follow the joint velocity limits at the (capped) speed ratio. A dry run is exactly this plan,
+printed.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -35,8 +39,9 @@ class SafetyConfig:
     ----------
     workspace_min, workspace_max : (3,) float
         Box the gripper tip must stay in.
-    table_z : float
-        Height of the table top.
+    table_z : float or None
+        Height of the table top; None: from each calibration, where the object stands
+        (:func:`table_height`), as the replay does.
     table_clearance : float
         The pads' ends must stay this far above the table.
     arm_clearance : float
@@ -50,19 +55,23 @@ class SafetyConfig:
         ``speed_ratio`` is refused above this.
     max_joint_step : float
         Largest change of any joint between consecutive waypoints of a straight-line motion.
+    path_check_step : float
+        The joint-space line between consecutive waypoints is checked at points this far apart
+        (largest joint change, rad).
     position_tolerance, angle_tolerance : float
         Largest tip error of a waypoint's inverse kinematics.
     """
 
     workspace_min: tuple[float, float, float] = (0.25, -0.6, -0.2)
     workspace_max: tuple[float, float, float] = (1.0, 0.6, 0.6)
-    table_z: float = -0.15
+    table_z: float | None = None
     table_clearance: float = 0.002
     arm_clearance: float = 0.01
     pad_reach: float = 0.0035
     speed_ratio: float = 0.3
     max_speed_ratio: float = 0.5
     max_joint_step: float = 0.15
+    path_check_step: float = 0.02
     position_tolerance: float = 0.002
     angle_tolerance: float = math.radians(1.0)
 
@@ -74,6 +83,21 @@ class SafetyConfig:
         lo, hi = np.asarray(self.workspace_min), np.asarray(self.workspace_max)
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
             raise InputError("workspace_min must be below workspace_max on every axis")
+        if self.table_z is not None and not math.isfinite(self.table_z):
+            raise InputError(f"table_z must be a finite height in m, got {self.table_z!r}")
+        if not self.path_check_step > 0:
+            raise InputError(f"path_check_step must be > 0 rad, got {self.path_check_step!r}")
+
+
+def table_height(T_base_obj: np.ndarray, table_z_obj: float) -> float:
+    """The table top's height in the robot base frame: the plan's table plane (``z =
+    table_z_obj`` in the object frame, where the object stands) under the calibrated object.
+
+    >>> T = np.eye(4); T[2, 3] = -0.125
+    >>> round(table_height(T, -0.025), 6)
+    -0.15
+    """
+    return float(T_base_obj[2, 3] + T_base_obj[2, 2] * table_z_obj)
 
 
 @dataclass(frozen=True)
@@ -122,6 +146,9 @@ def plan_motion(
         Naming the phase and the limit broken.
     """
     cfg = safety or SafetyConfig()
+    if cfg.table_z is None:
+        raise InputError("plan_motion needs the table height: SafetyConfig(table_z=...)")
+    table = cfg.table_z
     q = np.asarray(q_start, dtype=np.float64)
     T_prev = forward_kinematics(q, "right_gripper_tip")
     plans = []
@@ -134,15 +161,16 @@ def plan_motion(
             targets = []
         waypoints = []
         if step.q_goal is not None:
-            q = _check_joints(np.asarray(step.q_goal, dtype=np.float64), step, cfg)
+            q = _check_joints(np.asarray(step.q_goal, dtype=np.float64), step, cfg, table)
             waypoints.append(q)
             targets = []
         for T in targets:
-            q = _reach(T, q, step, cfg)
+            q = _reach(T, q, step, cfg, table)
             waypoints.append(q)
         path = np.array(waypoints) if waypoints else q[None, :]
         if step.motion is Motion.LINE:
             _check_jumps(path, step, cfg)
+        _check_between(np.vstack([q_start, path]), step, cfg, table)
         plans.append(StepPlan(step, path, _duration(path, q_start, step, cfg)))
         q_start = path[-1]
         T_prev = step.T_base_tip
@@ -161,7 +189,9 @@ def _line(T0: np.ndarray, T1: np.ndarray, path_step: float) -> list[np.ndarray]:
     return out
 
 
-def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np.ndarray:
+def _reach(
+    T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig, table: float
+) -> np.ndarray:
     where = f"{step.phase.value}: tip at {np.round(T[:3, 3], 3).tolist()} m"
     p = T[:3, 3]
     if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
@@ -169,7 +199,7 @@ def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np
             f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
         )
     lowest = p[2] + cfg.pad_reach * min(0.0, float(T[2, 2]))  # pads reach along tip z
-    if lowest < cfg.table_z + cfg.table_clearance:
+    if lowest < table + cfg.table_clearance:
         raise UnsafeMotion(
             f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the table"
         )
@@ -181,7 +211,7 @@ def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np
         )
     if np.any(sol.q <= LOWER + 1e-6) or np.any(sol.q >= UPPER - 1e-6):
         raise UnsafeMotion(f"{where} needs a joint at its limit")
-    if arm_lowest(sol.q) < cfg.table_z + cfg.arm_clearance:
+    if arm_lowest(sol.q) < table + cfg.arm_clearance:
         raise UnsafeMotion(
             f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
             "the table"
@@ -189,7 +219,7 @@ def _reach(T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig) -> np
     return sol.q
 
 
-def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig) -> np.ndarray:
+def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> np.ndarray:
     """A joint-space goal (the safe pose) inside the joint limits, its tip inside the workspace
     box and its links above the table."""
     where = f"{step.phase.value}: joint angles {np.round(q, 3).tolist()}"
@@ -200,12 +230,38 @@ def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig) -> np.ndarray:
         raise UnsafeMotion(
             f"{where} put the tip outside the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
         )
-    if arm_lowest(q) < cfg.table_z + cfg.arm_clearance:
+    if arm_lowest(q) < table + cfg.arm_clearance:
         raise UnsafeMotion(
             f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
             "the table"
         )
     return q
+
+
+def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> None:
+    """The joint-space line through ``path`` (m, 7), as the robot is streamed along it, checked
+    every ``path_check_step`` rad: tip in the workspace box, pads and links above the table."""
+    for a, b in itertools.pairwise(path):
+        n = math.ceil(float(np.abs(b - a).max()) / cfg.path_check_step)
+        for k in range(1, n):
+            q = a + (b - a) * (k / n)
+            T = forward_kinematics(q, "right_gripper_tip")
+            where = f"{step.phase.value}: on the way, tip at {np.round(T[:3, 3], 3).tolist()} m"
+            p = T[:3, 3]
+            if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
+                raise UnsafeMotion(
+                    f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
+                )
+            if p[2] + cfg.pad_reach * min(0.0, float(T[2, 2])) < table + cfg.table_clearance:
+                raise UnsafeMotion(
+                    f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm "
+                    "of the table (the joint-space motion dips)"
+                )
+            if arm_lowest(q) < table + cfg.arm_clearance:
+                raise UnsafeMotion(
+                    f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} "
+                    "mm of the table (the joint-space motion dips)"
+                )
 
 
 def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:

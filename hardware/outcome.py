@@ -31,9 +31,14 @@ class Failure(str, enum.Enum):
     ABORTED = "aborted"
     #: the connection to the robot was lost during the attempt
     CONNECTION_LOST = "connection lost"
-    #: a motion did not reach its goal in time: the arm was stopped (a collision, an obstacle,
-    #: the e-stop); the run stops
+    #: a motion did not reach its goal in time: the arm was stopped by something the robot did
+    #: not report as a collision; the run stops
     STALLED = "stalled"
+    #: the robot reported a collision (``collision_detection_state``): the arm was held where
+    #: it was and the run stops
+    COLLISION = "collision"
+    #: the robot was stopped (e-stop, disabled, or the cuff squeezed) mid-trial; the run stops
+    ESTOP = "e-stop"
     #: the gripper did not do what it was told (no acknowledgement, not calibrated, or it did
     #: not confirm open before the grasp); the run stops
     GRIPPER_FAULT = "gripper fault"
@@ -42,7 +47,13 @@ class Failure(str, enum.Enum):
 #: Failures that say nothing about the grasp: the trial was cut short by the robot, the link or
 #: the operator (the sim-to-real numbers leave them out; the log and the summary keep them).
 INTERRUPTIONS = frozenset(
-    {Failure.ABORTED, Failure.CONNECTION_LOST, Failure.STALLED, Failure.GRIPPER_FAULT}
+    {
+        Failure.ABORTED,
+        Failure.CONNECTION_LOST,
+        Failure.STALLED,
+        Failure.GRIPPER_FAULT,
+        Failure.ESTOP,
+    }
 )
 
 

@@ -26,7 +26,14 @@ import numpy as np
 from hardware import intera
 from hardware.calibration import Calibration, ObjectNotSeen
 from hardware.intera import GRIPPER_OPEN
-from hardware.motion import SafetyConfig, StepPlan, UnsafeMotion, describe, plan_motion
+from hardware.motion import (
+    SafetyConfig,
+    StepPlan,
+    UnsafeMotion,
+    describe,
+    plan_motion,
+    table_height,
+)
 from hardware.outcome import AttemptOutcome, Failure
 from hardware.sequence import GraspSequence, Motion, Phase, SequenceConfig, grasp_sequence
 from hardware.trial_log import TrialWriter
@@ -40,6 +47,14 @@ class ConnectionLost(RuntimeError):
 class Stalled(RuntimeError):
     """A motion did not reach its goal in time: the arm was stopped (a collision, an obstacle,
     the e-stop)."""
+
+
+class Collided(RuntimeError):
+    """The robot reported a collision during a motion."""
+
+
+class RobotStopped(RuntimeError):
+    """The robot was stopped: its e-stop, disabled, or the cuff squeezed."""
 
 
 class GripperFault(RuntimeError):
@@ -250,7 +265,14 @@ class ReplayConfig:
 
 #: Failures after which the run stops: the robot, the link or the operator needs a person.
 STOPS_THE_RUN = frozenset(
-    {Failure.ABORTED, Failure.CONNECTION_LOST, Failure.STALLED, Failure.GRIPPER_FAULT}
+    {
+        Failure.ABORTED,
+        Failure.CONNECTION_LOST,
+        Failure.STALLED,
+        Failure.GRIPPER_FAULT,
+        Failure.COLLISION,
+        Failure.ESTOP,
+    }
 )
 
 
@@ -306,7 +328,10 @@ def replay(
             seq = grasp_sequence(
                 calibration.T_base_obj @ grasp.T_obj_tip, seq_cfg, place=config.place
             )
-            outcome = _attempt(backend, seq, seq_cfg, config, i, say)
+            safety = config.safety
+            if safety.table_z is None:  # the table where the object stands
+                safety = replace(safety, table_z=table_height(calibration.T_base_obj, plan.table_z))
+            outcome = _attempt(backend, seq, seq_cfg, replace(config, safety=safety), i, say)
             if outcome is None:  # dry run
                 break
             results.append((i, k, outcome))
@@ -388,6 +413,14 @@ def _attempt(
     except ConnectionLost as exc:
         say(f"grasp {index}: connection lost ({exc}); the trial is logged as such")
         return AttemptOutcome(False, None, Failure.CONNECTION_LOST)
+    except Collided as exc:
+        backend.stop()
+        say(f"grasp {index}: collision ({exc}); the arm holds where it is and the run stops")
+        return AttemptOutcome(False, None, Failure.COLLISION)
+    except RobotStopped as exc:
+        backend.stop()
+        say(f"grasp {index}: the robot stopped ({exc}); the run stops")
+        return AttemptOutcome(False, None, Failure.ESTOP)
     except Stalled as exc:
         backend.stop()
         say(f"grasp {index}: the arm stalled ({exc}); the run stops: check the arm and its path")

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from hardware.calibration import pose_matrix
+from hardware.calibration import ObjectNotSeen, pose_matrix
 from hardware.replay import ConnectionLost
 from hardware.robot import JOINT_NAMES
 
@@ -39,6 +39,15 @@ class RosTransport:
         """The arm's joint angles by name."""
         return dict(self.calls.joint_angles())
 
+    def joint_state_age(self) -> float:
+        """Seconds since the last ``/robot/joint_states``."""
+        return float(self.calls.joint_state_age())
+
+    def safety_state(self) -> dict[str, Any]:
+        """Collision (``Limb.has_collided``), the robot's enabled / stopped / e-stop state and
+        the cuff."""
+        return dict(self.calls.safety_state())
+
     def send_joints(self, positions: list[float]) -> None:
         """One position command for ``right_j0..6``."""
         self.calls.set_joint_positions(dict(zip(JOINT_NAMES, positions, strict=True)))
@@ -60,13 +69,22 @@ class RosTransport:
         return dict(self.calls.gripper_signals())
 
     def tag_readings(self, tag_id: int, count: int, timeout: float) -> list[np.ndarray]:
-        """``count`` TF lookups of the tag, 0.1 s apart."""
-        readings = []
-        for _ in range(count):
+        """``count`` distinct TF lookups of the tag (``Time(0)`` returns the latest transform
+        again until a new one comes: a repeated stamp is not a new reading), 0.1 s apart."""
+        readings: list[np.ndarray] = []
+        stamps: set[tuple[int, int]] = set()
+        end = time.monotonic() + timeout
+        while len(readings) < count:
             if not self.connected():
                 raise ConnectionLost("the ROS node shut down")
-            position, quaternion = self.calls.tag_pose(tag_id, timeout)
-            readings.append(pose_matrix(position, quaternion))
+            if time.monotonic() > end:
+                raise ObjectNotSeen(
+                    f"saw AR tag {tag_id} {len(readings)} times in {timeout:.0f} s, needed {count}"
+                )
+            position, quaternion, stamp = self.calls.tag_pose(tag_id, timeout)
+            if stamp not in stamps:
+                stamps.add(stamp)
+                readings.append(pose_matrix(position, quaternion))
             time.sleep(0.1)
         return readings
 

@@ -35,17 +35,60 @@ def connect() -> RosCalls:
     rospy.init_node("sawyer_grasp_replay", anonymous=True, disable_signals=True)
     limb = intera_interface.Limb("right")
     gripper = intera_interface.Gripper("right_gripper")
+    enable = intera_interface.RobotEnable()
+    cuff = intera_interface.Cuff()
     tf_buffer = tf2_ros.Buffer()
     listener = tf2_ros.TransformListener(tf_buffer)
-    return RosCalls(rospy, limb, gripper, tf_buffer, listener)
+    calls = RosCalls(rospy, limb, gripper, tf_buffer, listener, enable, cuff)
+    from sensor_msgs.msg import JointState
+
+    calls.heartbeat = rospy.Subscriber("/robot/joint_states", JointState, calls.on_joint_states)
+    return calls
 
 
 class RosCalls:
     """The calls themselves (intera_interface.Limb / Gripper, tf2, MoveIt's planning scene)."""
 
-    def __init__(self, rospy: Any, limb: Any, gripper: Any, tf_buffer: Any, listener: Any):
+    def __init__(
+        self,
+        rospy: Any,
+        limb: Any,
+        gripper: Any,
+        tf_buffer: Any,
+        listener: Any,
+        enable: Any = None,
+        cuff: Any = None,
+    ):
+        import time
+
         self.rospy, self.limb, self.gripper, self.tf = rospy, limb, gripper, tf_buffer
         self._listener = listener  # kept alive: it fills the buffer
+        self.enable, self.cuff = enable, cuff
+        self._clock = time.monotonic
+        self._joints_at = self._clock()
+        self.heartbeat: Any = None
+
+    def on_joint_states(self, msg: Any) -> None:
+        """Each ``/robot/joint_states``: the link's heartbeat."""
+        self._joints_at = self._clock()
+
+    def joint_state_age(self) -> float:
+        """Seconds since the last joint state."""
+        return self._clock() - self._joints_at
+
+    def safety_state(self) -> dict[str, Any]:
+        """``Limb.has_collided``, ``RobotEnable.state()`` and the cuff's squeeze."""
+        out: dict[str, Any] = {"collision": bool(self.limb.has_collided())}
+        if self.enable is not None:
+            state = self.enable.state()
+            out.update(
+                enabled=bool(state.enabled),
+                stopped=bool(state.stopped),
+                estop_button=int(state.estop_button),
+            )
+        if self.cuff is not None:
+            out["cuff"] = bool(self.cuff.cuff_button())
+        return out
 
     def connected(self) -> bool:
         """The node is up."""
@@ -83,13 +126,17 @@ class RosCalls:
             "has_error": g.has_error(),
         }
 
-    def tag_pose(self, tag_id: int, timeout: float) -> tuple[list[float], list[float]]:
-        """The latest ``base -> ar_marker_<id>`` transform: position, quaternion (x, y, z, w)."""
-        t = self.tf.lookup_transform(
+    def tag_pose(
+        self, tag_id: int, timeout: float
+    ) -> tuple[list[float], list[float], tuple[int, int]]:
+        """The latest ``base -> ar_marker_<id>`` transform: position, quaternion (x, y, z, w)
+        and its stamp (secs, nsecs)."""
+        stamped = self.tf.lookup_transform(
             "base", f"ar_marker_{tag_id}", self.rospy.Time(0), self.rospy.Duration(timeout)
-        ).transform
+        )
+        t, stamp = stamped.transform, stamped.header.stamp
         p, q = t.translation, t.rotation
-        return [p.x, p.y, p.z], [q.x, q.y, q.z, q.w]
+        return [p.x, p.y, p.z], [q.x, q.y, q.z, q.w], (int(stamp.secs), int(stamp.nsecs))
 
     def add_scene(
         self, table_z: float, mesh_path: str, scale: float, T_base_obj: np.ndarray

@@ -14,7 +14,11 @@ Interfaces (Intera 5.x; see the project's ROS interface notes):
   ``is_gripping``, ``force_response_n``, ``is_moving``, ``is_calibrated``, ``has_error``;
   published on change);
 - the object: ``/ar_pose_marker`` (``ar_track_alvar_msgs/AlvarMarkers``; launch ar_track_alvar
-  with ``output_frame:=base`` so the poses are in the robot base frame).
+  with ``output_frame:=base`` so the poses are in the robot base frame: a marker in any other
+  frame is refused, and a repeated stamp is the same reading, not a new one);
+- safety: ``/robot/limb/right/collision_detection_state``, ``/robot/state`` (enabled, stopped,
+  e-stop) and the cuff (``/io/robot/cuff/state``, ``right_cuff``), checked on every tick of a
+  motion; the arrival time of the last joint state is the link's heartbeat.
 
 The motion logic (streaming, settling, waiting for the gripper) is
 :class:`hardware.streaming.StreamingRobot`'s; this module only moves messages.
@@ -23,6 +27,7 @@ The motion logic (streaming, settling, waiting for the gripper) is
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -42,6 +47,14 @@ JOINT_STATES = ("/robot/joint_states", "sensor_msgs/JointState")
 GRIPPER_COMMAND = ("/io/end_effector/right_gripper/command", "intera_core_msgs/IOComponentCommand")
 GRIPPER_STATE = ("/io/end_effector/right_gripper/state", "intera_core_msgs/IODeviceStatus")
 AR_MARKERS = ("/ar_pose_marker", "ar_track_alvar_msgs/AlvarMarkers")
+COLLISION_STATE = (
+    "/robot/limb/right/collision_detection_state",
+    "intera_core_msgs/CollisionDetectionState",
+)
+ROBOT_STATE = ("/robot/state", "intera_core_msgs/RobotAssemblyState")
+CUFF_STATE = ("/io/robot/cuff/state", "intera_core_msgs/IODeviceStatus")
+#: The frame the tag poses must be in (ar_track_alvar's ``output_frame``).
+BASE_FRAMES = ("base", "/base")
 
 
 def _roslibpy() -> Any:
@@ -78,9 +91,14 @@ class RosbridgeTransport:
         self._joints: dict[str, float] = {}
         self._gripper: dict[str, Any] = {}
         self._acks: list[dict[str, Any]] = []
+        self._joints_at = -math.inf
+        self._safety: dict[str, Any] = {}
         self._topics: list[Any] = []
         self._subscribe(JOINT_STATES, self._on_joints)
         self._subscribe(GRIPPER_STATE, self._on_gripper)
+        self._subscribe(COLLISION_STATE, self._on_collision)
+        self._subscribe(ROBOT_STATE, self._on_robot_state)
+        self._subscribe(CUFF_STATE, self._on_cuff)
         self._command = self._topic(JOINT_COMMAND, queue_size=1)
         self._gripper_command = self._topic(GRIPPER_COMMAND)
 
@@ -95,6 +113,21 @@ class RosbridgeTransport:
     def _on_joints(self, msg: dict[str, Any]) -> None:
         with self._lock:
             self._joints.update(zip(msg.get("name", []), msg.get("position", []), strict=False))
+            self._joints_at = time.monotonic()
+
+    def _on_collision(self, msg: dict[str, Any]) -> None:
+        with self._lock:
+            self._safety["collision"] = bool(msg.get("collision_state"))
+
+    def _on_robot_state(self, msg: dict[str, Any]) -> None:
+        with self._lock:
+            for key in ("enabled", "stopped", "estop_button"):
+                if key in msg:
+                    self._safety[key] = msg[key]
+
+    def _on_cuff(self, msg: dict[str, Any]) -> None:
+        with self._lock:
+            self._safety["cuff"] = bool(intera.status_signals(msg).get("right_cuff"))
 
     def _on_gripper(self, msg: dict[str, Any]) -> None:
         with self._lock:
@@ -110,8 +143,21 @@ class RosbridgeTransport:
         with self._lock:
             return dict(self._joints)
 
+    def joint_state_age(self) -> float:
+        """Seconds since the last ``/robot/joint_states`` arrived."""
+        with self._lock:
+            return time.monotonic() - self._joints_at
+
+    def safety_state(self) -> dict[str, Any]:
+        """The latest collision, robot-state and cuff signals."""
+        with self._lock:
+            return dict(self._safety)
+
     def send_joints(self, positions: list[float]) -> None:
-        """One ``JointCommand`` in position mode."""
+        """One ``JointCommand`` in position mode (never queued while the socket is down: a
+        stale motion command must not be flushed on a reconnect)."""
+        if not self.connected():
+            raise ConnectionLost("the rosbridge websocket closed")
         msg = {
             "header": {"frame_id": ""},
             "mode": 1,
@@ -152,19 +198,37 @@ class RosbridgeTransport:
     def tag_readings(self, tag_id: int, count: int, timeout: float) -> list[np.ndarray]:
         """``count`` poses of marker ``tag_id`` from ``/ar_pose_marker`` (base frame)."""
         readings: list[np.ndarray] = []
+        stamps: set[tuple[int, int]] = set()
+        wrong: list[str] = []
 
         def on_markers(msg: dict[str, Any]) -> None:
             for m in msg.get("markers", []):
-                if int(m.get("id", -1)) == tag_id and len(readings) < count:
-                    pose = m["pose"]["pose"]
-                    p, o = pose["position"], pose["orientation"]
-                    readings.append(
-                        pose_matrix([p["x"], p["y"], p["z"]], [o["x"], o["y"], o["z"], o["w"]])
-                    )
+                if int(m.get("id", -1)) != tag_id or len(readings) >= count:
+                    continue
+                header = m.get("header", {})
+                frame = header.get("frame_id", "")
+                if frame not in BASE_FRAMES:
+                    wrong.append(frame)
+                    continue
+                stamp = header.get("stamp", {})
+                key = (int(stamp.get("secs", 0)), int(stamp.get("nsecs", 0)))
+                if key in stamps and key != (0, 0):
+                    continue  # the same reading again
+                stamps.add(key)
+                pose = m["pose"]["pose"]
+                p, o = pose["position"], pose["orientation"]
+                readings.append(
+                    pose_matrix([p["x"], p["y"], p["z"]], [o["x"], o["y"], o["z"], o["w"]])
+                )
 
         self._subscribe(AR_MARKERS, on_markers)
         end = time.monotonic() + timeout
         while len(readings) < count:
+            if wrong:
+                raise InputError(
+                    f"AR tag {tag_id} is reported in frame {wrong[0]!r}, not the robot's base: "
+                    "launch ar_track_alvar with output_frame:=base"
+                )
             if not self.connected():
                 raise ConnectionLost("the rosbridge websocket closed")
             if time.monotonic() > end:

@@ -23,16 +23,26 @@ from hardware.intera import GRIPPER_OPEN
 from hardware.motion import StepPlan
 from hardware.outcome import AttemptOutcome
 from hardware.replay import (
+    Collided,
     ConnectionLost,
     GripperFault,
     GripperReading,
     Judge,
+    RobotStopped,
     Stalled,
     TrialProtocol,
     execute_on_robot,
 )
 from hardware.robot import JOINT_NAMES
 from hardware.sequence import GraspSequence
+
+#: Joint states older than this mean a dead link, s (the robot publishes them at 100 Hz).
+STALE_JOINT_STATES = 0.25
+#: After the arm is within the goal tolerance, the goal is still commanded this long, s, so
+#: the last of the error settles out (0.5 degrees is up to ~6 mm at the tip).
+GOAL_SETTLE = 0.2
+#: The goal tolerance, rad (intera_interface's JOINT_ANGLE_TOLERANCE).
+GOAL_TOLERANCE = math.radians(0.5)
 
 
 class Transport(Protocol):
@@ -45,6 +55,17 @@ class Transport(Protocol):
 
     def joints(self) -> dict[str, float]:
         """The latest joint angles by name, rad."""
+        ...
+
+    def joint_state_age(self) -> float:
+        """Seconds since the last joint state arrived (the link's heartbeat)."""
+        ...
+
+    def safety_state(self) -> dict[str, Any]:
+        """The robot's latest safety signals: ``collision`` (``collision_detection_state``),
+        ``enabled``, ``stopped``, ``estop_button`` (``/robot/state``; 1 is pressed) and
+        ``cuff`` (the cuff
+        squeezed); a signal never received is absent."""
         ...
 
     def send_joints(self, positions: list[float]) -> None:
@@ -102,16 +123,44 @@ class StreamingRobot:
         self.transport, self.rate, self.timeout = transport, rate, timeout
         self._clock, self._sleep = clock, sleep
         self._speed_ratio: float | None = speed_ratio
-        self._wait_for(lambda: set(JOINT_NAMES) <= set(transport.joints()), "joint states")
+        self._wait_for(
+            lambda: set(JOINT_NAMES) <= set(transport.joints()), "joint states", self._connected
+        )
 
-    def _alive(self) -> None:
+    def _connected(self) -> None:
         if not self.transport.connected():
             raise ConnectionLost("the connection to the robot closed")
 
-    def _wait_for(self, ready: Callable[[], bool], what: str) -> None:
+    def _alive(self) -> None:
+        """Every tick of every loop: the link, its heartbeat and the robot's safety signals.
+
+        Raises
+        ------
+        ConnectionLost
+            The socket closed, or no joint state for :data:`STALE_JOINT_STATES` s.
+        Collided
+            ``collision_detection_state`` is true.
+        RobotStopped
+            The robot is stopped or disabled (e-stop), or the cuff is squeezed.
+        """
+        self._connected()
+        age = self.transport.joint_state_age()
+        if age > STALE_JOINT_STATES:
+            raise ConnectionLost(f"no joint state for {age:.2f} s: the link is dead")
+        s = self.transport.safety_state()
+        if s.get("collision"):
+            raise Collided("the robot reports a collision")
+        if s.get("stopped") or s.get("enabled") is False or s.get("estop_button") == 1:
+            raise RobotStopped("e-stop pressed or robot disabled (/robot/state)")
+        if s.get("cuff"):
+            raise RobotStopped("the cuff is squeezed: someone holds the arm")
+
+    def _wait_for(
+        self, ready: Callable[[], bool], what: str, check: Callable[[], None] | None = None
+    ) -> None:
         end = self._clock() + self.timeout
         while not ready():
-            self._alive()
+            (check or self._alive)()
             if self._clock() > end:
                 raise ConnectionLost(f"no {what} within {self.timeout:.0f} s")
             self._sleep(0.01)
@@ -125,21 +174,28 @@ class StreamingRobot:
         return np.array([joints[n] for n in JOINT_NAMES])
 
     def follow(self, waypoints: np.ndarray, duration: float) -> None:
-        """Stream position commands through the waypoints in ``duration`` s, then the goal until
-        the arm is within 0.5 degrees of it; :class:`hardware.replay.Stalled` when it is not
-        there ``timeout`` s later (a collision, an obstacle or the e-stop)."""
+        """Stream position commands through the waypoints in ``duration`` s (each tick at its
+        deadline), then the goal until the arm has been within :data:`GOAL_TOLERANCE` of it for
+        :data:`GOAL_SETTLE` s; :class:`hardware.replay.Stalled` when it is not there ``timeout``
+        s later. Every tick checks the link and the robot's safety signals (:meth:`_alive`)."""
         self._alive()
         if self._speed_ratio is not None:
             self.transport.set_speed_ratio(self._speed_ratio)
             self._speed_ratio = None
         path = np.vstack([self.joint_positions(), np.asarray(waypoints, dtype=np.float64)])
         ticks = max(1, math.ceil(duration * self.rate))
+        start = self._clock()
         for k in range(1, ticks + 1):
             self._send(interpolate(path, k / ticks))
-            self._sleep(1.0 / self.rate)
+            self._sleep(max(0.0, start + k / self.rate - self._clock()))
         goal, end = path[-1], self._clock() + self.timeout
-        while np.abs(self.joint_positions() - goal).max() > math.radians(0.5):
-            if self._clock() > end:
+        arrived: float | None = None
+        while arrived is None or self._clock() - arrived < GOAL_SETTLE:
+            if np.abs(self.joint_positions() - goal).max() <= GOAL_TOLERANCE:
+                arrived = self._clock() if arrived is None else arrived
+            else:
+                arrived = None
+            if arrived is None and self._clock() > end:
                 off = math.degrees(float(np.abs(self.joint_positions() - goal).max()))
                 raise Stalled(
                     f"the arm stopped {off:.1f} degrees short of its goal for "

@@ -22,6 +22,9 @@ from hardware.sim_robot.device import (
     GRIPPER_STATE,
     JOINT_COMMAND,
     SPEED_RATIO,
+    SUPER_ENABLE,
+    SUPER_RESET,
+    SUPER_STOP,
     SimulatedSawyer,
 )
 from meshes.errors import InputError
@@ -169,3 +172,5 @@ class SimRobotServer:
             self.device.speed_ratio_command(msg)
         elif topic == GRIPPER_COMMAND:
             self.device.gripper_command(msg)
+        elif topic in (SUPER_STOP, SUPER_RESET, SUPER_ENABLE):
+            self.device.robot_command(topic, msg)

@@ -6,7 +6,10 @@ command at the latched speed ratio of the joint velocity limits, and the arm's m
 reference. When no command came for 0.2 s the arm holds where it is (Intera's command timeout).
 A moving link pushing the table or an obstacle harder than ``collision_force`` is a collision:
 ``collision_detection_state`` turns true and the arm holds still for ``collision_pause`` s,
-ignoring commands (the documented behaviour of Rethink's arms), then follows again. The gripper
+ignoring commands (the documented behaviour of Rethink's arms), then follows again. The
+software e-stop (``/robot/set_super_stop``) stops and disables the robot (``/robot/state``:
+``stopped``, not ``enabled``; the arm held where it is and commands ignored) until
+``/robot/set_super_reset`` and ``/robot/set_super_enable``. The gripper
 is :class:`hardware.sim_robot.gripper.GripperIO` over the simulated fingers. The object's AR
 tag is reported where the tag file puts it on the object, with reading noise, while the object
 is on the table.
@@ -35,6 +38,10 @@ JOINT_STATES = "/robot/joint_states"
 GRIPPER_STATE = "/io/end_effector/right_gripper/state"
 AR_MARKERS = "/ar_pose_marker"
 COLLISION_STATE = "/robot/limb/right/collision_detection_state"
+ROBOT_STATE = "/robot/state"
+SUPER_STOP = "/robot/set_super_stop"
+SUPER_RESET = "/robot/set_super_reset"
+SUPER_ENABLE = "/robot/set_super_enable"
 JOINT_COMMAND = "/robot/limb/right/joint_command"
 SPEED_RATIO = "/robot/limb/right/set_speed_ratio"
 GRIPPER_COMMAND = "/io/end_effector/right_gripper/command"
@@ -44,6 +51,7 @@ PUBLISHED = {
     GRIPPER_STATE: "intera_core_msgs/IODeviceStatus",
     AR_MARKERS: "ar_track_alvar_msgs/AlvarMarkers",
     COLLISION_STATE: "intera_core_msgs/CollisionDetectionState",
+    ROBOT_STATE: "intera_core_msgs/RobotAssemblyState",
 }
 
 
@@ -58,7 +66,8 @@ class SimRobotConfig:
     marker_rate : float
         AR-tag readings per second (ar_track_alvar's ``max_frequency`` default is 8).
     joint_state_rate : float
-        ``/robot/joint_states`` (and the collision state) per second (Intera's 100).
+        ``/robot/joint_states`` (and the collision and robot states) per second (Intera's
+        100).
     speed_ratio : float
         Joint speed ratio until one is latched (Intera's default 0.3).
     collision_force : float
@@ -158,6 +167,7 @@ class SimulatedSawyer:
         self._holding_still = True
         self._speed_ratio = config.speed_ratio
         self._collided_until = -math.inf
+        self.stopped, self.enabled = False, True
         self._pending: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self._next_joints = 0.0
         self._next_marker = 0.0
@@ -184,6 +194,10 @@ class SimulatedSawyer:
     def gripper_command(self, msg: dict[str, Any]) -> None:
         """An ``IOComponentCommand`` for the gripper."""
         self._pending.put(("gripper", msg))
+
+    def robot_command(self, topic: str, msg: dict[str, Any]) -> None:
+        """``set_super_stop`` (the software e-stop), ``set_super_reset``, ``set_super_enable``."""
+        self._pending.put((topic, msg))
 
     # ------------------------------------------------------------------ physics
     def advance(self) -> list[tuple[str, dict[str, Any]]]:
@@ -212,7 +226,14 @@ class SimulatedSawyer:
                 self._speed_ratio = min(max(value, 0.0), 1.0)
             elif kind == "gripper":
                 self.gripper.command(value, self.t)
-            elif self.t >= self._collided_until:
+            elif kind == SUPER_STOP:
+                self.stopped, self.enabled = True, False
+                self._hold_here()
+            elif kind == SUPER_RESET:
+                self.stopped = False
+            elif kind == SUPER_ENABLE:
+                self.enabled = bool(value.get("data")) and not self.stopped
+            elif self.t >= self._collided_until and self.enabled:
                 for k, name in enumerate(JOINT_NAMES):
                     if name in value:
                         self._q_cmd[k] = float(value[name])
@@ -248,6 +269,7 @@ class SimulatedSawyer:
             self._next_joints += 1.0 / self.cfg.joint_state_rate
             out.append((JOINT_STATES, self._joint_states()))
             out.append((COLLISION_STATE, {"header": _header(), "collision_state": self.collided}))
+            out.append((ROBOT_STATE, self._robot_state()))
         state = self.gripper.due(self.t)
         if state is not None:
             out.append((GRIPPER_STATE, state))
@@ -255,6 +277,21 @@ class SimulatedSawyer:
             self._next_marker += 1.0 / self.cfg.marker_rate
             out.append((AR_MARKERS, self._markers()))
         return out
+
+    def _robot_state(self) -> dict[str, Any]:
+        """``intera_core_msgs/RobotAssemblyState``."""
+        return {
+            "homed": True,
+            "ready": self.enabled,
+            "enabled": self.enabled,
+            "stopped": self.stopped,
+            "error": False,
+            "lowVoltage": False,
+            # a software stop: ESTOP_BUTTON_UNKNOWN (asserted by a non-user source) and
+            # ESTOP_SOURCE_UNKNOWN; running: ESTOP_BUTTON_UNPRESSED, ESTOP_SOURCE_NONE
+            "estop_button": 2 if self.stopped else 0,
+            "estop_source": 2 if self.stopped else 0,
+        }
 
     def _joint_states(self) -> dict[str, Any]:
         states = self.sim.client.getJointStates(self.sim.ids.robot, self.sim.ids.arm)

@@ -282,13 +282,14 @@ def test_a_dry_run_sends_nothing_and_logs_nothing(tmp_path: Path) -> None:
 
 
 def test_an_unsafe_pose_is_refused_before_anything_moves(tmp_path: Path) -> None:
-    """The object 'seen' under the table: the grasp would put the pads into it."""
+    """The object 'seen' under the lab's measured table: the grasp would put the pads into
+    it."""
     robot = FakeRobot()
     low = on_table()
     low[2, 3] = -0.16
     log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
     said: list[str] = []
-    cfg = ReplayConfig(execute=True)
+    cfg = ReplayConfig(execute=True, safety=SafetyConfig(table_z=-0.15))
     out = replay(cube_plan(1), FakeBackend(robot, low), cfg, log, say=said.append)
     assert robot.sent == [] and out[0][2].failure is Failure.UNSAFE
     assert "of the table" in said[0]
@@ -492,3 +493,51 @@ def test_the_course_export_keeps_failure_kinds_and_leaves_out_cut_short_trials(
         assert data["failures"].tolist() == [["", "dropped"]]
         assert data["interrupted"].tolist() == [1]
     assert summarize(read_log(path))[0]["failures"] == {"stalled": 1, "dropped": 1}
+
+
+def _side_grasp_plan() -> object:
+    """The cube grasped from the side: approach level along base +x, tip at the cube's centre
+    (2.5 cm above its table)."""
+    from analytic_planner.plan_file import PlannedGrasp
+
+    plan = cube_plan(1)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # z along +x
+    plan.grasps[0] = PlannedGrasp(
+        plan.grasps[0].contacts, plan.grasps[0].normals, 0.05, T, 0.1, {"x": 1.0}
+    )
+    return plan
+
+
+def test_the_table_is_where_the_object_stands() -> None:
+    """On a table 10 cm higher than the default, the cube's level side approach (forearm about
+    1 cm above a table at -0.15 m) would run the forearm into it: the clearances follow the
+    calibration. With the lab's measured height the check uses that instead."""
+    high = on_table()
+    high[:3, 3] = (0.65, 0.2, -0.025)  # the cube on a table top at z = -0.05
+    said: list[str] = []
+    robot = FakeRobot()
+    cfg = ReplayConfig(execute=True)
+    out = replay(_side_grasp_plan(), FakeBackend(robot, high), cfg, None, say=said.append)
+    assert out[0][2].failure is Failure.UNSAFE and robot.sent == []
+    assert "within 10 mm of the table" in said[0]
+    fixed = dataclasses.replace(cfg, safety=SafetyConfig(table_z=-0.15))
+    out = replay(_side_grasp_plan(), FakeBackend(robot, high), fixed, None, say=print)
+    assert out[0][2].failure is None  # what the fixed -0.15 m let through
+
+
+def test_a_joint_space_move_through_the_table_is_refused_before_anything_moves() -> None:
+    """Both ends of this move are above the table (tip at -0.039 and +0.089 m); the straight
+    joint-space line between them, which the robot is streamed along, takes the tip to
+    -0.185 m."""
+    from hardware.motion import UnsafeMotion, plan_motion
+    from hardware.robot import forward_kinematics
+    from hardware.sequence import Motion, Phase, Step
+
+    a = np.array([-0.0, -0.47, -0.22, 1.75, -0.15, -0.61, 3.5])
+    b = np.array([-1.27, -0.25, 1.08, 2.7, 0.57, 0.11, 3.62])
+    move = Step(Phase.READY, Motion.MOVE, forward_kinematics(b, "right_gripper_tip"), 0.0, tuple(b))
+    seq = GraspSequence((move,))
+    with pytest.raises(UnsafeMotion, match=r"on the way.*the joint-space motion dips"):
+        plan_motion(seq, a, SafetyConfig(table_z=-0.15))
+    plan_motion(seq, a, SafetyConfig(table_z=-0.30))  # a lower table: the same move is fine

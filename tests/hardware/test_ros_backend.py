@@ -27,6 +27,7 @@ class FakeCalls:
         self.log: list[tuple[str, Any]] = []
         self.opening, self.lose_after, self.up = 0.0, lose_after, True
         self.scene: list[tuple[Any, ...]] = []
+        self.lookups = 0
 
     def connected(self) -> bool:
         return self.up
@@ -65,9 +66,20 @@ class FakeCalls:
             "has_error": False,
         }
 
-    def tag_pose(self, tag_id: int, timeout: float) -> tuple[list[float], list[float]]:
+    def tag_pose(
+        self, tag_id: int, timeout: float
+    ) -> tuple[list[float], list[float], tuple[int, int]]:
+        """TF's latest transform: with ``Time(0)`` the same stamp comes back until the tracker
+        publishes again, here every third lookup."""
         assert tag_id == 3
-        return [0.65, 0.0, -0.125], [0.0, 0.0, 0.0, 1.0]
+        self.lookups += 1
+        return [0.65, 0.0, -0.125], [0.0, 0.0, 0.0, 1.0], (100 + self.lookups // 3, 0)
+
+    def joint_state_age(self) -> float:
+        return 0.0
+
+    def safety_state(self) -> dict[str, Any]:
+        return {"collision": False, "enabled": True, "stopped": False, "estop_button": 0}
 
     def add_scene(self, *args: Any) -> None:
         self.scene.append(args)
@@ -115,3 +127,9 @@ def test_the_node_going_down_mid_trial_is_a_lost_connection(tmp_path: Path) -> N
     out = replay(cube_plan(2), _backend(calls), ReplayConfig(execute=True), log, say=lambda s: None)
     assert [o.failure.value for _, _, o in out if o.failure] == ["connection lost"]
     assert len(read_log(tmp_path / "t.jsonl").trials) == 1
+
+
+def test_repeated_tf_stamps_are_not_new_readings() -> None:
+    calls = FakeCalls()
+    readings = RosTransport(calls).tag_readings(3, 4, timeout=10.0)
+    assert len(readings) == 4 and calls.lookups == 9  # stamps 100, 101, 102, 103

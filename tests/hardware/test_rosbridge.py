@@ -85,7 +85,8 @@ def test_an_object_seen_under_the_table_is_refused(cube_plan: Path, tmp_path: Pa
     fake = FakeSawyer(([0.65, 0.0, -0.16], [0.0, 0.0, 0.0, 1.0]))
     try:
         log = tmp_path / "t.jsonl"
-        assert main(_argv(cube_plan, fake, tmp_path, "--execute", "--auto", "--log", str(log))) == 0
+        argv = _argv(cube_plan, fake, tmp_path, "--execute", "--auto", "--log", str(log))
+        assert main([*argv, "--table-z", "-0.15"]) == 0  # the lab's measured table
         for topic in MOTION_TOPICS:
             assert fake.published(topic) == []
         assert [t["failure"] for t in read_log(log).trials] == ["unsafe"]
@@ -108,3 +109,19 @@ def test_a_dropped_connection_is_logged_and_the_run_stops(
     assert main([*argv, "--trials", "3"]) == 0
     trials = read_log(log).trials
     assert [t["failure"] for t in trials] == ["connection lost"]
+
+
+def test_a_tag_reported_in_the_camera_frame_is_refused(
+    cube_plan: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """ar_track_alvar launched without output_frame:=base reports the marker in the camera's
+    frame: those poses are not in the robot base frame, and nothing moves."""
+    fake = FakeSawyer(tag_on_table(), marker_frame="right_hand_camera")
+    try:
+        log = tmp_path / "t.jsonl"
+        assert main(_argv(cube_plan, fake, tmp_path, "--execute", "--auto", "--log", str(log))) == 2
+        assert "frame 'right_hand_camera', not the robot's base" in capsys.readouterr().err
+        for topic in MOTION_TOPICS:
+            assert fake.published(topic) == []
+    finally:
+        fake.shutdown()

@@ -5,15 +5,16 @@ time, and an arm can be stopped short of its goal."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from hardware import intera
 from hardware.intera import GRIPPER_OPEN
-from hardware.replay import GripperFault, Stalled
+from hardware.replay import Collided, ConnectionLost, GripperFault, RobotStopped, Stalled
 from hardware.robot import JOINT_NAMES, NEUTRAL
-from hardware.streaming import StreamingRobot
+from hardware.streaming import GOAL_SETTLE, STALE_JOINT_STATES, StreamingRobot
 
 #: the fingers' opening changes this fast, m/s (each finger at the simulator's 0.15 m/s)
 OPENING_SPEED = 0.3
@@ -48,6 +49,8 @@ class FakeIntera:
         self._pending: list[dict[str, int]] = []
         self._acks: list[dict[str, int]] = []
         self._next_state = 0.2
+        self.safety: dict[str, object] = {"collision": False, "enabled": True, "stopped": False}
+        self.silent_since: float | None = None  # the link froze: no joint states since then
         self.state: dict[str, object] = self._signals()
         self._published = dict(self.state)
 
@@ -105,6 +108,15 @@ class FakeIntera:
 
     def joints(self) -> dict[str, float]:
         return dict(zip(JOINT_NAMES, self.q.tolist(), strict=True))
+
+    def joint_state_age(self) -> float:
+        """Joint states come every 10 ms while the link lives."""
+        if self.silent_since is not None:
+            return self.t - self.silent_since
+        return self.t % 0.01
+
+    def safety_state(self) -> dict[str, object]:
+        return dict(self.safety)
 
     def send_joints(self, positions: list[float]) -> None:
         self.joint_commands.append(positions)
@@ -226,7 +238,7 @@ def test_joints_that_settle_within_half_a_degree_end_the_motion_at_once(
             robot.follow(goal[None, :], 0.2)
     else:
         robot.follow(goal[None, :], 0.2)
-        assert fake.t == pytest.approx(0.2, abs=0.02)
+        assert fake.t == pytest.approx(0.2 + GOAL_SETTLE, abs=0.02)  # the goal held a while
 
 
 def test_stop_holds_the_arm_where_it_is() -> None:
@@ -252,3 +264,56 @@ def test_an_uncalibrated_gripper_is_calibrated_when_the_operator_agrees() -> Non
     fake.sleep(0.3)
     with pytest.raises(GripperFault, match="reports an error"):
         _robot(fake).prepare_gripper(None)
+
+
+def _stop_during_a_motion(
+    fake: FakeIntera, at: float, event: Callable[[], None]
+) -> tuple[StreamingRobot, np.ndarray]:
+    """A 2 s motion with ``event`` happening ``at`` s into it."""
+    original = fake.sleep
+
+    def sleep(seconds: float) -> None:
+        before = fake.t
+        original(seconds)
+        if before < at <= fake.t:
+            event()
+
+    fake.sleep = sleep  # type: ignore[method-assign]
+    goal = np.asarray(NEUTRAL) + np.radians([20.0, 0, 0, 0, 0, 0, 0])
+    return _robot(fake), goal
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "error"),
+    [
+        ("collision", True, Collided),
+        ("stopped", True, RobotStopped),
+        ("enabled", False, RobotStopped),
+        ("estop_button", 1, RobotStopped),
+        ("cuff", True, RobotStopped),
+    ],
+)
+def test_a_safety_signal_stops_the_motion_within_one_tick(
+    flag: str, value: object, error: type[Exception]
+) -> None:
+    fake = FakeIntera()
+    robot, goal = _stop_during_a_motion(fake, 0.5, lambda: fake.safety.update({flag: value}))
+    with pytest.raises(error):
+        robot.follow(goal[None, :], 2.0)
+    assert fake.t - 0.5 <= 0.011  # the next 100 Hz tick
+    sent = len(fake.joint_commands)
+    assert sent <= 51  # nothing streamed after it
+
+
+def test_an_estop_button_released_but_not_pressed_is_not_a_stop() -> None:
+    fake = FakeIntera()
+    fake.safety["estop_button"] = 0
+    _robot(fake).follow((np.asarray(NEUTRAL) + 0.01)[None, :], 0.1)
+
+
+def test_a_silent_link_is_lost_a_quarter_second_after_its_last_joint_state() -> None:
+    fake = FakeIntera()
+    robot, goal = _stop_during_a_motion(fake, 0.5, lambda: setattr(fake, "silent_since", fake.t))
+    with pytest.raises(ConnectionLost, match="no joint state for"):
+        robot.follow(goal[None, :], 2.0)
+    assert fake.t - 0.5 == pytest.approx(STALE_JOINT_STATES, abs=0.015)

@@ -25,12 +25,18 @@ SLOT3_CLOSED_GAP = 0.0345
 
 
 class FakeSawyer:
-    def __init__(self, tag_pose: tuple[list[float], list[float]], object_width: float = 0.05):
+    def __init__(
+        self,
+        tag_pose: tuple[list[float], list[float]],
+        object_width: float = 0.05,
+        marker_frame: str = "base",
+    ):
         self.q = list(NEUTRAL)
         self.opening, self.gripping, self.moving = 0.0, False, False
         self.acks: list[dict[str, int]] = []
         self.object_width = object_width
-        self.tag_pose = tag_pose
+        self.tag_pose, self.marker_frame = tag_pose, marker_frame
+        self.stamp = 0
         self.frames: list[dict[str, Any]] = []
         self.subscribed: set[str] = set()
         self._ws: Any = None
@@ -121,8 +127,9 @@ class FakeSawyer:
             "has_error": False,
         }
         p, o = self.tag_pose
+        self.stamp += 1
         marker = {
-            "header": {"frame_id": "base"},
+            "header": {"frame_id": self.marker_frame, "stamp": {"secs": self.stamp, "nsecs": 0}},
             "id": 3,
             "confidence": 0,
             "pose": {

@@ -1,15 +1,20 @@
 """The whole real-robot path (calibration, streaming, gripper, judging, logging) through
 ``sawyer-grasp sim-robot``: the simulated Sawyer behind a rosbridge websocket, in real time, with
-Intera's signals and timing."""
+Intera's signals and timing; and the safety stops (collision, e-stop, Ctrl-C, a dead link),
+watched by a second client as an observer in the lab would."""
 
 from __future__ import annotations
 
+import json
+import signal
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hardware.trial_log import read_log
@@ -48,6 +53,54 @@ class SimRobot:
         self.proc.terminate()
         out, _ = self.proc.communicate(timeout=20)
         return out
+
+
+class Observer:
+    """A second rosbridge client: records (time, joint angles, collision, stopped) of every
+    joint state, and can publish (the software e-stop)."""
+
+    def __init__(self, port: int) -> None:
+        from websockets.sync.client import connect
+
+        self._connection = connect(f"ws://127.0.0.1:{port}")
+        self.ws = self._connection.__enter__()
+        for topic in ("/robot/joint_states", "/robot/limb/right/collision_detection_state"):
+            self.ws.send(json.dumps({"op": "subscribe", "topic": topic}))
+        self.ws.send(json.dumps({"op": "subscribe", "topic": "/robot/state"}))
+        self.samples: list[tuple[float, np.ndarray, bool, bool]] = []
+        self._collision, self._stopped = False, False
+        self._thread = threading.Thread(target=self._listen, daemon=True)
+        self._thread.start()
+
+    def _listen(self) -> None:
+        try:
+            for text in self.ws:
+                frame = json.loads(text)
+                msg = frame.get("msg", {})
+                if frame.get("topic") == "/robot/limb/right/collision_detection_state":
+                    self._collision = bool(msg["collision_state"])
+                elif frame.get("topic") == "/robot/state":
+                    self._stopped = bool(msg["stopped"])
+                elif frame.get("topic") == "/robot/joint_states":
+                    q = np.array(msg["position"][:7])
+                    self.samples.append((time.monotonic(), q, self._collision, self._stopped))
+        except Exception:
+            return
+
+    def publish(self, topic: str, msg: dict[str, object]) -> None:
+        self.ws.send(json.dumps({"op": "publish", "topic": topic, "msg": msg}))
+
+    def first(self, index: int) -> float:
+        """When the collision (2) or stopped (3) flag was first seen."""
+        return next(s[0] for s in self.samples if s[index])
+
+    def moved(self, start: float, end: float) -> float:
+        """Largest joint change between ``start`` and ``end``, rad."""
+        qs = [s[1] for s in self.samples if start <= s[0] <= end]
+        return float(np.abs(np.array(qs) - qs[0]).max()) if qs else float("nan")
+
+    def close(self) -> None:
+        self._connection.__exit__(None, None, None)
 
 
 @pytest.fixture(scope="module")
@@ -131,13 +184,110 @@ def test_killing_the_robot_mid_trial_is_a_lost_connection(folder: Path, tmp_path
     assert read_log(log).header["backend"] == "rosbridge"
 
 
-def test_an_arm_blocked_by_an_obstacle_stalls(folder: Path, tmp_path: Path) -> None:
-    """A box where the arm passes on its way to the pre-grasp: the arm pushes it, Intera's
-    collision detection stops it, and the goal is never reached: a stall, and the run stops."""
-    server = SimRobot(folder / "tag.yaml", "--obstacle", "0.56,0.06,0.06,0.08,0.08,0.12")
+#: a box where the arm passes on its way from the safe pose to the cube's pre-grasp
+OBSTACLE = "0.56,0.06,0.06,0.08,0.08,0.12"
+#: a wall across the way (x = 0.55 m, 60 cm wide, from the table up 50 cm): no way around it
+WALL = "0.55,0.0,0.1,0.04,0.6,0.5"
+
+
+def test_an_arm_blocked_without_a_collision_report_stalls(folder: Path, tmp_path: Path) -> None:
+    """The arm pushes against a wall but the robot does not call it a collision (detection set
+    insensitive): the goal is never reached, a stall, and the run stops."""
+    server = SimRobot(folder / "tag.yaml", "--obstacle", WALL, "--collision-force", "1e6")
     log = tmp_path / "t.jsonl"
     try:
         assert _replay(folder, server, log, "cube.json", "--trials", "2") == 0
     finally:
         server.kill()
     assert [t["failure"] for t in read_log(log).trials] == ["stalled"]
+
+
+def test_a_collision_stops_the_arm_for_good_and_ends_the_trial_as_a_collision(
+    folder: Path, tmp_path: Path
+) -> None:
+    """The robot reports the push on the box and holds still for 2 s; the replay must stop
+    streaming at once, or the arm resumes toward the old target when the pause ends."""
+    server = SimRobot(folder / "tag.yaml", "--obstacle", OBSTACLE)
+    watch = Observer(server.port)
+    log = tmp_path / "t.jsonl"
+    try:
+        assert _replay(folder, server, log, "cube.json", "--trials", "2") == 0
+        ended = time.monotonic()
+        time.sleep(4.0)  # past the robot's 2 s pause
+    finally:
+        watch.close()
+        server.kill()
+    assert [t["failure"] for t in read_log(log).trials] == ["collision"]
+    hit = watch.first(2)
+    assert ended - hit < 1.0  # the trial ended (the hold commanded) within a second
+    assert watch.moved(hit + 0.3, hit + 4.0) < 0.01  # and the arm never moved again
+
+
+def test_an_e_stop_mid_trial_ends_it_as_such(folder: Path, tmp_path: Path) -> None:
+    server = SimRobot(folder / "tag.yaml")
+    watch = Observer(server.port)
+    stop = threading.Timer(5.0, watch.publish, ("/robot/set_super_stop", {}))
+    stop.start()
+    log = tmp_path / "t.jsonl"
+    try:
+        assert _replay(folder, server, log, "cube.json", "--trials", "3") == 0
+        ended = time.monotonic()
+    finally:
+        stop.cancel()
+        watch.close()
+        server.kill()
+    assert [t["failure"] for t in read_log(log).trials] == ["e-stop"]
+    assert ended - watch.first(3) < 1.0
+
+
+def test_a_link_that_stops_answering_stops_the_run(folder: Path, tmp_path: Path) -> None:
+    """The robot's side freezes with the socket open (SIGSTOP): no more joint states. The
+    replay must notice from the heartbeat, not wait for the socket to close."""
+    server = SimRobot(folder / "tag.yaml")
+    log = tmp_path / "t.jsonl"
+    frozen: list[float] = []
+
+    def freeze() -> None:
+        server.proc.send_signal(signal.SIGSTOP)
+        frozen.append(time.monotonic())
+
+    timer = threading.Timer(5.0, freeze)
+    timer.start()
+    try:
+        assert _replay(folder, server, log, "cube.json", "--trials", "3") == 0
+        ended = time.monotonic()
+    finally:
+        timer.cancel()
+        server.proc.send_signal(signal.SIGCONT)
+        server.kill()
+    assert [t["failure"] for t in read_log(log).trials] == ["connection lost"]
+    assert ended - frozen[0] < 1.0
+
+
+def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
+    """Ctrl-C in the replay's terminal: the replay commands the angles the arm is at (as
+    intera_interface's exit_control_mode does) and the arm stays there. (Intera's own 0.2 s
+    command timeout would stop it too, a few mrad further on; tests/hardware/test_streaming.py
+    checks the commanded hold itself.)"""
+    server = SimRobot(folder / "tag.yaml")
+    watch = Observer(server.port)
+    log = tmp_path / "t.jsonl"
+    argv = [
+        sys.executable, "-m", "sawyer_grasp_cli", "replay", str(folder / "cube.json"),
+        "--backend", "rosbridge", "--host", "127.0.0.1", "--port", str(server.port),
+        "--tag", str(folder / "tag.yaml"), "--execute", "--auto", "--log", str(log),
+    ]  # fmt: skip
+    try:
+        replay = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        time.sleep(5.5)  # mid-motion to the pre-grasp
+        replay.send_signal(signal.SIGINT)
+        pressed = time.monotonic()
+        out, _ = replay.communicate(timeout=30)
+        time.sleep(3.0)
+    finally:
+        watch.close()
+        server.kill()
+    assert "stopped by the operator" in out
+    assert [t["failure"] for t in read_log(log).trials] == ["aborted"]
+    assert watch.moved(pressed - 0.5, pressed) > 0.005  # it was moving
+    assert watch.moved(pressed + 0.5, pressed + 3.0) < 0.005  # and then held still
