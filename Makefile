@@ -101,6 +101,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_fidelity.py
 	$(PY) bench/bench_shapes.py --every 90
 	$(PY) bench/bench_profiles.py --random 6 --trials 2
+	$(PY) bench/bench_safety.py --repeats 3
 	$(PY) bench/bench_scale.py
 	$(PY) bench/bench_vision.py
 	$(PY) bench/bench_env_memory.py --count 300 --every 50

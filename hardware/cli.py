@@ -87,6 +87,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "plane); every motion keeps the pads 2 mm and the arm 1 cm above it"
         ),
     )
+    r.add_argument(
+        "--no-moveit-scene",
+        action="store_true",
+        help="--backend ros: do not put the table and the object into MoveIt's planning scene "
+        "(by default they are, for RViz; a failure there only warns)",
+    )
     r.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sim's tag noise")
     r.set_defaults(func=_cmd_replay)
     t = sub.add_parser(
@@ -232,7 +238,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         execute=args.execute,
         sequence=sequence,
         safety=safety,
-        protocol=TrialProtocol(object_wait=args.object_wait),
+        protocol=TrialProtocol(
+            object_wait=args.object_wait, payload=plan.settings.get("grasp_model", {}).get("mass")
+        ),
     )
     ask = None if args.auto else input
     backend = _backend(args, plan, sequence, config.protocol)
@@ -281,7 +289,8 @@ def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, pro
         judge = auto_judge if args.auto else _ask_operator
         transport = _transport(args)
         robot = StreamingRobot(transport, args.speed)
-        scene = _scene_hook(transport, plan) if args.backend == "ros" else None
+        use_scene = args.backend == "ros" and not args.no_moveit_scene
+        scene = _scene_hook(transport, plan) if use_scene else None
         return RobotBackend(
             args.backend, robot, tag, judge, protocol, args.readings, on_calibrated=scene
         )
@@ -307,8 +316,19 @@ def _scene_hook(transport: Any, plan: Plan) -> Any:
     from hardware.motion import table_height
 
     def add(calibration: Any) -> None:
+        import warnings
+
         table_z = table_height(calibration.T_base_obj, plan.table_z)
-        transport.calls.add_scene(table_z, plan.mesh_path, plan.mesh_scale, calibration.T_base_obj)
+        try:
+            transport.calls.add_scene(
+                table_z, plan.mesh_path, plan.mesh_scale, calibration.T_base_obj
+            )
+        except Exception as exc:  # the scene is for RViz: the replay's own checks go on
+            warnings.warn(
+                f"MoveIt's planning scene was not updated ({type(exc).__name__}: {exc}); the "
+                "replay goes on, but RViz will not show the table and the object",
+                stacklevel=2,
+            )
 
     return add
 

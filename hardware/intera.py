@@ -22,6 +22,8 @@ GRIPPER_OPEN = 0.041667
 DEAD_ZONE = 0.002
 #: The arm holds its pose when no JointCommand came for this long, s (Intera's default).
 COMMAND_TIMEOUT = 0.2
+#: Joint states older than this mean a dead link, s (the robot publishes them at 100 Hz).
+STALE_JOINT_STATES = 0.25
 #: ``IOInterface.publish_command`` republishes a command this often until it is acknowledged, s.
 REPUBLISH_PERIOD = 0.1
 #: ... and gives up after this long, s (the Gripper's timeout).

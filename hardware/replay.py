@@ -99,12 +99,17 @@ class TrialProtocol:
         into view before stopping the run, s.
     recalibrate : bool
         Re-read the tag before every trial (the object moves when placed or when it slips).
+    payload : float or None
+        The object's mass, kg: set as the gripper's payload (``right_gripper_tip_object_kg``)
+        while it is held, so the robot's gravity model and collision detection know the load;
+        None leaves the payload alone.
     """
 
     holding_margin: float = 0.002
     open_tolerance: float = 0.002
     object_wait: float = 60.0
     recalibrate: bool = True
+    payload: float | None = None
 
     def __post_init__(self) -> None:
         check_numbers(
@@ -131,6 +136,10 @@ class RobotPrimitives(Protocol):
 
     def reading(self) -> GripperReading:
         """The gripper's latest state, without commanding it."""
+        ...
+
+    def set_payload(self, kg: float) -> None:
+        """The mass held at the gripper's tip, kg (0: none)."""
         ...
 
     def wait(self, seconds: float) -> None:
@@ -194,7 +203,7 @@ def execute_on_robot(
     """
     proto = protocol or TrialProtocol()
     closed: GripperReading | None = None
-    holding, hold_done = False, False
+    holding, hold_done, loaded = False, False, False
     placing = any(p.step.phase is Phase.TRANSPORT for p in plans)
     seconds: dict[str, float] = {}
     for p in plans:
@@ -206,8 +215,14 @@ def execute_on_robot(
             robot.follow(p.waypoints, p.duration)
         elif motion is Motion.CLOSE:
             closed = robot.gripper(close=True, min_time=p.duration)
+            if proto.payload and closed.gripping:
+                robot.set_payload(proto.payload)
+                loaded = True
         elif motion is Motion.OPEN:
             opened = robot.gripper(close=False)
+            if loaded:
+                robot.set_payload(0.0)
+                loaded = False
             if phase is Phase.OPEN and opened.position < GRIPPER_OPEN - proto.open_tolerance:
                 raise GripperFault(
                     f"the gripper did not open before the grasp (opening "

@@ -61,6 +61,9 @@ class RosTransport:
         republishes each command until it is acknowledged)."""
         if "calibrate" in signals:
             return bool(self.calls.calibrate_gripper())
+        if "right_gripper_tip_object_kg" in signals:
+            self.calls.set_payload(float(signals["right_gripper_tip_object_kg"]))
+            return True
         self.calls.set_gripper(float(signals["position_m"]))
         return True
 

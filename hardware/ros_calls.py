@@ -110,6 +110,10 @@ class RosCalls:
         """``Gripper.set_position`` (m beyond closed)."""
         self.gripper.set_position(position)
 
+    def set_payload(self, kg: float) -> None:
+        """``Gripper.set_object_weight`` (kg at the tip)."""
+        self.gripper.set_object_weight(kg)
+
     def calibrate_gripper(self) -> bool:
         """``Gripper.calibrate`` (waits up to 5 s for ``is_calibrated``)."""
         return bool(self.gripper.calibrate())
@@ -147,7 +151,10 @@ class RosCalls:
         from geometry_msgs.msg import PoseStamped
         from scipy.spatial.transform import Rotation
 
-        scene = moveit_commander.PlanningSceneInterface()
+        try:  # Melodic and Noetic: wait for the scene to take each object
+            scene = moveit_commander.PlanningSceneInterface(synchronous=True)
+        except TypeError:  # Kinetic: asynchronous only
+            scene = moveit_commander.PlanningSceneInterface()
         table = PoseStamped()
         table.header.frame_id = "base"
         table.pose.position.x, table.pose.position.z = 0.75, table_z - 0.05

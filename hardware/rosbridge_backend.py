@@ -138,6 +138,14 @@ class RosbridgeTransport:
         """Whether the websocket is open."""
         return bool(self.ros.is_connected)
 
+    def alive(self) -> bool:
+        """The websocket open and a joint state within the last
+        :data:`hardware.intera.STALE_JOINT_STATES` s (once one has come)."""
+        with self._lock:
+            heard = self._joints_at
+        fresh = heard == -math.inf or time.monotonic() - heard <= intera.STALE_JOINT_STATES
+        return self.connected() and fresh
+
     def joints(self) -> dict[str, float]:
         """The latest ``/robot/joint_states`` by name."""
         with self._lock:
@@ -185,7 +193,7 @@ class RosbridgeTransport:
         return intera.publish_until_acked(
             lambda: self._gripper_command.publish(self._lib.Message(msg)),
             acked,
-            self.connected,
+            self.alive,
             time.monotonic,
             time.sleep,
         )
@@ -229,8 +237,8 @@ class RosbridgeTransport:
                     f"AR tag {tag_id} is reported in frame {wrong[0]!r}, not the robot's base: "
                     "launch ar_track_alvar with output_frame:=base"
                 )
-            if not self.connected():
-                raise ConnectionLost("the rosbridge websocket closed")
+            if not self.alive():
+                raise ConnectionLost("the rosbridge link is dead (closed, or no joint states)")
             if time.monotonic() > end:
                 raise ObjectNotSeen(
                     f"saw AR tag {tag_id} {len(readings)} times in {timeout:.0f} s, needed "

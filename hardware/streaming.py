@@ -19,7 +19,7 @@ import numpy as np
 
 from hardware import intera
 from hardware.calibration import Calibration, TagOffset, calibrate
-from hardware.intera import GRIPPER_OPEN
+from hardware.intera import GRIPPER_OPEN, STALE_JOINT_STATES
 from hardware.motion import StepPlan
 from hardware.outcome import AttemptOutcome
 from hardware.replay import (
@@ -36,8 +36,6 @@ from hardware.replay import (
 from hardware.robot import JOINT_NAMES
 from hardware.sequence import GraspSequence
 
-#: Joint states older than this mean a dead link, s (the robot publishes them at 100 Hz).
-STALE_JOINT_STATES = 0.25
 #: After the arm is within the goal tolerance, the goal is still commanded this long, s, so
 #: the last of the error settles out (0.5 degrees is up to ~6 mm at the tip).
 GOAL_SETTLE = 0.2
@@ -271,6 +269,13 @@ class StreamingRobot:
             if now - start > self.timeout:
                 raise GripperFault(f"the fingers did not settle within {self.timeout:.0f} s")
             self._sleep(0.01)
+
+    def set_payload(self, kg: float) -> None:
+        """``right_gripper_tip_object_kg``: the load the robot's gravity model carries."""
+        self._alive()
+        if not self.transport.command_gripper({"right_gripper_tip_object_kg": float(kg)}):
+            self._alive()
+            raise GripperFault("the gripper did not acknowledge the payload")
 
     def reading(self) -> GripperReading:
         """The gripper's latest signals."""

@@ -59,6 +59,7 @@ class GripperIO:
             "position_response_m": GRIPPER_OPEN,
             "reboot": False,
             "speed_mps": 1.5,
+            "right_gripper_tip_object_kg": 0.0,
         }
         self._published: dict[str, Any] | None = None
         self._changed = True
@@ -81,7 +82,7 @@ class GripperIO:
         if "position_m" in values and self.signals["is_calibrated"]:
             self.target = min(max(float(values["position_m"]), 0.0), GRIPPER_OPEN)
             self.signals["position_m"] = self.target
-        for name in ("speed_mps", "dead_zone_m", "go"):
+        for name in ("speed_mps", "dead_zone_m", "go", "right_gripper_tip_object_kg"):
             if name in values:
                 self.signals[name] = values[name]
 

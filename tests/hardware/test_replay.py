@@ -82,6 +82,9 @@ class FakeRobot:
     def reading(self) -> GripperReading:
         return GripperReading(self.opening, self.gripping, 12.0 if self.gripping else 0.0)
 
+    def set_payload(self, kg: float) -> None:
+        self.sent.append(("payload", kg))
+
     def wait(self, seconds: float) -> None:
         self.sent.append(("wait", round(seconds, 3)))
 
@@ -95,9 +98,15 @@ class FakeBackend:
 
     name = "fake"
 
-    def __init__(self, robot: FakeRobot, T_base_obj: np.ndarray, moves: float = 0.0) -> None:
+    def __init__(
+        self,
+        robot: FakeRobot,
+        T_base_obj: np.ndarray,
+        moves: float = 0.0,
+        protocol: TrialProtocol | None = None,
+    ) -> None:
         self.robot, self.T = robot, T_base_obj.copy()
-        self.moves, self.calibrations = moves, 0
+        self.moves, self.calibrations, self.protocol = moves, 0, protocol
 
     def calibrate(self) -> Calibration:
         self.calibrations += 1
@@ -107,7 +116,7 @@ class FakeBackend:
         return self.robot.joint_positions()
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
-        out = execute_on_robot(self.robot, plans, auto_judge)
+        out = execute_on_robot(self.robot, plans, auto_judge, self.protocol)
         self.T[0, 3] += self.moves
         return out
 
@@ -541,3 +550,18 @@ def test_a_joint_space_move_through_the_table_is_refused_before_anything_moves()
     with pytest.raises(UnsafeMotion, match=r"on the way.*the joint-space motion dips"):
         plan_motion(seq, a, SafetyConfig(table_z=-0.15))
     plan_motion(seq, a, SafetyConfig(table_z=-0.30))  # a lower table: the same move is fine
+
+
+def test_the_held_objects_mass_is_the_robots_payload_while_it_is_held() -> None:
+    cfg = ReplayConfig(execute=True, place=True)
+    with_mass = TrialProtocol(payload=0.25)
+    robot = FakeRobot()
+    replay(cube_plan(1), FakeBackend(robot, on_table(), protocol=with_mass), cfg, None, say=print)
+    assert _kinds(robot) == [
+        "follow", "gripper open", "follow", "follow", "gripper close", "payload",
+        "follow", "wait", "follow", "follow", "gripper open", "payload", "follow", "wait",
+    ]  # fmt: skip
+    assert [arg for kind, arg in robot.sent if kind == "payload"] == [0.25, 0.0]
+    robot = FakeRobot(holds=False)
+    replay(cube_plan(1), FakeBackend(robot, on_table(), protocol=with_mass), cfg, None, say=print)
+    assert "payload" not in _kinds(robot)  # nothing held: no load

@@ -47,6 +47,9 @@ class FakeCalls:
     def set_speed_ratio(self, ratio: float) -> None:
         self.log.append(("speed", ratio))
 
+    def set_payload(self, kg: float) -> None:
+        self.log.append(("payload", kg))
+
     def set_gripper(self, position: float) -> None:
         self.log.append(("gripper", position))
         on_cube = 0.05 - 0.0345

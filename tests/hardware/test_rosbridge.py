@@ -64,9 +64,15 @@ def test_a_trial_streams_joint_commands_and_drives_the_gripper(
     assert sawyer.published("/robot/limb/right/set_speed_ratio") == [{"data": 0.3}]
     grip = sawyer.published("/io/end_effector/right_gripper/command")
     assert all(g["op"] == "set" for g in grip)
-    targets = [json.loads(g["args"])["signals"]["position_m"]["data"][0] for g in grip]
-    distinct = [t for k, t in enumerate(targets) if k == 0 or t != targets[k - 1]]
-    assert distinct == [0.041667, 0.0, 0.041667]  # opened first, closed, released
+    signals = [json.loads(g["args"])["signals"] for g in grip]
+
+    def distinct(name: str) -> list[float]:
+        values = [s[name]["data"][0] for s in signals if name in s]
+        return [v for k, v in enumerate(values) if k == 0 or v != values[k - 1]]
+
+    assert distinct("position_m") == [0.041667, 0.0, 0.041667]  # opened first, closed, released
+    mass = json.loads(cube_plan.read_text())["grasp_model"]["mass"]
+    assert distinct("right_gripper_tip_object_kg") == [mass, 0.0]  # the payload while held
     assert {"/robot/joint_states", "/ar_pose_marker"} <= sawyer.subscribed
     [trial] = read_log(log).trials
     assert trial["lifted"] is True and trial["backend"] == "rosbridge"  # 15.5 mm beyond closed
@@ -124,4 +130,26 @@ def test_a_tag_reported_in_the_camera_frame_is_refused(
         for topic in MOTION_TOPICS:
             assert fake.published(topic) == []
     finally:
+        fake.shutdown()
+
+
+def test_a_gripper_command_to_a_hung_robot_gives_up_with_the_heartbeat() -> None:
+    """The robot side stops publishing with the socket open: waiting for the gripper's
+    acknowledgement ends when the joint states stop (0.25 s), not after the 5 s ack timeout."""
+    import time
+
+    from hardware.rosbridge_backend import RosbridgeTransport
+
+    fake = FakeSawyer(tag_on_table())
+    transport = RosbridgeTransport("127.0.0.1", fake.port)
+    try:
+        while not transport.joints():
+            time.sleep(0.01)
+        assert transport.command_gripper({"position_m": 0.0})  # acknowledged while alive
+        fake.freeze()
+        start = time.monotonic()
+        assert transport.command_gripper({"position_m": 0.041667}) is False
+        assert time.monotonic() - start < 1.0
+    finally:
+        transport.close()
         fake.shutdown()

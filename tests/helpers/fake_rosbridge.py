@@ -38,6 +38,7 @@ class FakeSawyer:
         self.tag_pose, self.marker_frame = tag_pose, marker_frame
         self.stamp = 0
         self.frames: list[dict[str, Any]] = []
+        self.frozen = False
         self.subscribed: set[str] = set()
         self._ws: Any = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -50,6 +51,10 @@ class FakeSawyer:
     # ------------------------------------------------------------------ control from the test
     def published(self, topic: str) -> list[dict[str, Any]]:
         return [f["msg"] for f in self.frames if f.get("op") == "publish" and f["topic"] == topic]
+
+    def freeze(self) -> None:
+        """Stop publishing anything, the socket left open (a robot side that hangs)."""
+        self.frozen = True
 
     def drop(self) -> None:
         """Close the connection without a goodbye (a cable pulled)."""
@@ -113,6 +118,8 @@ class FakeSawyer:
     async def _tick(self, ws: Any) -> None:
         while True:
             await asyncio.sleep(0.01)
+            if self.frozen:
+                continue
             for topic, msg in self._messages():
                 if topic in self.subscribed:
                     await ws.send(json.dumps({"op": "publish", "topic": topic, "msg": msg}))
