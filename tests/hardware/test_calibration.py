@@ -97,3 +97,22 @@ def test_tag_offset_files(tmp_path: Path) -> None:
         load_tag_offset(bad)
     with pytest.raises(ValueError, match="unit length"):
         pose_matrix([0, 0, 0], [0, 0, 0, 2])
+
+
+def test_the_robots_finger_slot_must_match_the_plans(tmp_path: Path) -> None:
+    from hardware.calibration import check_finger_slot, load_tag_offset
+
+    path = tmp_path / "tag.yaml"
+    base = "object: cube\ntag_id: 3\ntranslation: [0, 0, 0]\nrotation_xyzw: [0, 0, 0, 1]\n"
+    path.write_text(base + "finger_slot: 2\n")
+    tag = load_tag_offset(path)
+    assert tag.finger_slot == 2
+    check_finger_slot(tag, 2, str(path))
+    with pytest.raises(ValueError, match=r"plan is for finger slot 3 .* re-plan with --slot 2"):
+        check_finger_slot(tag, 3, str(path))
+    path.write_text(base)
+    with pytest.raises(ValueError, match="say which slot the fingers are mounted in"):
+        check_finger_slot(load_tag_offset(path), 3, str(path))
+    path.write_text(base + "finger_slot: 5\n")
+    with pytest.raises(ValueError, match="finger_slot must be 2, 3 or 4"):
+        load_tag_offset(path)

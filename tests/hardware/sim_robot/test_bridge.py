@@ -206,3 +206,36 @@ def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
     assert [t["failure"] for t in read_log(log).trials] == ["aborted"]
     assert watch.moved(pressed - 0.5, pressed) > 0.005  # it was moving
     assert watch.moved(pressed + 0.5, pressed + 3.0) < 0.005  # and then held still
+
+
+def test_a_table_higher_than_the_lab_said_is_hit_and_stops_the_arm(
+    folder: Path, tmp_path: Path
+) -> None:
+    """The cube taken from the side, its tip 2.5 cm above the table: the forearm passes ~1 cm
+    over a table at -0.15 m, which the checks refuse. Told the table is at -0.30 m (a wrong
+    --table-z), they let it through, the forearm hits the real table, the robot reports it and
+    the trial ends as a collision with the arm held."""
+    import dataclasses
+
+    import numpy as np
+
+    from analytic_planner.plan_file import load_plan, save_plan
+
+    plan = load_plan(folder / "cube.json")
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # along +x
+    plan.grasps[0] = dataclasses.replace(plan.grasps[0], T_obj_tip=T)
+    save_plan(plan, folder / "side.json")
+    server = SimRobot(folder / "tag.yaml")
+    watch = Observer(server.port)
+    log = tmp_path / "t.jsonl"
+    try:
+        assert _replay(folder, server, log, "side.json", "--table-z", "-0.3") == 0
+        ended = time.monotonic()
+        time.sleep(3.0)
+    finally:
+        watch.close()
+        server.kill()
+    assert [t["failure"] for t in read_log(log).trials] == ["collision"]
+    hit = watch.first(2)
+    assert ended - hit < 1.0 and watch.moved(hit + 0.3, hit + 3.0) < 0.01
