@@ -217,7 +217,7 @@ def _cmd_sim_robot(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from dataclasses import asdict
+    from dataclasses import asdict, replace
 
     from analytic_planner import __version__
     from analytic_planner.plan_file import load_plan
@@ -242,6 +242,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
             object_wait=args.object_wait, payload=plan.settings.get("grasp_model", {}).get("mass")
         ),
     )
+    config = replace(config, object_bounds=_object_bounds(plan))
     ask = None if args.auto else input
     backend = _backend(args, plan, sequence, config.protocol)
     try:
@@ -273,6 +274,24 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         failed = "".join(f", {n} {kind}" for kind, n in sorted(kinds.items()))
         print(f"{len(results)} trials run, {lifted} lifted{failed}; logged to {args.log}")
     return 0
+
+
+def _object_bounds(plan: Plan) -> Any:
+    """The plan's mesh bounds (object frame), for the check that the fingers do not sweep
+    through the object on the way to a grasp; None with a warning when the mesh is not here."""
+    import warnings
+
+    from analytic_planner.plan_file import load_plan_mesh
+
+    try:
+        lo, hi = load_plan_mesh(plan).mesh.bounds
+    except InputError as exc:
+        warnings.warn(
+            f"the plan's mesh is not here ({exc}): motions are not checked against the object",
+            stacklevel=2,
+        )
+        return None
+    return (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
 
 
 def _backend(args: argparse.Namespace, plan: Plan, sequence: SequenceConfig, protocol: Any) -> Any:

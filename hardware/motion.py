@@ -6,7 +6,8 @@ the waypoint before). Before a motion is allowed, every waypoint must reach its 
 within the joint limits, keep the tip inside the workspace box and the pads and the arm's links
 above the table, and consecutive waypoints must not jump. The joint-space line the robot is
 streamed along between waypoints (a MOVE's whole motion) is checked too, every
-``path_check_step`` rad: the tip in the box, the pads and the links above the table. Durations
+``path_check_step`` rad: the tip in the box, the pads and the links above the table, and, on the
+way to the grasp, the open fingers out of the object's bounding box. Durations
 follow the joint velocity limits at the (capped) speed ratio. A dry run is exactly this plan,
 printed.
 """
@@ -58,6 +59,11 @@ class SafetyConfig:
     path_check_step : float
         The joint-space line between consecutive waypoints is checked at points this far apart
         (largest joint change, rad).
+    finger_span : float
+        Half the open fingers' span across the tip frame's y axis, m (slot 4 opens to 9.5 cm):
+        the points kept out of the object's box on the way to the grasp.
+    object_margin : float
+        The object's bounding box is grown by this on every side, m.
     position_tolerance, angle_tolerance : float
         Largest tip error of a waypoint's inverse kinematics.
     """
@@ -72,6 +78,8 @@ class SafetyConfig:
     max_speed_ratio: float = 0.5
     max_joint_step: float = 0.15
     path_check_step: float = 0.02
+    finger_span: float = 0.048
+    object_margin: float = 0.005
     position_tolerance: float = 0.002
     angle_tolerance: float = math.radians(1.0)
 
@@ -98,6 +106,32 @@ def table_height(T_base_obj: np.ndarray, table_z_obj: float) -> float:
     -0.15
     """
     return float(T_base_obj[2, 3] + T_base_obj[2, 2] * table_z_obj)
+
+
+@dataclass(frozen=True)
+class ObjectBox:
+    """The object as the motion checks see it: its calibrated pose and its mesh's bounds.
+
+    Attributes
+    ----------
+    T_base_obj : (4, 4) float
+        The object's pose, robot base frame.
+    lower, upper : (3,) float
+        The mesh's axis-aligned bounds in the object frame, m.
+    """
+
+    T_base_obj: np.ndarray
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+
+    def contains(self, points: np.ndarray, margin: float) -> np.ndarray:
+        """(n,) bool: which of the base-frame points (n, 3) are inside the box grown by
+        ``margin``."""
+        R, t = self.T_base_obj[:3, :3], self.T_base_obj[:3, 3]
+        local = (np.asarray(points) - t) @ R
+        lo = np.asarray(self.lower) - margin
+        hi = np.asarray(self.upper) + margin
+        return np.asarray(np.all((local >= lo) & (local <= hi), axis=1))
 
 
 @dataclass(frozen=True)
@@ -128,6 +162,7 @@ def plan_motion(
     q_start: np.ndarray,
     safety: SafetyConfig | None = None,
     path_step: float = 0.01,
+    obj: ObjectBox | None = None,
 ) -> list[StepPlan]:
     """Joint waypoints of every step, all checked.
 
@@ -139,6 +174,10 @@ def plan_motion(
         The arm's joint angles now, rad.
     path_step : float
         Waypoint spacing of straight-line steps, m.
+    obj : ObjectBox, optional
+        The object: the joint-space moves before the gripper closes must not sweep the open
+        fingers through its box (a move that ends inside it, as into a bowl, is not refused
+        for getting there).
 
     Raises
     ------
@@ -152,6 +191,7 @@ def plan_motion(
     q = np.asarray(q_start, dtype=np.float64)
     T_prev = forward_kinematics(q, "right_gripper_tip")
     plans = []
+    closed = False
     for step in sequence.steps:
         if step.motion is Motion.LINE:
             targets = _line(T_prev, step.T_base_tip, path_step)
@@ -171,6 +211,9 @@ def plan_motion(
         if step.motion is Motion.LINE:
             _check_jumps(path, step, cfg)
         _check_between(np.vstack([q_start, path]), step, cfg, table)
+        closed = closed or step.motion is Motion.CLOSE
+        if obj is not None and step.motion is Motion.MOVE and not closed:
+            _check_clear_of(obj, np.vstack([q_start, path]), step, cfg)
         plans.append(StepPlan(step, path, _duration(path, q_start, step, cfg)))
         q_start = path[-1]
         T_prev = step.T_base_tip
@@ -261,6 +304,30 @@ def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float
                 raise UnsafeMotion(
                     f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} "
                     "mm of the table (the joint-space motion dips)"
+                )
+
+
+def _finger_points(q: np.ndarray, span: float) -> np.ndarray:
+    """(3, 3) base-frame points of the open gripper at arm angles ``q``: the tip and the two
+    fingers' pads."""
+    T = forward_kinematics(q, "right_gripper_tip")
+    return np.array([T[:3, 3] + s * span * T[:3, 1] for s in (0.0, -1.0, 1.0)])
+
+
+def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
+    """The open fingers stay out of the object's box along the joint-space line of a MOVE
+    (unless the move ends inside it)."""
+    if obj.contains(_finger_points(path[-1], cfg.finger_span), cfg.object_margin).any():
+        return
+    for a, b in itertools.pairwise(path):
+        n = math.ceil(float(np.abs(b - a).max()) / cfg.path_check_step)
+        for k in range(1, n + 1):
+            points = _finger_points(a + (b - a) * (k / n), cfg.finger_span)
+            if obj.contains(points, cfg.object_margin).any():
+                where = np.round(points[0], 3).tolist()
+                raise UnsafeMotion(
+                    f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
+                    "sweep through the object"
                 )
 
 

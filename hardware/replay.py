@@ -27,6 +27,7 @@ from hardware import intera
 from hardware.calibration import Calibration, ObjectNotSeen
 from hardware.intera import GRIPPER_OPEN
 from hardware.motion import (
+    ObjectBox,
     SafetyConfig,
     StepPlan,
     UnsafeMotion,
@@ -268,6 +269,9 @@ class ReplayConfig:
         The sequence's numbers (each plan grasp's own pre-grasp offset replaces the default).
     safety : SafetyConfig
     protocol : TrialProtocol
+    object_bounds : ((3,) float, (3,) float) or None
+        The object mesh's bounds in its frame, m: on the way to each grasp the open fingers are
+        kept out of that box where the calibration puts it (None: not checked).
     """
 
     trials: int = 1
@@ -276,6 +280,7 @@ class ReplayConfig:
     sequence: SequenceConfig = field(default_factory=SequenceConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     protocol: TrialProtocol = field(default_factory=TrialProtocol)
+    object_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
 
 
 #: Failures after which the run stops: the robot, the link or the operator needs a person.
@@ -346,7 +351,11 @@ def replay(
             safety = config.safety
             if safety.table_z is None:  # the table where the object stands
                 safety = replace(safety, table_z=table_height(calibration.T_base_obj, plan.table_z))
-            outcome = _attempt(backend, seq, seq_cfg, replace(config, safety=safety), i, say)
+            obj = None
+            if config.object_bounds is not None:
+                obj = ObjectBox(calibration.T_base_obj, *config.object_bounds)
+            trial_cfg = replace(config, safety=safety)
+            outcome = _attempt(backend, seq, seq_cfg, trial_cfg, i, say, obj)
             if outcome is None:  # dry run
                 break
             results.append((i, k, outcome))
@@ -410,9 +419,11 @@ def _attempt(
     config: ReplayConfig,
     index: int,
     say: Callable[[str], None],
+    obj: ObjectBox | None = None,
 ) -> AttemptOutcome | None:
     try:
-        plans = plan_motion(seq, backend.joint_positions(), config.safety, seq_cfg.path_step)
+        q = backend.joint_positions()
+        plans = plan_motion(seq, q, config.safety, seq_cfg.path_step, obj)
     except UnsafeMotion as exc:
         say(f"grasp {index}: refused: {exc}")
         return AttemptOutcome(False, None, Failure.UNSAFE) if config.execute else None

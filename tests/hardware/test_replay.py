@@ -565,3 +565,26 @@ def test_the_held_objects_mass_is_the_robots_payload_while_it_is_held() -> None:
     robot = FakeRobot(holds=False)
     replay(cube_plan(1), FakeBackend(robot, on_table(), protocol=with_mass), cfg, None, say=print)
     assert "payload" not in _kinds(robot)  # nothing held: no load
+
+
+def test_the_way_to_the_grasp_keeps_the_open_fingers_out_of_the_object() -> None:
+    """A box where the tip passes half-way from the safe pose to the pre-grasp is swept
+    through (refused); the cube itself, where the grasp is, is not (accepted)."""
+    from hardware.motion import ObjectBox, UnsafeMotion, plan_motion
+    from hardware.robot import forward_kinematics, solve_ik
+    from hardware.sequence import Phase, grasp_sequence
+
+    T_grasp = on_table() @ cube_plan(1).grasps[0].T_obj_tip
+    seq = grasp_sequence(T_grasp, place=False)
+    q_pre = solve_ik(seq.step(Phase.PREGRASP).T_base_tip, seeds=[np.asarray(NEUTRAL)]).q
+    halfway = np.eye(4)
+    halfway[:3, 3] = forward_kinematics((np.asarray(NEUTRAL) + q_pre) / 2, "right_gripper_tip")[
+        :3, 3
+    ]
+    safety = SafetyConfig(table_z=-0.15)
+    in_the_way = ObjectBox(halfway, (-0.01, -0.01, -0.01), (0.01, 0.01, 0.01))
+    with pytest.raises(UnsafeMotion, match="pregrasp: on the way, the open fingers"):
+        plan_motion(seq, np.asarray(NEUTRAL), safety, obj=in_the_way)
+    cube = ObjectBox(on_table(), (-0.025, -0.025, -0.025), (0.025, 0.025, 0.025))
+    plans = plan_motion(seq, np.asarray(NEUTRAL), safety, obj=cube)
+    assert [p.step.phase for p in plans][-1] is Phase.RETREAT
