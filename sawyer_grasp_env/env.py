@@ -115,6 +115,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._meshes: dict[int, Any] = {}
         self._cands: dict[int, ObjectCandidates] = {}
         self._current: int | None = None
+        self._ended = False  # the episode terminated: step() needs a reset() first
+        self._closed = False
         self._pose = 0  # stable-pose index of the current episode
         self._slots: list[np.ndarray] = []
         self._slot_info: list[dict[str, Any]] = []
@@ -129,7 +131,10 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        if seed is not None and (not isinstance(seed, int | np.integer) or seed < 0):
+            raise InputError(f"seed must be a whole number >= 0 or None, got {seed!r}")
         super().reset(seed=seed)
+        self._closed = False
         rng = self.np_random
         cfg = self.config
         if options and options.get("object") is not None:
@@ -155,6 +160,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._current = idx
         self._pose = pose
         self._attempts = 0
+        self._ended = False
         self._select_candidates()
         return self._observation(), {
             "object": self._files[idx].stem,
@@ -163,8 +169,14 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         }
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        from gymnasium.error import ResetNeeded
+
+        if self._closed:
+            raise ResetNeeded("the environment is closed: call reset() to start again")
         if self._current is None:
-            raise RuntimeError("call reset() before step()")
+            raise ResetNeeded("call reset() before step()")
+        if self._ended:
+            raise ResetNeeded("the episode has terminated: call reset() before step()")
         choice, residual = self._parse_action(action)
         sim = self._sims[self._current]
         self._attempts += 1
@@ -190,6 +202,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             )
         reward = float(sum(terms.values()))
         terminated = success or self._attempts >= self.config.max_attempts
+        self._ended = terminated
         info.update(is_success=success, reward_terms=terms, attempts=self._attempts)
         return self._observation(), reward, terminated, False, info
 
@@ -258,6 +271,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         for sim in self._sims.values():
             sim.close()
         self._sims.clear()
+        self._current, self._closed = None, True
 
     # ------------------------------------------------------------------ internals
     def _draw_object(self, rng: np.random.Generator) -> int:

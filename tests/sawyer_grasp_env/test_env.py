@@ -441,3 +441,43 @@ def test_reset_can_name_the_object() -> None:
             env.reset(seed=4, options={"object": "teapot"})
     finally:
         env.close()
+
+
+def _success_action(env: gym.Env) -> np.ndarray:  # type: ignore[type-arg]
+    """Select the best offered candidate with no residual (the cube's top grasp lifts)."""
+    a = np.full(env.action_space.shape, -1.0, dtype=np.float32)
+    a[0] = 1.0
+    a[-6:] = 0.0
+    return a
+
+
+def test_step_after_termination_or_close_is_refused() -> None:
+    """gymnasium's contract: after terminated, step() needs a reset(); a closed env cannot
+    step, and reset() opens it again."""
+    from gymnasium.error import ResetNeeded
+
+    env = _make(objects="bundled", max_attempts=1)
+    env.reset(seed=3, options={"object": "cube"})
+    *_, terminated, _, _ = env.step(_success_action(env))
+    assert terminated
+    with pytest.raises(ResetNeeded, match="terminated: call reset"):
+        env.step(_success_action(env))
+    env.reset(seed=4, options={"object": "cube"})
+    env.step(_success_action(env))  # a new episode steps again
+    env.close()
+    with pytest.raises(ResetNeeded, match="closed"):
+        env.step(_success_action(env))
+    obs, _ = env.reset(seed=5, options={"object": "cube"})
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
+@pytest.mark.parametrize("seed", [-1, 2.5, "7"])
+def test_a_bad_first_seed_is_refused_and_leaves_the_env_usable(seed: object) -> None:
+    env = _make(objects="bundled")
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0"):
+        env.reset(seed=seed)  # type: ignore[arg-type]
+    obs, _ = env.reset(seed=1)
+    _, reward, *_ = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs) and np.isfinite(reward)
+    env.close()
