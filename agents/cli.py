@@ -140,9 +140,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     import sys
 
-    from agents.train import TrainConfig, parse_overrides, train
+    from agents.train import TrainConfig, parse_overrides, require_rl, train
     from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
 
+    require_rl()  # before any folder is made
     c_stdout_to_stderr()
     config = TrainConfig(
         algo=args.algo,

@@ -136,7 +136,28 @@ def _vec_env(objects: str, action_mode: str, n: int, seed: int) -> Any:
     return SubprocVecEnv(builders, start_method="forkserver")
 
 
+def require_rl() -> None:
+    """One clear line when stable-baselines3 (the ``rl`` extra) is not installed.
+
+    Raises
+    ------
+    InputError
+        Naming the extra and the CPU-torch step.
+    """
+    import importlib.util
+
+    wanted = ("stable_baselines3", "sb3_contrib")
+    missing = [m for m in wanted if importlib.util.find_spec(m) is None]
+    if missing:
+        raise InputError(
+            f"training and trained policies need {' and '.join(missing)}: pip install "
+            "'sawyer-grasp[rl]' (install torch's CPU build first to avoid a CUDA download: "
+            "README, 'Install')"
+        )
+
+
 def _algorithm(algo: str) -> Any:
+    require_rl()
     try:
         if algo == "maskable_ppo":
             from sb3_contrib import MaskablePPO
@@ -153,6 +174,7 @@ def _algorithm(algo: str) -> Any:
 
 def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     """Train and save; returns the final model's path (``out/model.zip``)."""
+    require_rl()
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.utils import set_random_seed
 
@@ -249,8 +271,9 @@ def load_model(path: str | Path) -> Any:
     if record.is_file():
         algos = [json.loads(record.read_text())["config"]["algo"]]
     for algo in algos:
+        cls = _algorithm(algo)  # a missing stable-baselines3 is said as such, not as a bad file
         try:
-            return _algorithm(algo).load(path, device="cpu")
+            return cls.load(path, device="cpu")
         except (ValueError, KeyError, RuntimeError):
             continue
     raise InputError(f"{path}: not a model of {', '.join(algos)}")

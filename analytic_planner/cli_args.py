@@ -59,3 +59,17 @@ def int_at_least(low: int) -> Callable[[str], int]:
 
     parse.__name__ = f"int_at_least_{low}"
     return parse
+
+
+def port_number(text: str) -> int:
+    """A TCP port, 1-65535.
+
+    >>> port_number("9090")
+    9090
+    """
+    return int(_number(text, int, lambda v: 1 <= v <= 65535, "a port number 1-65535"))
+
+
+def port_or_any(text: str) -> int:
+    """A TCP port to listen on, 1-65535, or 0 for any free one."""
+    return int(_number(text, int, lambda v: 0 <= v <= 65535, "a port number 0-65535"))

@@ -14,6 +14,8 @@ import numpy as np
 from analytic_planner.cli_args import (
     nonnegative_float,
     nonnegative_int,
+    port_number,
+    port_or_any,
     positive_float,
     positive_int,
 )
@@ -50,7 +52,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     r.add_argument("--host", default="localhost", help="rosbridge host (localhost)")
-    r.add_argument("--port", type=positive_int, default=9090, help="rosbridge port (9090)")
+    r.add_argument("--port", type=port_number, default=9090, help="rosbridge port (9090)")
     r.add_argument("--tag", help="the object's AR-tag offset file (YAML; rosbridge)")
     r.add_argument(
         "--readings", type=positive_int, default=10, help="AR-tag readings averaged (10)"
@@ -140,7 +142,7 @@ def _register_sim_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser]
         help="the object's AR-tag file (the one 'replay --tag' reads): the marker is published "
         "where it puts the tag on the simulated object",
     )
-    s.add_argument("--port", type=nonnegative_int, default=9090, help="port (9090; 0: any free)")
+    s.add_argument("--port", type=port_or_any, default=9090, help="port (9090; 0: any free)")
     s.add_argument("--host", default="127.0.0.1", help="address to listen on (127.0.0.1)")
     s.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the tag noise (0)")
     s.add_argument(

@@ -95,19 +95,44 @@ def read_log(path: str | Path) -> TrialLog:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"trial log not found: {path}")
-    lines = path.read_text(encoding="utf-8").splitlines()
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a trial log (not UTF-8 text)") from None
     records = []
     for i, line in enumerate(lines):
         try:
-            records.append(json.loads(line))
+            record = json.loads(line)
         except json.JSONDecodeError:
-            if i == len(lines) - 1:
+            if i == len(lines) - 1 and i > 0:
                 break  # the write a crash interrupted
             raise InputError(f"{path}: line {i + 1} is not JSON") from None
+        if not isinstance(record, dict):
+            raise InputError(f"{path}: line {i + 1} is not a JSON object")
+        records.append(record)
     if not records or records[0].get("type") != "header" or records[0].get("schema") != SCHEMA:
         raise InputError(f"{path}: not a sawyer-grasp trial log (no {SCHEMA} header)")
     trials = [r for r in records[1:] if r.get("type") == "trial"]
+    for n, r in enumerate(records[1:], start=2):
+        if r.get("type") == "trial":
+            _check_trial(r, f"{path}: line {n}")
     return TrialLog(records[0], trials)
+
+
+def _check_trial(record: dict[str, Any], where: str) -> None:
+    """A trial line: whole-number ``grasp`` and ``trial`` >= 0, boolean ``lifted``, a known or
+    empty ``failure``."""
+    from hardware.outcome import Failure
+
+    for key in ("grasp", "trial"):
+        value = record.get(key)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"{where}: {key!r} must be a whole number >= 0, got {value!r}")
+    if not isinstance(record.get("lifted"), bool):
+        raise InputError(f"{where}: 'lifted' must be true or false, got {record.get('lifted')!r}")
+    known = {f.value for f in Failure}
+    if record.get("failure") is not None and record["failure"] not in known:
+        raise InputError(f"{where}: unknown failure {record['failure']!r}")
 
 
 def summarize(log: TrialLog) -> list[dict[str, Any]]:

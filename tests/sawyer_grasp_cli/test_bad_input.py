@@ -74,6 +74,17 @@ def _cube_grasps(folder: Path, offset: float = 0.0) -> Path:
     return path
 
 
+def _log(*lines: str) -> str:
+    """A trial log: the header, then ``lines``."""
+    header = json.dumps({"type": "header", "schema": "sawyer-grasp/trials", "version": 1})
+    return "\n".join([header, *lines, ""])
+
+
+def _trial(**fields: object) -> str:
+    record = {"type": "trial", "grasp": 0, "trial": 0, "lifted": True, "failure": None}
+    return json.dumps({**record, **fields})
+
+
 def _write(folder: Path, name: str, data: bytes | str) -> Path:
     path = folder / name
     path.write_bytes(data.encode() if isinstance(data, str) else data)
@@ -207,6 +218,50 @@ CASES: dict[str, Case] = {
         ],
         2,
         "--out",
+    ),
+    # issue 25, item 5: trial logs
+    "binary trial log": (
+        lambda d: ["trials", "summarize", str(_write(d, "t.jsonl", bytes(range(256))))],
+        2,
+        "not a trial log (not UTF-8 text)",
+    ),
+    "trial log line not an object": (
+        lambda d: ["trials", "summarize", str(_write(d, "t.jsonl", _log("[1, 2]")))],
+        2,
+        "line 2 is not a JSON object",
+    ),
+    "trial without lifted": (
+        lambda d: [
+            "trials",
+            "summarize",
+            str(_write(d, "t.jsonl", _log('{"type": "trial", "grasp": 0, "trial": 0}'))),
+        ],
+        2,
+        "line 2: 'lifted' must be true or false",
+    ),
+    "trial grasp not a number": (
+        lambda d: ["trials", "summarize", str(_write(d, "t.jsonl", _log(_trial(grasp="zero"))))],
+        2,
+        "line 2: 'grasp' must be a whole number >= 0, got 'zero'",
+    ),
+    "trial grasp negative into to-npz": (
+        lambda d: [
+            "trials",
+            "to-npz",
+            str(_write(d, "t.jsonl", _log(_trial(grasp=-1)))),
+            "--plan",
+            str(_cube_plan(d)),
+            "--out",
+            str(d / "real.npz"),
+        ],
+        2,
+        "'grasp' must be a whole number >= 0, got -1",
+    ),
+    # issue 25, item 6: late validation
+    "replay port out of range": (
+        lambda d: ["replay", "p.json", "--port", "70000"],
+        2,
+        "argument --port: expected a port number 1-65535",
     ),
     # 10. smaller
     "trials zero": (
@@ -449,3 +504,33 @@ def test_same_seed_gives_byte_identical_plan_and_picture(tmp_path: Path) -> None
     other = tmp_path / "c.json"
     assert main(["plan", "--object", "cube", *QUICK, "--seed", "1", "--out", str(other)]) == 0
     assert other.read_bytes() != outputs[0][0]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["evaluate", "--policy", "pretrained", "--episodes", "1"],
+        ["train", "--timesteps", "64", "--out", "run"],
+    ],
+)
+def test_without_the_rl_extra_one_line_names_it(
+    argv: list[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A plain install (no stable-baselines3): the line says which extra, not "not a model of
+    ppo" or an internal error, and no run folder is left."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name in ("stable_baselines3", "sb3_contrib") else real(name, *a),
+    )
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "need stable_baselines3 and sb3_contrib: pip install 'sawyer-grasp[rl]'" in err
+    assert list(tmp_path.iterdir()) == []
