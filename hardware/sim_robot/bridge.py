@@ -70,7 +70,12 @@ class SimRobotServer:
         self._stop.set()
 
     async def _main(self, on_ready: Callable[[int], None]) -> None:
-        from websockets.asyncio.server import serve
+        try:
+            from websockets.asyncio.server import serve
+        except ImportError:
+            raise InputError(
+                "sim-robot serves a websocket with websockets: pip install 'sawyer-grasp[robot]'"
+            ) from None
 
         self._loop = asyncio.get_running_loop()
         try:
