@@ -107,6 +107,11 @@ def _grasp_model(mesh: trimesh.Trimesh) -> GraspConfig:
     return GraspConfig(robust=RobustConfig(n_samples=50), center_of_mass=com)  # type: ignore[arg-type]
 
 
+def candidates_cached(mesh: trimesh.Trimesh, pairs: int = 300) -> bool:
+    """Whether :func:`object_candidates` would read this mesh's candidates from the cache."""
+    return (cache_dir() / f"candidates-{_key(mesh, pairs)}.npz").exists()
+
+
 def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidates:
     """The object's candidates, from the cache when this mesh and configuration were seen."""
     path = cache_dir() / f"candidates-{_key(mesh, pairs)}.npz"

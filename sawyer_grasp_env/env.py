@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import warnings
 from typing import Any
 
@@ -320,6 +321,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                     "EnvConfig(skip_unreadable=True), leaves such files out)"
                 ) from None
             return self._exclude(idx, err)
+        self._announce_first_use(idx, mesh)
         try:
             self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
         except ValueError as err:  # too large or small, no collision-free approach
@@ -327,6 +329,29 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._meshes[idx] = mesh
         self._forget_objects(keep=idx)
         return True
+
+    def _announce_first_use(self, idx: int, mesh: Any) -> None:
+        """One line on stderr (terminal or not) before an object's first-use work: what is
+        built and roughly how long it takes. Nothing when both are cached."""
+        from sawyer_grasp_env.candidates import candidates_cached
+        from sawyer_grasp_env.sim.collision_shape import is_cached
+        from sawyer_grasp_env.sim.scene import cache_dir
+
+        work = []
+        if not is_cached(mesh, cache_dir(), self.config.sim.decomposition):
+            work.append(
+                "its collision shape (CoACD: 13 s median for a random_urdfs object, 1 s-2.5 min)"
+            )
+        if not candidates_cached(mesh, self.config.candidate_pairs):
+            work.append("its grasp candidates (1-3 s)")
+        if work:
+            print(
+                f"SawyerGrasp-v0: first use of {self._files[idx].name}: building "
+                f"{' and '.join(work)}; cached in {cache_dir()} ('sawyer-grasp candidates "
+                "--objects SET --workers N' builds them all ahead, in parallel)",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def _forget_objects(self, keep: int) -> None:
         """Drop the least recently used objects' meshes and candidates beyond

@@ -118,6 +118,16 @@ def collision_shape(
     return shape
 
 
+def is_cached(
+    mesh: trimesh.Trimesh, folder: Path, config: DecompositionConfig | None = None
+) -> bool:
+    """Whether :func:`collision_shape` would read this mesh's compound from ``folder``."""
+    key = _cache_key(mesh, config or DecompositionConfig())
+    return (folder / f"collision-{key}.obj").exists() and (
+        folder / f"collision-{key}.json"
+    ).exists()
+
+
 def _to_stderr(line: str) -> None:
     print(line, file=sys.stderr)
 

@@ -481,3 +481,27 @@ def test_a_bad_first_seed_is_refused_and_leaves_the_env_usable(seed: object) -> 
     _, reward, *_ = env.step(env.action_space.sample())
     assert env.observation_space.contains(obs) and np.isfinite(reward)
     env.close()
+
+
+def test_first_use_of_an_object_says_what_it_builds_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A fresh cache: one line per object before its collision shape and candidates are built
+    (when stderr is not a terminal too), with an estimate; nothing once they are cached."""
+    import trimesh
+
+    monkeypatch.setenv("SAWYER_GRASP_CACHE", str(tmp_path / "cache"))
+    objects = tmp_path / "objects"
+    objects.mkdir()
+    trimesh.creation.box((0.05, 0.05, 0.05)).export(objects / "block.obj")
+    for first in (True, False):
+        env = _make(objects=str(objects))
+        env.reset(seed=0)
+        env.close()
+        err = capsys.readouterr().err
+        said = [line for line in err.splitlines() if "first use of" in line]
+        if first:
+            assert len(said) == 1 and "block.obj" in said[0]
+            assert "collision shape (CoACD" in said[0] and "grasp candidates (1-3 s)" in said[0]
+        else:
+            assert said == []
