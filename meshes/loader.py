@@ -74,7 +74,13 @@ class RepairReport:
         Whether the cleaned mesh is watertight.
     filled_holes : tuple of (3,) tuple
         Centres (metres, mesh frame) of the holes that were closed: trimesh fills holes of three
-        or four edges, and a lid closed that way is a surface the object may not have.
+        or four edges, larger ones are closed with a fan of triangles around their centre, and a
+        lid closed that way is a surface the object may not have.
+    hole_edges : tuple of int
+        The edge count of each filled hole, in the order of ``filled_holes``.
+    open_holes : tuple of int
+        The edge counts of holes that could not be closed (their boundary is not one simple
+        loop): the mesh stays open.
     """
 
     vertices_in: int
@@ -86,6 +92,8 @@ class RepairReport:
     bodies: int
     watertight: bool
     filled_holes: tuple[tuple[float, float, float], ...] = ()
+    hole_edges: tuple[int, ...] = ()
+    open_holes: tuple[int, ...] = ()
 
     def summary(self) -> str:
         """One line for a person: what was repaired."""
@@ -98,19 +106,33 @@ class RepairReport:
             if self.dropped_components
             else "",
             f"{self.inverted_bodies} inside-out bodies inverted" if self.inverted_bodies else "",
-            _holes_text(self.filled_holes),
+            _holes_text(self.filled_holes, self.hole_edges),
+            f"{len(self.open_holes)} hole(s) left open ({_edges_text(self.open_holes)})"
+            if self.open_holes
+            else "",
         ]
         done = ", ".join(p for p in parts if p) or "no repairs needed"
         tight = "watertight" if self.watertight else "NOT watertight"
         return f"{done}; {self.bodies} body(ies), {tight}"
 
 
-def _holes_text(centres: tuple[tuple[float, float, float], ...]) -> str:
+def _holes_text(
+    centres: tuple[tuple[float, float, float], ...], edges: tuple[int, ...] = ()
+) -> str:
     if not centres:
         return ""
     where = "; ".join("(" + ", ".join(f"{c:.3f}" for c in x) + ")" for x in centres[:3])
     more = f" and {len(centres) - 3} more" if len(centres) > 3 else ""
-    return f"{len(centres)} hole(s) filled at {where}{more} m"
+    sizes = f" ({_edges_text(edges)})" if edges else ""
+    return f"{len(centres)} hole(s) filled{sizes} at {where}{more} m"
+
+
+def _edges_text(edges: tuple[int, ...]) -> str:
+    """'32 edges' or '32, 4 and 3 edges' (largest first, at most five)."""
+    big = sorted(edges, reverse=True)
+    shown = [str(n) for n in big[:5]] + (["..."] if len(big) > 5 else [])
+    text = shown[0] if len(shown) == 1 else ", ".join(shown[:-1]) + " and " + shown[-1]
+    return f"{text} edges"
 
 
 @dataclass(frozen=True)
@@ -163,7 +185,7 @@ def load(
     scale : float
         Multiplies the file's coordinates to give metres (0.001 for a file in millimetres).
     strict : bool
-        Refuse a mesh with holes instead of filling them.
+        Refuse any open mesh (a hole filled or left open) instead of filling its holes.
 
     Returns
     -------
@@ -184,13 +206,27 @@ def load(
     data = path.read_bytes()
     raw = _read(path)
     mesh, report = clean_mesh(np.asarray(raw.vertices) * scale, raw.faces, tolerances)
-    if strict and report.filled_holes:
+    if strict and (report.filled_holes or report.open_holes):
+        holes = report.hole_edges + report.open_holes
         raise InputError(
-            f"{path}: the mesh is open: {_holes_text(report.filled_holes)} "
-            "(without --strict they are filled)"
+            f"{path}: the mesh is open: {len(holes)} hole(s) ({_edges_text(holes)}) "
+            "(without --strict they are filled where they can be)"
+        )
+    if report.open_holes or any(n > 4 for n in report.hole_edges):
+        import warnings
+
+        warnings.warn(
+            f"{path.name}: the mesh was open: {report.summary()}; its mass properties and "
+            "collision shape are those of the closed mesh",
+            OpenMeshWarning,
+            stacklevel=2,
         )
     name = str(source) if is_name else path.stem
     return LoadedMesh(mesh, report, name, path, hashlib.sha256(data).hexdigest(), float(scale))
+
+
+class OpenMeshWarning(UserWarning):
+    """A mesh with a hole larger than four edges was closed, or has a hole left open."""
 
 
 def _read(path: Path) -> trimesh.Trimesh:
@@ -250,7 +286,10 @@ def clean_mesh(
         raise InputError("mesh has no non-degenerate faces")
     # no silent repair in split: holes are filled below, and reported
     bodies, dropped = _drop_slivers(mesh.split(only_watertight=False, repair=False), tol)
-    filled = [c for body in bodies for c in _fill_holes(body)]
+    holes = [_fill_holes(body) for body in bodies]
+    filled = [c for h in holes for c in h[0]]
+    hole_edges = [n for h in holes for n in h[1]]
+    left_open = [n for h in holes for n in h[2]]
     inverted = _orient_bodies(bodies)
     joined = trimesh.util.concatenate(bodies) if len(bodies) > 1 else bodies[0]
     # a fresh mesh: trimesh's repair steps can leave cached face normals of the old winding
@@ -265,29 +304,84 @@ def clean_mesh(
         bodies=len(bodies),
         watertight=bool(out.is_watertight),
         filled_holes=tuple(filled),
+        hole_edges=tuple(hole_edges),
+        open_holes=tuple(left_open),
     )
     return out, report
 
 
-def _hole_centres(mesh: trimesh.Trimesh) -> list[tuple[float, float, float]]:
-    """Centres of the boundary loops (edges used by one face only), metres."""
+def _boundary_loops(mesh: trimesh.Trimesh) -> list[np.ndarray]:
+    """Each hole's boundary edges (edges used by one face only), (e, 2) vertex indices."""
     boundary = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
     if len(boundary) == 0:
         return []
     edges = mesh.edges_sorted[boundary]
     loops = trimesh.graph.connected_components(edges, nodes=np.unique(edges))
-    return [tuple(float(x) for x in mesh.vertices[loop].mean(axis=0)) for loop in loops]  # type: ignore[misc]
+    out = []
+    for loop in loops:
+        members = set(int(v) for v in loop)
+        out.append(edges[[int(a) in members for a in edges[:, 0]]])
+    return out
 
 
-def _fill_holes(body: trimesh.Trimesh) -> list[tuple[float, float, float]]:
-    """Close the body's small holes (trimesh: three or four edges); the centres of those
-    closed."""
-    before = _hole_centres(body)
+def _centre(mesh: trimesh.Trimesh, edges: np.ndarray) -> tuple[float, float, float]:
+    c = mesh.vertices[np.unique(edges)].mean(axis=0)
+    return (float(c[0]), float(c[1]), float(c[2]))
+
+
+def _fill_holes(
+    body: trimesh.Trimesh,
+) -> tuple[list[tuple[float, float, float]], list[int], list[int]]:
+    """Close the body's holes: trimesh's for three or four edges, a fan of triangles around
+    the centre for a larger hole whose boundary is one simple loop. Returns the centres and
+    edge counts of the holes closed, and the edge counts of those left open."""
+    before = _boundary_loops(body)
     if not before:
-        return []
+        return [], [], []
     trimesh.repair.fill_holes(body)
-    after = _hole_centres(body)
-    return [c for c in before if not any(np.allclose(c, a, atol=1e-9) for a in after)]
+    still = {frozenset(map(tuple, e.tolist())) for e in _boundary_loops(body)}
+    small = [e for e in before if frozenset(map(tuple, e.tolist())) not in still]
+    centres, sizes = [_centre(body, e) for e in small], [len(e) for e in small]
+    left: list[int] = []
+    for edges in _boundary_loops(body):
+        cycle = _simple_cycle(edges)
+        if cycle is None:
+            left.append(len(edges))
+            continue
+        centres.append(_centre(body, edges))
+        sizes.append(len(edges))
+        _fan(body, cycle)
+    return centres, sizes, left
+
+
+def _simple_cycle(edges: np.ndarray) -> list[int] | None:
+    """The loop's vertices in order, or None when the edges are not one simple cycle."""
+    neighbours: dict[int, list[int]] = {}
+    for a, b in edges:
+        neighbours.setdefault(int(a), []).append(int(b))
+        neighbours.setdefault(int(b), []).append(int(a))
+    if any(len(n) != 2 for n in neighbours.values()):
+        return None
+    start = int(edges[0][0])
+    cycle, prev, here = [start], -1, start
+    while True:
+        step = neighbours[here][0] if neighbours[here][0] != prev else neighbours[here][1]
+        if step == start:
+            break
+        cycle.append(step)
+        prev, here = here, step
+    return cycle if len(cycle) == len(neighbours) else None
+
+
+def _fan(body: trimesh.Trimesh, cycle: list[int]) -> None:
+    """Close a hole with triangles from its boundary to a new vertex at its centre (winding
+    fixed afterwards with the rest of the body)."""
+    v = np.asarray(body.vertices)
+    centre = v[cycle].mean(axis=0)
+    k = len(v)
+    faces = [[cycle[i], cycle[(i + 1) % len(cycle)], k] for i in range(len(cycle))]
+    body.vertices = np.vstack([v, centre])
+    body.faces = np.vstack([np.asarray(body.faces), np.asarray(faces)])
 
 
 def _drop_slivers(

@@ -146,11 +146,14 @@ def test_plans_on_a_non_watertight_concave_course_style_mesh(tmp_path: Path) -> 
     pawn.update_faces(~top)  # a real hole at the top of the head
     path = tmp_path / "pawn_course.obj"
     write_defective_obj(pawn, path, np.random.default_rng(2))
-    loaded = meshes.load(path)
-    assert not loaded.mesh.is_watertight
-    result = plan_grasps(
-        loaded.mesh,
-        rng=np.random.default_rng(0),
-        config=PlannerConfig(candidates=200, mc_samples=100),
-    )
-    assert len(result.chosen.points) == 3
+    with pytest.warns(UserWarning, match="the mesh was open"):
+        loaded = meshes.load(path)
+    assert loaded.report.hole_edges and loaded.mesh.is_watertight  # the loader closed the head
+    assert not pawn.is_watertight
+    for mesh in (loaded.mesh, pawn):  # and the planner copes with the open mesh itself too
+        result = plan_grasps(
+            mesh,
+            rng=np.random.default_rng(0),
+            config=PlannerConfig(candidates=200, mc_samples=100),
+        )
+        assert len(result.chosen.points) == 3

@@ -130,3 +130,26 @@ def test_interpenetrating_shells_are_both_solids() -> None:
     mesh, rep = clean_mesh(both.vertices, both.faces)
     assert rep.bodies == 2 and rep.inverted_bodies == 1
     np.testing.assert_allclose(mesh.volume, block.volume + abs(tube.volume), rtol=1e-9)
+
+
+def test_a_large_hole_is_closed_warned_about_and_refused_under_strict(tmp_path: Path) -> None:
+    """A cylinder without its 32-edge cap: closed with a fan (the closed cylinder's volume and
+    centre of mass), one warning naming the hole's size, and --strict refuses it."""
+    import warnings
+
+    from meshes.loader import OpenMeshWarning
+
+    closed = trimesh.creation.cylinder(radius=0.03, height=0.05, sections=32)
+    path = tmp_path / "open_cylinder.obj"
+    keep = closed.face_normals[:, 2] < 0.9
+    trimesh.Trimesh(closed.vertices, closed.faces[keep], process=False).export(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loaded = meshes.load(path)
+    [warning] = [w for w in caught if issubclass(w.category, OpenMeshWarning)]
+    assert "1 hole(s) filled (32 edges)" in str(warning.message)
+    assert loaded.mesh.is_watertight and loaded.report.hole_edges == (32,)
+    assert loaded.mesh.volume == pytest.approx(closed.volume, rel=1e-6)  # OBJ keeps 8 digits
+    np.testing.assert_allclose(loaded.mesh.center_mass, closed.center_mass, atol=1e-7)
+    with pytest.raises(ValueError, match=r"the mesh is open: 1 hole\(s\) \(32 edges\)"):
+        meshes.load(path, strict=True)

@@ -60,6 +60,14 @@ def _open_box(folder: Path) -> Path:
     return path
 
 
+def _uncapped_cylinder(folder: Path) -> Path:
+    """A 6 cm cylinder with its 32-edge top cap removed."""
+    c = trimesh.creation.cylinder(radius=0.03, height=0.05, sections=32)
+    path = folder / "open_cylinder.obj"
+    trimesh.Trimesh(c.vertices, c.faces[c.face_normals[:, 2] < 0.9], process=False).export(path)
+    return path
+
+
 def _triangle(folder: Path) -> Path:
     path = folder / "triangle.stl"
     trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]]).export(path)
@@ -111,10 +119,22 @@ CASES: dict[str, Case] = {
         "argument --scale: expected a number > 0",
     ),
     # 4. open meshes under --strict
+    "large hole, strict": (
+        lambda d: [
+            "plan",
+            "--mesh",
+            str(_uncapped_cylinder(d)),
+            "--strict",
+            "--out",
+            str(d / "p.json"),
+        ],
+        2,
+        "the mesh is open: 1 hole(s) (32 edges)",
+    ),
     "open mesh, strict": (
         lambda d: ["plan", "--mesh", str(_open_box(d)), "--strict", "--out", str(d / "p.json")],
         2,
-        "the mesh is open: 1 hole(s) filled at (0.000, 0.000, 0.025) m",
+        "the mesh is open: 1 hole(s) (4 edges)",
     ),
     # 5. malformed input
     "empty npz": (
@@ -325,7 +345,7 @@ def test_a_library_value_error_is_an_internal_error(
 def test_open_mesh_is_filled_and_said(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "open.json"
     assert main(["plan", "--mesh", str(_open_box(tmp_path)), *QUICK, "--out", str(out)]) == 0
-    assert "1 hole(s) filled at (0.000, 0.000, 0.025) m" in capsys.readouterr().err
+    assert "1 hole(s) filled (4 edges) at (0.000, 0.000, 0.025) m" in capsys.readouterr().err
 
 
 def test_units_mm_plans_the_millimetre_cube_like_the_metre_one(
@@ -534,3 +554,14 @@ def test_without_the_rl_extra_one_line_names_it(
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "need stable_baselines3 and sb3_contrib: pip install 'sawyer-grasp[rl]'" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_large_hole_is_a_warning_line_and_the_mesh_is_closed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "open.json"
+    mesh = str(_uncapped_cylinder(tmp_path))
+    assert main(["plan", "--mesh", mesh, *QUICK, "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: open_cylinder.obj: the mesh was open: " in err
+    assert "1 hole(s) filled (32 edges)" in err and "watertight" in err
