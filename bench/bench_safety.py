@@ -19,6 +19,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -51,45 +52,49 @@ def collision(folder: Path, log: Path) -> tuple[float, str]:
     return ended - watch.first(2), read_log(log).trials[-1]["failure"]
 
 
-def e_stop(folder: Path, log: Path) -> tuple[float, str]:
-    server = SimRobot(folder / "tag.yaml")
-    watch = Observer(server.port)
-    sent: list[float] = []
+def _event_at(
+    folder: Path,
+    log: Path,
+    server: SimRobot,
+    event: Callable[[], None],
+    cleanup: Callable[[], None],
+) -> tuple[float, str]:
+    """Run the replay with ``event`` 5 s in; seconds from it to the run's end, and the kind."""
+    when: list[float] = []
 
-    def press() -> None:
-        watch.publish("/robot/set_super_stop", {})
-        sent.append(time.monotonic())
+    def fire() -> None:
+        event()
+        when.append(time.monotonic())
 
-    timer = threading.Timer(5.0, press)
+    timer = threading.Timer(5.0, fire)
     timer.start()
     try:
         _replay(folder, server, log)
         ended = time.monotonic()
     finally:
         timer.cancel()
-        watch.close()
+        cleanup()
         server.kill()
-    return ended - sent[0], read_log(log).trials[-1]["failure"]
+    return ended - when[0], read_log(log).trials[-1]["failure"]
+
+
+def e_stop(folder: Path, log: Path) -> tuple[float, str]:
+    server = SimRobot(folder / "tag.yaml")
+    watch = Observer(server.port)
+    return _event_at(
+        folder, log, server, lambda: watch.publish("/robot/set_super_stop", {}), watch.close
+    )
 
 
 def silent_link(folder: Path, log: Path) -> tuple[float, str]:
     server = SimRobot(folder / "tag.yaml")
-    frozen: list[float] = []
-
-    def freeze() -> None:
-        server.proc.send_signal(signal.SIGSTOP)
-        frozen.append(time.monotonic())
-
-    timer = threading.Timer(5.0, freeze)
-    timer.start()
-    try:
-        _replay(folder, server, log)
-        ended = time.monotonic()
-    finally:
-        timer.cancel()
-        server.proc.send_signal(signal.SIGCONT)
-        server.kill()
-    return ended - frozen[0], read_log(log).trials[-1]["failure"]
+    return _event_at(
+        folder,
+        log,
+        server,
+        lambda: server.proc.send_signal(signal.SIGSTOP),
+        lambda: server.proc.send_signal(signal.SIGCONT),
+    )
 
 
 def main_() -> None:

@@ -432,29 +432,29 @@ def _attempt(
         return None
     try:
         return backend.execute(plans, seq)
-    except KeyboardInterrupt:
-        backend.stop()
-        say(f"grasp {index}: stopped by the operator")
-        return AttemptOutcome(False, None, Failure.ABORTED)
-    except ConnectionLost as exc:
-        say(f"grasp {index}: connection lost ({exc}); the trial is logged as such")
-        return AttemptOutcome(False, None, Failure.CONNECTION_LOST)
-    except Collided as exc:
-        backend.stop()
-        say(f"grasp {index}: collision ({exc}); the arm holds where it is and the run stops")
-        return AttemptOutcome(False, None, Failure.COLLISION)
-    except RobotStopped as exc:
-        backend.stop()
-        say(f"grasp {index}: the robot stopped ({exc}); the run stops")
-        return AttemptOutcome(False, None, Failure.ESTOP)
-    except Stalled as exc:
-        backend.stop()
-        say(f"grasp {index}: the arm stalled ({exc}); the run stops: check the arm and its path")
-        return AttemptOutcome(False, None, Failure.STALLED)
-    except GripperFault as exc:
-        backend.stop()
-        say(f"grasp {index}: gripper fault ({exc}); the run stops")
-        return AttemptOutcome(False, None, Failure.GRIPPER_FAULT)
+    except _CUT_SHORT_KINDS as exc:
+        failure, text, hold = next(CUT_SHORT[k] for k in type(exc).__mro__ if k in CUT_SHORT)
+        if hold:
+            backend.stop()
+        say(f"grasp {index}: " + text.format(exc=exc))
+        return AttemptOutcome(False, None, failure)
+
+
+#: What cuts a trial short: the failure it is logged as, what is said, and whether the arm is
+#: told to hold where it is (not over a dead link).
+CUT_SHORT: dict[type[BaseException], tuple[Failure, str, bool]] = {
+    KeyboardInterrupt: (Failure.ABORTED, "stopped by the operator", True),
+    ConnectionLost: (
+        Failure.CONNECTION_LOST,
+        "connection lost ({exc}); the trial is logged",
+        False,
+    ),
+    Collided: (Failure.COLLISION, "collision ({exc}); the arm holds still, the run stops", True),
+    RobotStopped: (Failure.ESTOP, "the robot stopped ({exc}); the run stops", True),
+    Stalled: (Failure.STALLED, "the arm stalled ({exc}); the run stops: check its path", True),
+    GripperFault: (Failure.GRIPPER_FAULT, "gripper fault ({exc}); the run stops", True),
+}
+_CUT_SHORT_KINDS = tuple(CUT_SHORT)
 
 
 def _now() -> str:
