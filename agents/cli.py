@@ -140,7 +140,13 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     import sys
 
-    from agents.train import TrainConfig, parse_overrides, require_rl, train
+    from agents.train import (
+        TrainConfig,
+        check_hyperparameters,
+        parse_overrides,
+        require_rl,
+        train,
+    )
     from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
 
     require_rl()  # before any folder is made
@@ -159,6 +165,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         warm_start=args.warm_start,
         bc_episodes=args.bc_episodes,
     )
+    check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())
     print(f"wrote {path}")
     return 0

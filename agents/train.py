@@ -110,8 +110,43 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise InputError(f"hyperparameter overrides are key=value, got {pair!r}")
-        out[key] = yaml.safe_load(value)
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            reason = str(exc).splitlines()[0]
+            raise InputError(f"--hp {pair!r}: the value is not YAML ({reason})") from None
     return out
+
+
+def check_hyperparameters(config: TrainConfig) -> dict[str, Any]:
+    """The resolved hyperparameters, checked before any run folder is made: every override
+    names a parameter of the algorithm, and one whose file value is a number is a number.
+
+    Raises
+    ------
+    InputError
+        Naming the key and what was expected.
+    """
+    import inspect
+
+    hp = hyperparameters(config)
+    known = set(inspect.signature(_algorithm(config.algo).__init__).parameters)
+    known |= {"n_timesteps", "n_envs", "policy"}
+    unknown = sorted(set(config.overrides) - known)
+    if unknown:
+        raise InputError(
+            f"--hp {', '.join(unknown)}: not a parameter of {config.algo} "
+            f"(e.g. {', '.join(sorted(known - {'self', 'env', 'policy'})[:6])}, ...)"
+        )
+    path = HYPERPARAMS / f"{config.algo}.yml"
+    import yaml
+
+    section = yaml.safe_load(path.read_text())[f"SawyerGrasp-v0-{config.action_mode}"]
+    for key, value in config.overrides.items():
+        numeric = isinstance(section.get(key), int | float) and not isinstance(section[key], bool)
+        if numeric and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise InputError(f"--hp {key}: expected a number, got {value!r}")
+    return hp
 
 
 def _make_env(objects: str, action_mode: str, rank: int, seed: int) -> Any:

@@ -278,6 +278,21 @@ CASES: dict[str, Case] = {
         "'grasp' must be a whole number >= 0, got -1",
     ),
     # issue 25, item 6: late validation
+    "train hp not YAML": (
+        lambda d: ["train", "--hp", "learning_rate=[1,", "--out", str(d / "run")],
+        2,
+        "the value is not YAML",
+    ),
+    "train hp unknown key": (
+        lambda d: ["train", "--hp", "learnin_rate=0.001", "--out", str(d / "run")],
+        2,
+        "--hp learnin_rate: not a parameter of",
+    ),
+    "train hp not a number": (
+        lambda d: ["train", "--hp", "learning_rate=abc", "--out", str(d / "run")],
+        2,
+        "--hp learning_rate: expected a number, got 'abc'",
+    ),
     "replay port out of range": (
         lambda d: ["replay", "p.json", "--port", "70000"],
         2,
