@@ -70,6 +70,11 @@ class PlannerConfig:
         ... and whose approaches are within this angle (rad) are duplicates; the better is kept.
     mc_samples : int
         Unit wrenches of the Monte Carlo Ferrari-Canny score.
+    rescore_samples : int
+        The chosen grasps' robust force closure is estimated again from this many fresh
+        disturbances before it is shown or written (0: not). The ranking picks the best of
+        noisy estimates, so the winners' first estimates are biased upward (the winner's
+        curse); the fresh estimate is not. The ranking itself keeps the first estimate.
     model : str or None
         Success model file of ``metric="learned"`` (:mod:`analytic_planner.learned`).
     """
@@ -88,6 +93,7 @@ class PlannerConfig:
     dedupe_distance: float = 0.01
     dedupe_angle: float = float(np.radians(20.0))
     mc_samples: int = 1000
+    rescore_samples: int = 1000
     model: str | None = None
 
     def __post_init__(self) -> None:
@@ -106,6 +112,10 @@ class PlannerConfig:
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise InputError(f"{name} must be a positive integer, got {value!r}")
+        if int(self.rescore_samples) != self.rescore_samples or self.rescore_samples < 0:
+            raise InputError(
+                f"rescore_samples must be a whole number >= 0, got {self.rescore_samples!r}"
+            )
         finite = all(math.isfinite(w) and w >= 0 for w in self.weights)
         if len(self.weights) != 3 or not finite or sum(self.weights) <= 0:
             raise InputError(
@@ -236,7 +246,20 @@ def plan_grasps(
     candidates = Candidates(P, N, T[keep], scores)
     learned = learned_success(mesh, candidates, cfg, gcfg) if cfg.metric == "learned" else None
     order = select(candidates, cfg, learned)
-    chosen = Candidates(P[order], N[order], T[keep][order], _take(scores, order))
+    chosen_scores = _take(scores, order)
+    if cfg.rescore_samples and len(order):
+        from analytic_planner.robust import robust_force_closure
+
+        fresh_cfg = replace(gcfg, robust=replace(gcfg.robust, n_samples=cfg.rescore_samples))
+        fresh = robust_force_closure(
+            mesh, P[order], N[order], fresh_cfg, rng=rng.spawn(1)[0], tip_poses=T[keep][order]
+        )
+        chosen_scores = replace(
+            chosen_scores,
+            robust_force_closure=np.asarray(fresh.probability, dtype=np.float64),
+            robust_force_closure_stderr=np.asarray(fresh.stderr, dtype=np.float64),
+        )
+    chosen = Candidates(P[order], N[order], T[keep][order], chosen_scores)
     timings = {"sampling": t1 - t0, "collision": t2 - t1, "scoring": t3 - t2}
     chosen_p = None if learned is None else np.asarray(learned)[order]
     return PlanResult(chosen, candidates, len(pairs.points), rejected, timings, chosen_p)

@@ -157,3 +157,40 @@ def test_plans_on_a_non_watertight_concave_course_style_mesh(tmp_path: Path) -> 
             config=PlannerConfig(candidates=200, mc_samples=100),
         )
         assert len(result.chosen.points) == 3
+
+
+def test_the_chosen_grasps_robust_scores_are_estimated_again_without_the_winners_curse() -> None:
+    """Ranked by 100-sample robust force closure, the top 3 of a 7 cm torus carry estimates
+    biased upward (the best of many noisy draws); re-estimated from 1,000 fresh disturbances
+    they agree with a 4,000-sample estimate."""
+    from dataclasses import replace
+
+    import trimesh
+
+    from analytic_planner.config import GraspConfig
+    from analytic_planner.gripper import GripperSpec
+    from analytic_planner.robust import robust_force_closure
+
+    torus = trimesh.creation.torus(major_radius=0.025, minor_radius=0.01)
+    g = GraspConfig()
+    g = replace(g, robust=replace(g.robust, n_samples=4000, jaw_opening=GripperSpec().open_gap))
+    gap = {}
+    for rescore in (0, 1000):
+        diffs = []
+        for seed in range(3):
+            cfg = PlannerConfig(
+                metric="robust_force_closure", top_k=3, candidates=300, rescore_samples=rescore
+            )
+            chosen = plan_grasps(torus, rng=np.random.default_rng(seed), config=cfg).chosen
+            truth = robust_force_closure(
+                torus,
+                chosen.points,
+                chosen.normals,
+                g,
+                rng=np.random.default_rng(99),
+                tip_poses=chosen.T_obj_tip,
+            )
+            diffs.append(chosen.scores.robust_force_closure - truth.probability)
+        gap[rescore] = float(np.mean(diffs))
+    assert gap[0] > 0.03  # the first estimates of the winners: too high
+    assert abs(gap[1000]) < 0.03  # the fresh ones: not
