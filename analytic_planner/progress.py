@@ -49,3 +49,12 @@ def stage_bar(stages: tuple[str, ...], desc: str) -> Iterator[Callable[[str], No
             bar.update(done - bar.n)
 
         yield say
+
+
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """``n`` and the noun, singular for one.
+
+    >>> counted(1, "simulated trial"), counted(3, "simulated trial")
+    ('1 simulated trial', '3 simulated trials')
+    """
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"

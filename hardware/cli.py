@@ -274,7 +274,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         lifted = sum(o.lifted for _, _, o in results)
         kinds = Counter(o.failure.value for _, _, o in results if o.failure is not None)
         failed = "".join(f", {n} {kind}" for kind, n in sorted(kinds.items()))
-        print(f"{len(results)} trials run, {lifted} lifted{failed}; logged to {args.log}")
+        from analytic_planner.progress import counted
+
+        ran = counted(len(results), "trial")
+        print(f"{ran} run, {lifted} lifted{failed}; logged to {args.log}")
     return 0
 
 

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from analytic_planner.progress import counted
 from analytic_planner.stats import roc_auc, spearman
 from meshes.errors import InputError
 
@@ -290,8 +291,8 @@ def summary_text(rows: list[GraspRow]) -> str:
     lifted = sum(r.lifts for r in rows if r.source in METRICS)
     total = sum(r.trials for r in rows if r.source in METRICS)
     return (
-        f"Over {total} simulated trials of the planned grasps ({lifted} lifted), the score that "
-        f"best separated successful from failed lifts was {best.replace('_', ' ')} "
+        f"Over {counted(total, 'simulated trial')} of the planned grasps ({lifted} lifted), "
+        f"the score that best separated successful from failed lifts was {best.replace('_', ' ')} "
         f"(ROC AUC {usable[best]['auc']:.2f}; 0.5 is chance). Per metric: {'; '.join(parts)}. "
         "These are simulated outcomes; real trials decide."
     )

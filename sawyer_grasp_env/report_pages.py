@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from analytic_planner.progress import counted
 from analytic_planner.stats import wilson
 from sawyer_grasp_env.report import (
     METRICS,
@@ -127,7 +128,7 @@ def markdown(report: Report, plots: dict[str, str]) -> str:
         "# Grasp experiment report",
         "",
         f"Objects: {', '.join(cfg.objects)}; {cfg.grasps_per_metric} grasps per metric; "
-        f"{cfg.trials} simulated trials per grasp with {1000 * cfg.pose_noise:.0f} mm / "
+        f"{counted(cfg.trials, 'simulated trial')} per grasp with {1000 * cfg.pose_noise:.0f} mm / "
         f"{cfg.yaw_noise_deg:g} degree calibration noise; seed {cfg.seed}.",
         "",
         "## Summary",
