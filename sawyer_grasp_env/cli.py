@@ -110,9 +110,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.add_argument("--objects", default="bundled", help="bundled, random_urdfs[:test], or a folder")
     e.add_argument("--place", action="store_true", help="also place (success needs upright)")
     e.add_argument(
-        "--skip-bad",
+        "--stop-on-bad",
         action="store_true",
-        help="leave unreadable mesh files of the object set out (default: stop, naming the file)",
+        help="stop at an unreadable mesh file of the object set, naming it (default: leave it "
+        "out with one warning line, as evaluate, dataset, candidates and gym.make do)",
     )
     e.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the first episode (0)")
     e.set_defaults(func=_cmd_env)
@@ -330,7 +331,10 @@ def _cmd_env(args: argparse.Namespace) -> int:
     c_stdout_to_stderr()
 
     env = gym.make(
-        "SawyerGrasp-v0", objects=args.objects, place=args.place, skip_unreadable=args.skip_bad
+        "SawyerGrasp-v0",
+        objects=args.objects,
+        place=args.place,
+        skip_unreadable=not args.stop_on_bad,
     )
     k = env.unwrapped.config.top_k  # type: ignore[attr-defined]
     top = np.zeros(k + 6, dtype=np.float32)

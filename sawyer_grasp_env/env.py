@@ -317,8 +317,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         except ValueError as err:  # unreadable
             if not self.config.skip_unreadable:
                 raise InputError(
-                    f"{err} (an unreadable mesh of the object set: --skip-bad, or "
-                    "EnvConfig(skip_unreadable=True), leaves such files out)"
+                    f"{err} (an unreadable mesh of the object set: without --stop-on-bad, or "
+                    "with EnvConfig(skip_unreadable=True), such files are left out)"
                 ) from None
             return self._exclude(idx, err)
         self._announce_first_use(idx, mesh)

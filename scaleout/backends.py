@@ -84,6 +84,20 @@ def run_tasks(
     return _run_pool(fn, tasks, backend)
 
 
+def one_line_warnings() -> None:
+    """In a worker process: each warning is one ``warning: ...`` line on stderr, as the CLI
+    prints them, not Python's two lines with file and source."""
+    import sys
+    import warnings
+
+    def show(
+        message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None
+    ) -> None:
+        print(f"warning: {message}", file=file or sys.stderr, flush=True)
+
+    warnings.showwarning = show
+
+
 def _run_pool(
     fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], backend: Backend
 ) -> Iterator[tuple[int, Any]]:
@@ -93,7 +107,9 @@ def _run_pool(
     retries = dict.fromkeys(pending, 0)
     while pending:
         workers = min(backend.local_workers, len(pending))
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:
+        with ProcessPoolExecutor(
+            workers, mp_context=context, initializer=one_line_warnings
+        ) as pool:
             futures: dict[Future[Any], int] = {pool.submit(fn, *tasks[i]): i for i in pending}
             broken = False
             while futures and not broken:

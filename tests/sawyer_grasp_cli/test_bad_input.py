@@ -503,18 +503,20 @@ def test_frames_of_an_unreachable_grasp_keep_the_results(
     assert "pybullet build time" not in captured.err
 
 
-def test_env_names_an_unreadable_mesh_and_skips_it_when_asked(
+def test_env_leaves_an_unreadable_mesh_out_as_every_command_does(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    """One behaviour for a bad mesh in a set: left out with one warning line (env, evaluate,
+    dataset, candidates, gym.make); --stop-on-bad stops, naming it."""
     folder = tmp_path / "objects"
     folder.mkdir()
     meshes.load("cube").mesh.export(folder / "cube.obj")
     (folder / "junk.obj").write_text("not a mesh\n")
     argv = ["env", "--objects", str(folder), "--episodes", "4"]
-    assert main(argv) == 2
+    assert main([*argv, "--stop-on-bad"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert "junk.obj" in err and "--skip-bad" in err
-    assert main([*argv, "--skip-bad"]) == 0
+    assert "junk.obj" in err and "--stop-on-bad" in err
+    assert main(argv) == 0
     captured = capsys.readouterr()
     assert "warning: SawyerGrasp-v0: leaving out" in captured.err and "junk.obj" in captured.err
     assert "top" in captured.out and "random" in captured.out
