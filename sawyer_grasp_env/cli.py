@@ -166,7 +166,7 @@ def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser])
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from sawyer_grasp_env.report import config_from_args, run_report
+    from sawyer_grasp_env.report import check_inputs, config_from_args, run_report
     from sawyer_grasp_env.report_pages import write_report
     from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
 
@@ -181,6 +181,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         place=not args.no_place,
     )
     out = Path(args.out)
+    check_inputs(config)  # a bad --grasp-data file before any folder is made
     check_writable({"--out": out / "report.md"})
     report = run_report(config, out, fresh=args.fresh, say=lambda t: print(t, file=sys.stderr))
     path = write_report(report, out)

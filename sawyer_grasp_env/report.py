@@ -108,12 +108,25 @@ class Report:
     pictures: dict[str, str] = field(default_factory=dict)  # "object/metric" -> PNG
 
 
+def check_inputs(config: ReportConfig) -> None:
+    """Every object and course grasp file of ``config`` readable, before any work or file."""
+    import meshes
+    from analytic_planner.grasp_data import load_grasp_data
+
+    for obj in config.objects:
+        meshes.load(obj)
+    for obj, path in config.grasp_data:
+        meshes.load(obj)
+        load_grasp_data(path)
+
+
 def run_report(config: ReportConfig, out: Path, fresh: bool = False, say: Any = None) -> Report:
     """Plan, draw and simulate everything of ``config`` into ``out`` (reusing cached plans and
     simulations unless ``fresh``)."""
     import meshes
 
     say = say or (lambda text: None)
+    check_inputs(config)
     report = Report(config)
     for obj in config.objects:
         loaded = meshes.load(obj)  # a bundled name or a path

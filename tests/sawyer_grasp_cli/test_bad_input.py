@@ -278,6 +278,19 @@ CASES: dict[str, Case] = {
         "'grasp' must be a whole number >= 0, got -1",
     ),
     # issue 25, item 6: late validation
+    "report grasp data missing": (
+        lambda d: [
+            "report",
+            "--objects",
+            "cube",
+            "--grasp-data",
+            "cube:missing.npz",
+            "--out",
+            str(d / "report"),
+        ],
+        2,
+        "grasp file not found: missing.npz",
+    ),
     "train hp not YAML": (
         lambda d: ["train", "--hp", "learning_rate=[1,", "--out", str(d / "run")],
         2,
