@@ -241,7 +241,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         sequence=sequence,
         safety=safety,
         protocol=TrialProtocol(
-            object_wait=args.object_wait, payload=plan.settings.get("grasp_model", {}).get("mass")
+            # nobody puts a simulated object back: the sim backend does not wait for it
+            object_wait=0.0 if args.backend == "sim" else args.object_wait,
+            payload=plan.settings.get("grasp_model", {}).get("mass"),
         ),
     )
     config = replace(config, object_bounds=_object_bounds(plan))
