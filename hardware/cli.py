@@ -247,7 +247,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         ),
     )
     config = replace(config, object_bounds=_object_bounds(plan))
-    ask = None if args.auto else input
+    ask = None if args.auto or args.backend == "sim" else input  # the sim asks nobody
     backend = _backend(args, plan, sequence, config.protocol)
     try:
         if args.execute and hasattr(backend, "prepare"):
