@@ -36,7 +36,7 @@ def read_record(path: str | Path) -> dict[str, Any]:
         size = np.asarray(est["size_m"], dtype=float)
         T = np.asarray(est["T_world_obj"], dtype=float)
         scene = str(record["scene"])
-        int(record["seed"])
+        seed = record["seed"]
     except FileNotFoundError:
         raise InputError(f"--from-camera {path}: no such file") from None
     except (OSError, ValueError, KeyError, TypeError) as err:
@@ -45,6 +45,14 @@ def read_record(path: str | Path) -> dict[str, Any]:
         raise InputError(f"--from-camera {path}: the estimate needs size_m (3) and a 4x4 pose")
     if np.any(size <= 0):
         raise InputError(f"--from-camera {path}: the estimated size must be > 0, got {size}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"--from-camera {path}: seed must be a whole number >= 0, got {seed!r}")
+    from analytic_planner.poses import check_rigid
+
+    try:
+        check_rigid(T, "the estimate's T_world_obj")
+    except InputError as err:
+        raise InputError(f"--from-camera {path}: {err}") from None
     return dict(record)
 
 

@@ -82,6 +82,19 @@ def _cube_grasps(folder: Path, offset: float = 0.0) -> Path:
     return path
 
 
+def _camera_record(folder: Path, seed: object = 3, scale: float = 1.0) -> Path:
+    """A hand-edited perception record of the cube scene."""
+    T = np.eye(4)
+    T[:3, :3] *= scale
+    T[:3, 3] = (0.65, 0.0, -0.125)
+    record = {
+        "scene": "cube",
+        "seed": seed,
+        "estimate": {"size_m": [0.05, 0.05, 0.05], "T_world_obj": T.tolist()},
+    }
+    return _write(folder, "seen.json", json.dumps(record))
+
+
 def _log(*lines: str) -> str:
     """A trial log: the header, then ``lines``."""
     header = json.dumps({"type": "header", "schema": "sawyer-grasp/trials", "version": 1})
@@ -278,6 +291,28 @@ CASES: dict[str, Case] = {
         "'grasp' must be a whole number >= 0, got -1",
     ),
     # issue 25, item 6: late validation
+    "camera record seed negative": (
+        lambda d: [
+            "plan",
+            "--from-camera",
+            str(_camera_record(d, seed=-5)),
+            "--out",
+            str(d / "p.json"),
+        ],
+        2,
+        "seed must be a whole number >= 0, got -5",
+    ),
+    "camera record pose not rigid": (
+        lambda d: [
+            "plan",
+            "--from-camera",
+            str(_camera_record(d, scale=2.0)),
+            "--out",
+            str(d / "p.json"),
+        ],
+        2,
+        "the estimate's T_world_obj",
+    ),
     "report grasp data missing": (
         lambda d: [
             "report",
