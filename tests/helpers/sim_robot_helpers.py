@@ -38,7 +38,9 @@ class SimRobot:
         while not said or ("on ws://127.0.0.1:" not in said[-1] and said[-1]):
             said.append(self.proc.stdout.readline())  # the shape's build line, then the banner
         self.banner = said[-1]
-        assert "on ws://127.0.0.1:" in self.banner, said
+        if "on ws://127.0.0.1:" not in self.banner:
+            self.kill()  # no server left behind when it did not start
+            raise AssertionError(f"sim-robot did not start: {said}")
         self.port = int(self.banner.split("ws://127.0.0.1:")[1].split(";")[0])
 
     def kill(self) -> None:
