@@ -103,6 +103,29 @@ def _gripper_lines(g: PlannedGrasp, spec: GripperSpec) -> list[FloatArray]:
     return lines
 
 
+def panel_limits(bounds: FloatArray, points: FloatArray) -> tuple[FloatArray, float]:
+    """The cube a panel shows: centred on the object and the drawn gripper together, with a
+    half-side 5% larger than half their largest extent (so neither is cut off, and the
+    object is not pushed into a corner by empty space).
+
+    Parameters
+    ----------
+    bounds : (2, 3) float
+        The mesh's bounds, m.
+    points : (m, 3) float
+        Every drawn gripper point, m.
+
+    Returns
+    -------
+    centre : (3,) float
+    radius : float
+        Half the side of the cube, m.
+    """
+    both = np.vstack([bounds, points])
+    lo, hi = both.min(axis=0), both.max(axis=0)
+    return (lo + hi) / 2, 0.525 * float(np.max(hi - lo))
+
+
 def _draw_grasp(
     ax: object,
     tris: FloatArray,
@@ -125,8 +148,7 @@ def _draw_grasp(
     ax.quiver(c[:, 0], c[:, 1], c[:, 2], arrow[:, 0], arrow[:, 1], arrow[:, 2], color="darkred")  # type: ignore[attr-defined]
     pre = g.T_obj_pregrasp[:3, 3]
     ax.plot(*np.stack([pre, t]).T, color="tab:green", ls="--", lw=1.2)  # type: ignore[attr-defined]
-    lo, hi = mesh.bounds
-    centre, radius = (lo + hi) / 2, 0.6 * float(np.max(hi - lo))
+    centre, radius = panel_limits(np.asarray(mesh.bounds), np.concatenate(world))
     for setter, k in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):  # type: ignore[attr-defined]
         setter(centre[k] - radius, centre[k] + radius)
     ax.set_box_aspect((1, 1, 1))  # type: ignore[attr-defined]
