@@ -121,7 +121,14 @@ def load_model(path: Path | str) -> SuccessModel:
     InputError
         Not a model file, or a model of another feature layout or version.
     """
+    import zipfile
+
     path = SHIPPED_MODEL if str(path) == "shipped" else Path(path)
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise InputError(
+            f"{path}: not a success-model file (expected the .npz written by 'sawyer-grasp "
+            "predictor', got another kind of file)"
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))

@@ -290,6 +290,18 @@ CASES: dict[str, Case] = {
         2,
         "'grasp' must be a whole number >= 0, got -1",
     ),
+    # issue 25, item 12: small things
+    "predictor model not an npz": (
+        lambda d: [
+            "evaluate",
+            "--policy",
+            f"predictor:{_write(d, 'pawn.json', '{}')}",
+            "--episodes",
+            "1",
+        ],
+        2,
+        "not a success-model file (expected the .npz written by 'sawyer-grasp predictor'",
+    ),
     # issue 25, item 6: late validation
     "camera record seed negative": (
         lambda d: [
