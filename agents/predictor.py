@@ -143,7 +143,8 @@ def fit_model(data: GraspTable, config: FitConfig, record: dict[str, Any]) -> Su
     Raises
     ------
     InputError
-        Fewer than two objects, or labels of only one kind; torch missing.
+        Fewer than two objects, labels of only one kind, or held-out (or training) objects
+        whose rows are all of one kind (nothing to validate on); torch missing.
     """
     try:
         import torch
@@ -156,6 +157,15 @@ def fit_model(data: GraspTable, config: FitConfig, record: dict[str, Any]) -> Su
     if len(np.unique(data.objects)) < 2 or data.y.all() or not data.y.any():
         raise InputError("training needs rows of two or more objects, successes and failures")
     held = split_objects(data.objects, config.holdout, config.seed)
+    for part, rows in (("held-out", held), ("training", ~held)):
+        labels = data.y[rows]
+        if labels.all() or not labels.any():
+            raise InputError(
+                f"the {part} objects' {int(rows.sum())} rows are all "
+                f"{'successes' if labels.all() else 'failures'}: the model could not be "
+                f"validated (Brier and AUC need both); give more objects than the "
+                f"{len(np.unique(data.objects))} here"
+            )
     torch.manual_seed(config.seed)
     torch.set_num_threads(1)  # the same floating-point sums on any machine
     mean, std = data.X[~held].mean(axis=0), data.X[~held].std(axis=0)

@@ -174,3 +174,15 @@ def test_the_shipped_model_loads_with_its_record() -> None:
     assert 0.5 < model.record["heldout_auc"] <= 1.0
     p = model.predict(np.zeros((2, len(MODEL_FEATURES))))
     assert p.shape == (2,) and np.all((p > 0) & (p < 1))
+
+
+def test_data_too_small_to_validate_is_refused() -> None:
+    """Three objects: the one held out has only failures, so its Brier score would be 0.000
+    and its AUC nan; no model is made from that."""
+    data = synthetic(n_objects=3, per_object=8)
+    held = split_objects(data.objects, FAST.holdout, FAST.seed)
+    y = data.y.copy()
+    y[held] = False
+    y[~held] = np.arange(int((~held).sum())) % 2 == 0
+    with pytest.raises(InputError, match="held-out objects' 8 rows are all failures"):
+        fit_model(data._replace(y=y), FAST, {"data": "tiny"})
