@@ -37,6 +37,9 @@ def check_writable(targets: Mapping[str, str | Path | None]) -> None:
         path = Path(target)
         if path.is_dir():
             raise InputError(f"{flag} {path}: is a folder; expected a file name")
+        blocked = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
+        if blocked is not None:
+            raise InputError(f"{flag} {path}: {blocked} is a file, not a folder")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, probe = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".probe")

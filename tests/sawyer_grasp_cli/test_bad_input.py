@@ -250,7 +250,7 @@ CASES: dict[str, Case] = {
             str(d / "ok.png"),
         ],
         2,
-        "--out",
+        "file is a file, not a folder",
     ),
     # issue 25, item 5: trial logs
     "binary trial log": (
