@@ -334,10 +334,14 @@ def _report_planning(result: object, top: int) -> None:
     assert isinstance(result, PlanResult)
     t = result.timings
     kept = len(result.candidates.points)
-    rejected = ", ".join(f"{k} {v}" for k, v in sorted(result.rejected.items())) or "none"
+    # pairs the opening range threw away while sampling are not among the candidate pairs
+    width = {k: v for k, v in result.rejected.items() if k.startswith(("narrower", "wider"))}
+    among = {k: v for k, v in result.rejected.items() if k not in width}
+    rejected = ", ".join(f"{k} {v}" for k, v in sorted(among.items())) or "none"
+    skipped = "".join(f"; {v} sampled pairs {k}, not kept" for k, v in sorted(width.items()))
     print(
-        f"{result.sampled} candidate pairs, {kept} collision-free (rejected: {rejected}); "
-        f"sampling {t['sampling']:.2f} s, collision {t['collision']:.2f} s, "
+        f"{result.sampled} candidate pairs, {kept} collision-free (rejected: {rejected})"
+        f"{skipped}; sampling {t['sampling']:.2f} s, collision {t['collision']:.2f} s, "
         f"scoring {t['scoring']:.2f} s",
         file=sys.stderr,
     )

@@ -95,3 +95,22 @@ def test_failures_leave_no_plan_file(tmp_path: Path, capsys: pytest.CaptureFixtu
     unreadable.write_text("garbage\n")
     assert main(["plan", "--mesh", str(unreadable), "--out", str(out)]) == 2
     assert "junk.obj" in capsys.readouterr().err and not out.exists()
+
+
+def test_the_rejection_counts_add_up_to_the_candidate_pairs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The nozzle throws sampled pairs away for width while sampling: those are said apart, and
+    the rejections among the candidate pairs add up to those not kept."""
+    import re
+
+    assert (
+        main(["plan", "--object", "nozzle", "--top", "1", "--out", str(tmp_path / "n.json")]) == 0
+    )
+    line = next(x for x in capsys.readouterr().err.splitlines() if "candidate pairs" in x)
+    pairs, kept = (
+        int(v) for v in re.match(r"(\d+) candidate pairs, (\d+) collision-free", line).groups()
+    )
+    among = re.search(r"\(rejected: ([^)]*)\)", line).group(1)
+    assert sum(int(n) for n in re.findall(r" (\d+)(?:,|$)", among)) == pairs - kept
+    assert "sampled pairs narrower than slot 3" in line and "not kept" in line
