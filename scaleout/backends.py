@@ -107,11 +107,10 @@ def _run_pool(
     retries = dict.fromkeys(pending, 0)
     while pending:
         workers = min(backend.local_workers, len(pending))
-        with ProcessPoolExecutor(
-            workers, mp_context=context, initializer=one_line_warnings
-        ) as pool:
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=one_line_warnings)
+        broken = False
+        try:
             futures: dict[Future[Any], int] = {pool.submit(fn, *tasks[i]): i for i in pending}
-            broken = False
             while futures and not broken:
                 done, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for future in done:
@@ -123,6 +122,13 @@ def _run_pool(
                         continue
                     pending.discard(i)
                     yield i, result
+        except BaseException:
+            # a task's error (or the consumer stopping): the queued tasks are dropped, not run
+            # to the end before the error is seen
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
+            pool.shutdown(wait=not broken, cancel_futures=broken)
             if broken:
                 # which task killed the pool is unknown: each unfinished one is charged a retry
                 for i in pending:
@@ -131,7 +137,6 @@ def _run_pool(
                         raise RuntimeError(
                             f"task {i} lost its worker {retries[i]} times; giving up"
                         )
-                pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_ray(

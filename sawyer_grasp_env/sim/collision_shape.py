@@ -199,7 +199,23 @@ def _run_coacd(
         mcts_nodes=cfg.coacd_mcts_nodes,
         seed=0,
     )
-    return [trimesh.Trimesh(v, f).convex_hull for v, f in result]
+    return part_hulls(result)
+
+
+def part_hulls(parts: list[tuple[np.ndarray, np.ndarray]]) -> list[trimesh.Trimesh]:
+    """The convex hull of each decomposition part (vertices (v, 3), faces (f, 3)); a part with
+    no volume (fewer than four points off one plane: CoACD returns such slivers on some meshes,
+    random_urdfs 244 among them) is left out, as it cannot collide as a solid."""
+    hulls = []
+    for v, f in parts:
+        points = np.unique(np.asarray(v, dtype=np.float64), axis=0)
+        if len(points) < 4:
+            continue
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        if spread[-1] <= 1e-9 * max(float(spread[0]), 1e-12):
+            continue
+        hulls.append(trimesh.Trimesh(np.asarray(v), np.asarray(f)).convex_hull)
+    return hulls
 
 
 def _run_vhacd(

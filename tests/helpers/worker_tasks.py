@@ -15,3 +15,13 @@ def warn_and_return(x: int) -> tuple[int, str]:
     with contextlib.redirect_stderr(err):
         warnings.warn(f"object {x} left out: no contact pair fits", stacklevel=1)
     return x, err.getvalue()
+
+
+def fail_first_else_sleep(x: int) -> int:
+    """Task 0 fails at once; every other task takes 2 s."""
+    import time
+
+    if x == 0:
+        raise ValueError("task 0 fails")
+    time.sleep(2.0)
+    return x

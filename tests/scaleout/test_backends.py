@@ -12,3 +12,19 @@ def test_a_workers_warning_is_one_warning_line() -> None:
     assert sorted(x for x, _ in results.values()) == [1, 2]
     for x, said in results.values():
         assert said == f"warning: object {x} left out: no contact pair fits\n"
+
+
+def test_a_failing_task_ends_the_run_without_running_the_queue() -> None:
+    """Twenty queued 2 s tasks on two workers would take 20 s: the first task's error comes
+    back after the two running ones at most, not after the whole queue (it used to wait for
+    every queued task first, and a dataset run looked hung for hours)."""
+    import time
+
+    import pytest
+    from worker_tasks import fail_first_else_sleep
+
+    start = time.monotonic()
+    with pytest.raises(ValueError, match="task 0 fails"):
+        for _ in run_tasks(fail_first_else_sleep, [(k,) for k in range(21)], Backend("local", 2)):
+            pass
+    assert time.monotonic() - start < 10.0
