@@ -40,11 +40,14 @@ def _cmd_perceive(args: argparse.Namespace) -> int:
     import dataclasses
 
     from analytic_planner.outputs import atomic_outputs, check_writable
+    from meshes.errors import InputError
     from sawyer_grasp_env.perceive import perceive_scene
     from sawyer_grasp_env.sim.rgbd import CameraConfig
     from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
 
     c_stdout_to_stderr()
+    if args.png and not args.png.lower().endswith(".png"):
+        raise InputError(f"--png must name a .png file, got {args.png!r}")
     check_writable({"--png": args.png, "--out": args.out})
     camera = dataclasses.replace(CameraConfig(), mount=args.camera, noise=not args.no_noise)
     result = perceive_scene(args.scene, args.seed, camera)

@@ -291,6 +291,11 @@ CASES: dict[str, Case] = {
         "'grasp' must be a whole number >= 0, got -1",
     ),
     # issue 25, item 12: small things
+    "perceive picture not png": (
+        lambda d: ["perceive", "--scene", "cube", "--png", str(d / "x.jpg")],
+        2,
+        "--png must name a .png file, got",
+    ),
     "predictor model not an npz": (
         lambda d: [
             "evaluate",
