@@ -179,8 +179,13 @@ def model_action_mode(policy: str) -> str | None:
     return str(json.loads(record.read_text())["config"]["action_mode"])
 
 
+#: Object sets up to this size get a row per object in :func:`table` (larger: in ``--json``).
+TABLE_OBJECTS = 30
+
+
 def table(results: list[Evaluation]) -> str:
-    """Policies side by side: success rate, 95% interval, episodes."""
+    """Policies side by side: success rate, 95% interval, episodes; then a row per object and
+    policy (for sets of up to :data:`TABLE_OBJECTS` objects)."""
     head = f"{'policy':<30} {'objects':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}"
     lines = [head, "-" * len(head)]
     for r in results:
@@ -189,4 +194,21 @@ def table(results: list[Evaluation]) -> str:
             f"{r.policy:<30} {r.objects:<20} {r.success_rate:>8.2f} "
             f"{f'{lo:.2f}-{hi:.2f}':>13} {len(r.success):>8}"
         )
+    names = sorted({o for r in results for o in r.object_names})
+    if len(names) > TABLE_OBJECTS:
+        lines.append(f"({len(names)} objects: per object in --json)")
+        return "\n".join(lines)
+    lines += [
+        "",
+        f"{'per object':<30} {'object':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}",
+    ]
+    for name in names:
+        for r in results:
+            mine = [s for s, o in zip(r.success, r.object_names, strict=True) if o == name]
+            if mine:
+                lo, hi = wilson(sum(mine), len(mine))
+                lines.append(
+                    f"{r.policy:<30} {name:<20} {np.mean(mine):>8.2f} "
+                    f"{f'{lo:.2f}-{hi:.2f}':>13} {len(mine):>8}"
+                )
     return "\n".join(lines)

@@ -136,3 +136,23 @@ def test_a_step_meets_the_outcome_simulate_candidate_gave_for_the_same_residual(
         height = tried.min_height if np.isfinite(tried.min_height) else 0.0
         assert info["lift_height"] == height
     env.close()
+
+
+def test_the_table_has_a_row_per_object_and_policy() -> None:
+    """The rows per object add up to the overall episodes, with each object's own rate."""
+    from agents.evaluate import Evaluation, table
+
+    a = Evaluation(
+        "random", "bundled", 0, [True, False, True, True], ["cube", "pawn", "cube", "pawn"]
+    )
+    b = Evaluation(
+        "oracle", "bundled", 0, [True, True, True, False], ["cube", "pawn", "cube", "pawn"]
+    )
+    text = table([a, b])
+    rows = [line.split() for line in text.splitlines() if line.split()[1:2] in (["cube"], ["pawn"])]
+    assert [(r[0], r[1], float(r[2]), int(r[4])) for r in rows] == [
+        ("random", "cube", 1.0, 2), ("oracle", "cube", 1.0, 2),
+        ("random", "pawn", 0.5, 2), ("oracle", "pawn", 0.5, 2),
+    ]  # fmt: skip
+    many = Evaluation("random", "set", 0, [True] * 40, [f"o{k}" for k in range(40)])
+    assert "(40 objects: per object in --json)" in table([many])
