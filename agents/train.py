@@ -162,11 +162,15 @@ def _make_env(objects: str, action_mode: str, rank: int, seed: int) -> Any:
     return build
 
 
-def _vec_env(objects: str, action_mode: str, n: int, seed: int) -> Any:
+def _vec_env(
+    objects: str, action_mode: str, n: int, seed: int, subprocess: bool | None = None
+) -> Any:
+    """``n`` environments, in worker processes (``subprocess``, default: when ``n > 1``) or in
+    this one. The evaluation env takes the training env's kind, as SB3's EvalCallback wants."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     builders = [_make_env(objects, action_mode, i, seed) for i in range(n)]
-    if n == 1:
+    if not (n > 1 if subprocess is None else subprocess):
         return DummyVecEnv(builders)
     return SubprocVecEnv(builders, start_method="forkserver")
 
@@ -218,7 +222,9 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     set_random_seed(config.seed)
     env = _vec_env(config.objects, config.action_mode, n_envs, config.seed)
-    eval_env = _vec_env(config.eval_objects, config.action_mode, 1, config.seed + 10_000)
+    eval_env = _vec_env(
+        config.eval_objects, config.action_mode, 1, config.seed + 10_000, subprocess=n_envs > 1
+    )
     callbacks = [
         CheckpointCallback(max(1, config.checkpoint_freq // n_envs), str(out / "checkpoints")),
         EvalCallback(
