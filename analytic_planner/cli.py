@@ -323,6 +323,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
             render_plan(plan, loaded.mesh, out.path(args.png))
     print(score_table(plan_rows(plan)))
+    learned = plan.settings.get("learned")
+    if learned:  # what the ranking was by
+        ranked = ", ".join(f"#{i} {p:.2f}" for i, p in enumerate(learned["success"]))
+        print(f"P(success) by the success model, the ranking: {ranked}")
     written = f"{args.out} and {args.png}" if args.png else args.out
     print(f"wrote {written}", file=sys.stderr)
     return 0

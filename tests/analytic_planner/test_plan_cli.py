@@ -114,3 +114,16 @@ def test_the_rejection_counts_add_up_to_the_candidate_pairs(
     among = re.search(r"\(rejected: ([^)]*)\)", line).group(1)
     assert sum(int(n) for n in re.findall(r" (\d+)(?:,|$)", among)) == pairs - kept
     assert "sampled pairs narrower than slot 3" in line and "not kept" in line
+
+
+def test_a_learned_plan_prints_the_success_it_ranked_by(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "learned.json"
+    argv = ["plan", "--object", "cube", "--metric", "learned", "--model", "shipped", "--top", "2"]
+    assert main([*argv, "--candidates", "120", "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    ranked = load_plan(out).settings["learned"]["success"]
+    assert len(ranked) == 2 and ranked[0] >= ranked[1]
+    line = next(x for x in said.splitlines() if x.startswith("P(success) by the success model"))
+    assert line.endswith(f"#0 {ranked[0]:.2f}, #1 {ranked[1]:.2f}")
