@@ -18,7 +18,7 @@ from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.errors import InputError
 from meshes.mass import require_solid
 from sawyer_grasp_env.robot.urdf import NEUTRAL
-from sawyer_grasp_env.sim.camera import side_view
+from sawyer_grasp_env.sim.camera import close_up, side_view
 from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
 from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure, judge_lift, judge_upright
@@ -640,6 +640,9 @@ class GraspSimulator:
     def _capture(self, label: str) -> None:
         if getattr(self, "_frames", None) is not None:
             self._frames.append((label, side_view(self.client, self.T_world_obj0[:3, 3])))  # type: ignore[union-attr]
+            if label == "held":  # where the pads touch the object, close up
+                tip = self.tip_pose()[:3, 3]
+                self._frames.append(("held: the pads", close_up(self.client, tip)))  # type: ignore[union-attr]
 
     def close(self) -> None:
         """Disconnect the physics client and return its freed memory to the system."""

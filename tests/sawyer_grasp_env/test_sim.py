@@ -124,3 +124,27 @@ def test_noise_needs_a_generator() -> None:
         pytest.raises(ValueError, match="rng"),
     ):
         sim.attempt(CENTRE)
+
+
+def test_the_frames_of_a_lifted_attempt_include_a_close_up_of_the_pads() -> None:
+    import numpy as np
+
+    import meshes
+    from analytic_planner.poses import tip_poses_from_contacts
+    from sawyer_grasp_env.sim import GraspSimulator
+
+    P = np.array([[[0.0, -0.025, 0.0], [0.0, 0.025, 0.0]]])
+    with GraspSimulator(meshes.load("cube").mesh) as sim:
+        sim.record_frames(True)
+        assert sim.attempt(tip_poses_from_contacts(P)[0]).lifted
+        frames = dict(sim.frames())
+    assert list(frames) == ["pre-grasp", "closed", "held", "held: the pads"]
+    whole, pads = frames["held"], frames["held: the pads"]
+    assert pads.shape == whole.shape == (360, 480, 3)
+    # the close-up fills the view with gripper and cube: far fewer table pixels
+    table = np.array([190, 168, 130])
+
+    def share(img: np.ndarray) -> float:
+        return float(np.mean(np.abs(img.astype(int) - table).sum(axis=2) < 40))
+
+    assert share(pads) < share(whole)
