@@ -588,3 +588,51 @@ def test_the_way_to_the_grasp_keeps_the_open_fingers_out_of_the_object() -> None
     cube = ObjectBox(on_table(), (-0.025, -0.025, -0.025), (0.025, 0.025, 0.025))
     plans = plan_motion(seq, np.asarray(NEUTRAL), safety, obj=cube)
     assert [p.step.phase for p in plans][-1] is Phase.RETREAT
+
+
+def test_an_unknown_upright_is_not_a_topple() -> None:
+    """--auto cannot sense upright: a placed, lifted trial is a success of unknown
+    orientation (None), not `toppled` (issue 30, H3)."""
+    robot = FakeRobot()
+    out = replay(
+        cube_plan(1),
+        FakeBackend(robot, on_table()),
+        ReplayConfig(execute=True, place=True),
+        None,
+        say=print,
+    )
+    assert out[0][2].failure is None and out[0][2].placed_upright is None
+
+
+def test_the_arm_clearance_is_kept_to_the_millimetre() -> None:
+    """A pose whose lowest link is 5 mm above the table breaks the 10 mm arm clearance; 15 mm
+    keeps it (issue 30, M1: the check was only tested far below the table)."""
+    from hardware.motion import UnsafeMotion, plan_motion
+    from hardware.robot import arm_lowest, forward_kinematics
+    from hardware.sequence import Motion, Phase, Step
+
+    q = np.asarray(NEUTRAL)
+    low = arm_lowest(q)
+    move = Step(Phase.READY, Motion.MOVE, forward_kinematics(q, "right_gripper_tip"), 0.0, NEUTRAL)
+    seq = GraspSequence((move,))
+    with pytest.raises(UnsafeMotion, match="within 10 mm of the table"):
+        plan_motion(seq, q, SafetyConfig(table_z=low - 0.005))
+    plan_motion(seq, q, SafetyConfig(table_z=low - 0.015))
+    # the same pose as a tip target, reached by inverse kinematics (no motion on the way)
+    to_pose = Step(Phase.PREGRASP, Motion.MOVE, forward_kinematics(q, "right_gripper_tip"), 0.0)
+    with pytest.raises(UnsafeMotion, match=r"pregrasp: tip at .* within 10 mm of the table"):
+        plan_motion(GraspSequence((to_pose,)), q, SafetyConfig(table_z=low - 0.005))
+
+
+def test_a_joint_jump_over_the_limit_between_waypoints_is_refused() -> None:
+    """0.2 rad between straight-line waypoints is over the 0.15 rad limit (issue 30, M2)."""
+    from hardware.motion import UnsafeMotion, _check_jumps
+    from hardware.sequence import Motion, Phase, Step
+
+    step = Step(Phase.APPROACH, Motion.LINE, np.eye(4), 0.4)
+    path = np.zeros((3, 7))
+    path[2, 3] = 0.2
+    with pytest.raises(UnsafeMotion, match=r"a joint jumps 0\.20 rad"):
+        _check_jumps(path, step, SafetyConfig(table_z=-0.15))
+    path[2, 3] = 0.14
+    _check_jumps(path, step, SafetyConfig(table_z=-0.15))
