@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -236,75 +237,74 @@ def _reach(
     T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig, table: float
 ) -> np.ndarray:
     where = f"{step.phase.value}: tip at {np.round(T[:3, 3], 3).tolist()} m"
-    p = T[:3, 3]
-    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
-        raise UnsafeMotion(
-            f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
-        )
-    lowest = p[2] + cfg.pad_reach * min(0.0, float(T[2, 2]))  # pads reach along tip z
-    if lowest < table + cfg.table_clearance:
-        raise UnsafeMotion(
-            f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the table"
-        )
+    _check_tip(T, where, cfg, table)
     sol = solve_ik(T, seeds=[seed])
     if not sol.within(cfg.position_tolerance, cfg.angle_tolerance):
         raise UnsafeMotion(
             f"{where} is out of reach (inverse kinematics misses by "
             f"{sol.position_error * 1000:.1f} mm, {math.degrees(sol.angle_error):.1f} deg)"
         )
-    if np.any(sol.q <= LOWER + 1e-6) or np.any(sol.q >= UPPER - 1e-6):
-        raise UnsafeMotion(f"{where} needs a joint at its limit")
-    if arm_lowest(sol.q) < table + cfg.arm_clearance:
-        raise UnsafeMotion(
-            f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
-            "the table"
-        )
+    _check_limits(sol.q, where)
+    _check_arm(sol.q, where, cfg, table)
     return sol.q
 
 
 def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> np.ndarray:
     """A joint-space goal (the safe pose) inside the joint limits, its tip inside the workspace
-    box and its links above the table."""
+    box and above the table, its links above the table."""
     where = f"{step.phase.value}: joint angles {np.round(q, 3).tolist()}"
-    if np.any(q <= LOWER + 1e-6) or np.any(q >= UPPER - 1e-6):
-        raise UnsafeMotion(f"{where} need a joint at its limit")
-    p = forward_kinematics(q, "right_gripper_tip")[:3, 3]
-    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
-        raise UnsafeMotion(
-            f"{where} put the tip outside the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
-        )
-    if arm_lowest(q) < table + cfg.arm_clearance:
-        raise UnsafeMotion(
-            f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
-            "the table"
-        )
+    _check_limits(q, where)
+    _check_tip(forward_kinematics(q, "right_gripper_tip"), where, cfg, table)
+    _check_arm(q, where, cfg, table)
     return q
 
 
 def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> None:
     """The joint-space line through ``path`` (m, 7), as the robot is streamed along it, checked
     every ``path_check_step`` rad: tip in the workspace box, pads and links above the table."""
+    for q in _on_the_way(path, cfg.path_check_step, ends=False):
+        T = forward_kinematics(q, "right_gripper_tip")
+        where = f"{step.phase.value}: on the way, tip at {np.round(T[:3, 3], 3).tolist()} m"
+        dips = " (the joint-space motion dips)"
+        _check_tip(T, where, cfg, table, dips)
+        _check_arm(q, where, cfg, table, dips)
+
+
+def _on_the_way(path: np.ndarray, spacing: float, ends: bool) -> Iterator[np.ndarray]:
+    """Joint angles along the joint-space line through ``path``, at most ``spacing`` rad apart
+    (largest joint change); each segment's end too when ``ends``."""
     for a, b in itertools.pairwise(path):
-        n = math.ceil(float(np.abs(b - a).max()) / cfg.path_check_step)
-        for k in range(1, n):
-            q = a + (b - a) * (k / n)
-            T = forward_kinematics(q, "right_gripper_tip")
-            where = f"{step.phase.value}: on the way, tip at {np.round(T[:3, 3], 3).tolist()} m"
-            p = T[:3, 3]
-            if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
-                raise UnsafeMotion(
-                    f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
-                )
-            if p[2] + cfg.pad_reach * min(0.0, float(T[2, 2])) < table + cfg.table_clearance:
-                raise UnsafeMotion(
-                    f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm "
-                    "of the table (the joint-space motion dips)"
-                )
-            if arm_lowest(q) < table + cfg.arm_clearance:
-                raise UnsafeMotion(
-                    f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} "
-                    "mm of the table (the joint-space motion dips)"
-                )
+        n = math.ceil(float(np.abs(b - a).max()) / spacing)
+        for k in range(1, n + 1 if ends else n):
+            yield a + (b - a) * (k / n)
+
+
+def _check_tip(T: np.ndarray, where: str, cfg: SafetyConfig, table: float, note: str = "") -> None:
+    """The tip inside the workspace box, the pads (reaching along tip z) above the table."""
+    p = T[:3, 3]
+    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
+        raise UnsafeMotion(
+            f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
+        )
+    if p[2] + cfg.pad_reach * min(0.0, float(T[2, 2])) < table + cfg.table_clearance:
+        raise UnsafeMotion(
+            f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the "
+            f"table{note}"
+        )
+
+
+def _check_arm(q: np.ndarray, where: str, cfg: SafetyConfig, table: float, note: str = "") -> None:
+    """The arm's link envelopes above the table by ``arm_clearance``."""
+    if arm_lowest(q) < table + cfg.arm_clearance:
+        raise UnsafeMotion(
+            f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
+            f"the table{note}"
+        )
+
+
+def _check_limits(q: np.ndarray, where: str) -> None:
+    if np.any(q <= LOWER + 1e-6) or np.any(q >= UPPER - 1e-6):
+        raise UnsafeMotion(f"{where} needs a joint at its limit")
 
 
 def _finger_points(q: np.ndarray, span: float) -> np.ndarray:
@@ -319,16 +319,14 @@ def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyCon
     (unless the move ends inside it)."""
     if obj.contains(_finger_points(path[-1], cfg.finger_span), cfg.object_margin).any():
         return
-    for a, b in itertools.pairwise(path):
-        n = math.ceil(float(np.abs(b - a).max()) / cfg.path_check_step)
-        for k in range(1, n + 1):
-            points = _finger_points(a + (b - a) * (k / n), cfg.finger_span)
-            if obj.contains(points, cfg.object_margin).any():
-                where = np.round(points[0], 3).tolist()
-                raise UnsafeMotion(
-                    f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
-                    "sweep through the object"
-                )
+    for q in _on_the_way(path, cfg.path_check_step, ends=True):
+        points = _finger_points(q, cfg.finger_span)
+        if obj.contains(points, cfg.object_margin).any():
+            where = np.round(points[0], 3).tolist()
+            raise UnsafeMotion(
+                f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
+                "sweep through the object"
+            )
 
 
 def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
