@@ -79,8 +79,8 @@ class RepairReport:
     hole_edges : tuple of int
         The edge count of each filled hole, in the order of ``filled_holes``.
     open_holes : tuple of int
-        The edge counts of holes that could not be closed (their boundary is not one simple
-        loop): the mesh stays open.
+        The edge counts of holes that could not be closed (a boundary vertex with an odd number
+        of boundary edges, a non-manifold corner): the mesh stays open.
     """
 
     vertices_in: int
@@ -215,9 +215,14 @@ def load(
     if report.open_holes or any(n > 4 for n in report.hole_edges):
         import warnings
 
+        stands_in = (
+            "its mass properties are its convex hull's, and the simulator's collision shape "
+            "is convex parts of the open surface"
+            if report.open_holes
+            else "its mass properties and collision shape are those of the closed mesh"
+        )
         warnings.warn(
-            f"{path.name}: the mesh was open: {report.summary()}; its mass properties and "
-            "collision shape are those of the closed mesh",
+            f"{path.name}: the mesh was open: {report.summary()}; {stands_in}",
             OpenMeshWarning,
             stacklevel=2,
         )
@@ -333,8 +338,8 @@ def _fill_holes(
     body: trimesh.Trimesh,
 ) -> tuple[list[tuple[float, float, float]], list[int], list[int]]:
     """Close the body's holes: trimesh's for three or four edges, a fan of triangles around
-    the centre for a larger hole whose boundary is one simple loop. Returns the centres and
-    edge counts of the holes closed, and the edge counts of those left open."""
+    the centre of each simple loop of a larger hole's boundary. Returns the centres and edge
+    counts of the loops closed, and the edge counts of the holes left open."""
     before = _boundary_loops(body)
     if not before:
         return [], [], []
@@ -344,33 +349,50 @@ def _fill_holes(
     centres, sizes = [_centre(body, e) for e in small], [len(e) for e in small]
     left: list[int] = []
     for edges in _boundary_loops(body):
-        cycle = _simple_cycle(edges)
-        if cycle is None:
+        cycles = _simple_cycles(edges)
+        if cycles is None:
             left.append(len(edges))
             continue
-        centres.append(_centre(body, edges))
-        sizes.append(len(edges))
-        _fan(body, cycle)
+        for cycle in cycles:
+            centres.append(_centre(body, np.array([cycle])))
+            sizes.append(len(cycle))
+            _fan(body, cycle)
     return centres, sizes, left
 
 
-def _simple_cycle(edges: np.ndarray) -> list[int] | None:
-    """The loop's vertices in order, or None when the edges are not one simple cycle."""
-    neighbours: dict[int, list[int]] = {}
-    for a, b in edges:
-        neighbours.setdefault(int(a), []).append(int(b))
-        neighbours.setdefault(int(b), []).append(int(a))
-    if any(len(n) != 2 for n in neighbours.values()):
+def _simple_cycles(edges: np.ndarray) -> list[list[int]] | None:
+    """A hole's boundary split into simple loops of vertices, in order; None when it cannot be.
+
+    A boundary that passes twice through one vertex (a figure of eight, two holes touching at a
+    corner) is two loops, each closed by its own fan. Every vertex of a closable boundary has an
+    even number of boundary edges; one with an odd number (a non-manifold corner) cannot be.
+    """
+    neighbours: dict[int, list[tuple[int, int]]] = {}
+    for k, (a, b) in enumerate(edges.tolist()):
+        neighbours.setdefault(a, []).append((b, k))
+        neighbours.setdefault(b, []).append((a, k))
+    if any(len(n) % 2 for n in neighbours.values()):
         return None
-    start = int(edges[0][0])
-    cycle, prev, here = [start], -1, start
-    while True:
-        step = neighbours[here][0] if neighbours[here][0] != prev else neighbours[here][1]
-        if step == start:
-            break
-        cycle.append(step)
-        prev, here = here, step
-    return cycle if len(cycle) == len(neighbours) else None
+    used = [False] * len(edges)
+    cycles: list[list[int]] = []
+    for start in neighbours:
+        path, at = [start], {start: 0}
+        while True:
+            step = next(((b, k) for b, k in neighbours[path[-1]] if not used[k]), None)
+            if step is None:  # even degrees: the walk is stuck only back at its start
+                break
+            b, k = step
+            used[k] = True
+            if b not in at:
+                at[b] = len(path)
+                path.append(b)
+                continue
+            cut = at[b]
+            cycles.append(path[cut:])
+            for v in path[cut + 1 :]:
+                del at[v]
+            path = path[: cut + 1]
+    return cycles
 
 
 def _fan(body: trimesh.Trimesh, cycle: list[int]) -> None:

@@ -12,8 +12,10 @@ rebuilt and the unfinished tasks resubmitted, up to the same number of retries p
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -88,7 +90,6 @@ def one_line_warnings() -> None:
     """In a worker process: each warning is one ``warning: ...`` line on stderr, as the CLI
     prints them, not Python's two lines with file and source."""
     import sys
-    import warnings
 
     def show(
         message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None
@@ -152,15 +153,37 @@ def _run_ray(
             kwargs["num_cpus"] = backend.workers
         ray.init(**kwargs)
     try:
-        remote = ray.remote(max_retries=backend.max_retries, num_cpus=1)(fn)
+        remote = ray.remote(max_retries=backend.max_retries, num_cpus=1)(_carrying_warnings(fn))
         refs = {remote.remote(*task): i for i, task in enumerate(tasks)}
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1)
             for ref in done:
-                yield refs.pop(ref), ray.get(ref)
+                result, said = ray.get(ref)
+                for category, message in said:
+                    warnings.warn(message, category, stacklevel=1)
+                yield refs.pop(ref), result
     finally:
         if started_here:
             ray.shutdown()
+
+
+def _carrying_warnings(fn: Callable[..., Any]) -> Callable[..., tuple[Any, list[Any]]]:
+    """``fn`` returning its result with the warnings it raised, as (category, message) pairs.
+
+    A Ray worker's own output does not reach the user (the driver is started without
+    ``log_to_driver``, whose lines carry Ray's prefixes); the driver issues the carried warnings
+    again, so they print as the CLI prints every warning, one ``warning:`` line each. The
+    wrapper keeps ``fn``'s name: Ray titles a worker process by the function it runs.
+    """
+
+    @functools.wraps(fn)
+    def run(*task: Any) -> tuple[Any, list[Any]]:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = fn(*task)
+        return result, [(w.category, str(w.message)) for w in caught]
+
+    return run
 
 
 def ray_module() -> Any:

@@ -153,3 +153,43 @@ def test_a_large_hole_is_closed_warned_about_and_refused_under_strict(tmp_path: 
     np.testing.assert_allclose(loaded.mesh.center_mass, closed.center_mass, atol=1e-7)
     with pytest.raises(ValueError, match=r"the mesh is open: 1 hole\(s\) \(32 edges\)"):
         meshes.load(path, strict=True)
+
+
+def _without_two_touching_fans(sphere: trimesh.Trimesh) -> np.ndarray:
+    """The sphere's faces less the fans around two vertices whose rings share one vertex: a
+    hole whose boundary passes twice through that vertex (a figure of eight)."""
+    rings = [set(n) for n in sphere.vertex_neighbors]
+    a = 0
+    b = next(
+        v
+        for v in range(len(rings))
+        if v != a and v not in rings[a] and len(rings[a] & rings[v]) == 1
+    )
+    return sphere.faces[~np.any((sphere.faces == a) | (sphere.faces == b), axis=1)]
+
+
+def test_a_figure_of_eight_hole_is_closed_as_two_loops() -> None:
+    """Two fans removed from a sphere, touching at one vertex: the boundary is one connected
+    figure of eight of 5 + 6 edges (not a simple loop), closed as two fans, watertight."""
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.03)
+    mesh, report = clean_mesh(sphere.vertices, _without_two_touching_fans(sphere))
+    assert report.open_holes == () and sorted(report.hole_edges) == [5, 6]
+    assert mesh.is_watertight and report.watertight
+    # the lids are flat where the sphere bulged: slightly less volume, never more
+    assert 0.99 * sphere.volume < mesh.volume < sphere.volume
+
+
+def test_boundary_loops_split_at_a_repeated_vertex_and_odd_corners_are_refused() -> None:
+    """The figure of eight 0-1-2-0-3-4-0 is two simple loops through 0; a corner with three
+    boundary edges (only a non-manifold surface has one) cannot be closed by fans."""
+    from meshes.loader import _simple_cycles
+
+    eight = np.array([[0, 1], [1, 2], [0, 2], [0, 3], [3, 4], [0, 4]])
+    cycles = _simple_cycles(eight)
+    assert cycles is not None and sorted(sorted(c) for c in cycles) == [[0, 1, 2], [0, 3, 4]]
+    square = np.array([[5, 6], [6, 7], [7, 8], [5, 8]])
+    [loop] = _simple_cycles(square) or [[]]
+    assert len(loop) == 4 and all(
+        sorted((loop[n], loop[(n + 1) % 4])) in square.tolist() for n in range(4)
+    )
+    assert _simple_cycles(np.array([[0, 1], [1, 2], [0, 2], [0, 3]])) is None

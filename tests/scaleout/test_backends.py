@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from worker_tasks import warn_and_return
 
 from scaleout.backends import Backend, run_tasks
@@ -20,7 +21,6 @@ def test_a_failing_task_ends_the_run_without_running_the_queue() -> None:
     every queued task first, and a dataset run looked hung for hours)."""
     import time
 
-    import pytest
     from worker_tasks import fail_first_else_sleep
 
     start = time.monotonic()
@@ -28,3 +28,25 @@ def test_a_failing_task_ends_the_run_without_running_the_queue() -> None:
         for _ in run_tasks(fail_first_else_sleep, [(k,) for k in range(21)], Backend("local", 2)):
             pass
     assert time.monotonic() - start < 10.0
+
+
+def test_a_ray_workers_warning_reaches_the_driver_as_a_warning(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Ray's workers write nowhere the user sees (no log_to_driver): each warning a task
+    raised is issued again in the driver, where the CLI prints it as one line."""
+    import os
+    import warnings
+
+    import worker_tasks
+
+    pytest.importorskip("ray")
+    # Ray's workers inherit the environment of the driver that starts them
+    here = os.path.dirname(worker_tasks.__file__)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([here, os.environ.get("PYTHONPATH", "")]))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        results = dict(run_tasks(warn_and_return, [(1,), (2,)], Backend("ray", 2)))
+    assert sorted(x for x, _ in results.values()) == [1, 2]
+    said = sorted(str(w.message) for w in caught if w.category is UserWarning)
+    assert said == [f"object {x} left out: no contact pair fits" for x in (1, 2)]
