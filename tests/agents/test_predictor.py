@@ -186,3 +186,40 @@ def test_data_too_small_to_validate_is_refused() -> None:
     y[~held] = np.arange(int((~held).sum())) % 2 == 0
     with pytest.raises(InputError, match="held-out objects' 8 rows are all failures"):
         fit_model(data._replace(y=y), FAST, {"data": "tiny"})
+
+
+def test_the_temperature_is_fitted_on_the_held_out_objects(model_and_data: tuple) -> None:
+    """Calibration is fitted on rows the network never trained on: the model's temperature is
+    the fit on the held-out objects' raw logits. On its own training rows the network is over
+    confident in a different amount (here a temperature of about 0.5 against 0.8)."""
+    from agents.predictor import fit_temperature
+
+    model, data = model_and_data
+    held = split_objects(data.objects, FAST.holdout, FAST.seed)
+    z = model.logits(data.X)
+    on_held = fit_temperature(z[held], data.y[held])
+    on_training = fit_temperature(z[~held], data.y[~held])
+    assert model.temperature == pytest.approx(on_held, rel=1e-5)
+    assert abs(on_training - on_held) > 0.1 * on_held
+
+
+def test_over_confident_logits_get_a_temperature_above_one() -> None:
+    """Labels drawn from sigmoid(z / 3): the fit recovers T = 3 (not 1/3), and sigmoid(z / T)
+    has a lower log loss on fresh draws than the raw logits."""
+    from agents.predictor import fit_temperature
+
+    rng = np.random.default_rng(5)
+
+    def draws(n: int) -> tuple[np.ndarray, np.ndarray]:
+        z = rng.normal(0.0, 4.0, n)
+        return z, rng.uniform(size=n) < 1 / (1 + np.exp(-z / 3.0))
+
+    z, y = draws(20000)
+    t = fit_temperature(z, y)
+    assert t == pytest.approx(3.0, rel=0.1)
+    z2, y2 = draws(20000)
+
+    def log_loss(scale: float) -> float:
+        return float(np.mean(np.logaddexp(0.0, z2 / scale) - y2 * z2 / scale))
+
+    assert log_loss(t) < log_loss(1.0) - 0.05

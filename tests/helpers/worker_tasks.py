@@ -25,3 +25,17 @@ def fail_first_else_sleep(x: int) -> int:
         raise ValueError("task 0 fails")
     time.sleep(2.0)
     return x
+
+
+def die_the_first_times(x: int, tally: str, deaths: int) -> int:
+    """Kill this worker process outright (as a segfault in PyBullet would) on each of the first
+    ``deaths`` runs, counted in the file ``tally`` across processes; then return ``x``."""
+    import os
+    from pathlib import Path
+
+    path = Path(tally)
+    runs = int(path.read_text()) if path.exists() else 0
+    path.write_text(str(runs + 1))
+    if runs < deaths:
+        os._exit(1)
+    return x

@@ -226,14 +226,21 @@ def test_upright_means_within_the_tolerance_and_resting() -> None:
 
 
 def test_believed_pose_noise_moves_the_aim_by_the_configured_sigma() -> None:
-    sigma = 0.004
-    cfg = SimConfig(pose_noise=sigma, yaw_noise=np.radians(2))
+    """400 draws: the believed position's spread per table axis is ``pose_noise``, its yaw's
+    spread about the table normal is ``yaw_noise``, with no height change and no tilt."""
+    sigma, yaw_sigma = 0.004, np.radians(2)
+    cfg = SimConfig(pose_noise=sigma, yaw_noise=yaw_sigma)
     with GraspSimulator(meshes.load("cube").mesh, cfg) as sim:
         rng = np.random.default_rng(3)
-        shifts = np.array([sim.believed_object_pose(rng)[:3, 3] for _ in range(400)])
-        shifts -= sim.T_world_obj0[:3, 3]
+        believed = np.array([sim.believed_object_pose(rng) for _ in range(400)])
+        T0 = sim.T_world_obj0
+    shifts = believed[:, :3, 3] - T0[:3, 3]
     np.testing.assert_allclose(shifts[:, :2].std(axis=0), sigma, rtol=0.15)
     np.testing.assert_allclose(shifts[:, 2], 0.0, atol=1e-12)
+    turns = believed[:, :3, :3] @ T0[:3, :3].T  # world-frame rotation from the true pose
+    yaws = np.arctan2(turns[:, 1, 0], turns[:, 0, 0])
+    assert float(yaws.std()) == pytest.approx(yaw_sigma, rel=0.15)
+    np.testing.assert_allclose(turns[:, 2, 2], 1.0, atol=1e-12)  # about the table normal only
 
 
 def test_an_approach_the_table_stops_is_blocked_not_missed() -> None:

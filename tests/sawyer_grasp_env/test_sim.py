@@ -148,3 +148,53 @@ def test_the_frames_of_a_lifted_attempt_include_a_close_up_of_the_pads() -> None
         return float(np.mean(np.abs(img.astype(int) - table).sum(axis=2) < 40))
 
     assert share(pads) < share(whole)
+
+
+def test_the_pads_torsion_puts_the_opposite_torque_on_the_finger() -> None:
+    """A ball with a handle, held by the ball (point contacts at the pads) with the handle's
+    weight twisting it about the closing line: every patch torque on the object comes with the
+    exact opposite torque on that pad's finger link (action and reaction), and the patches work
+    (nonzero torques) while the object is held."""
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.022)
+    handle = trimesh.creation.box((0.06, 0.01, 0.01))
+    handle.apply_translation((0.05, 0.0, -0.017))  # its bottom level with the ball's
+    with GraspSimulator(trimesh.util.concatenate([ball, handle])) as sim:
+        applied: list[tuple[int, int, tuple[float, ...]]] = []
+        real = sim._torsion._torque
+
+        def record(body: int, link: int, torque: list[float], frame: int) -> None:
+            applied.append((body, link, tuple(torque)))
+            real(body, link, torque, frame)
+
+        sim._torsion._torque = record
+        out = sim.attempt(CENTRE, planned_width=0.044)
+        ids = sim.ids
+    assert out.lifted
+    assert len(applied) > 100 and len(applied) % 2 == 0
+    for (body, link, on_object), (robot, finger, on_pad) in zip(
+        applied[::2], applied[1::2], strict=True
+    ):
+        assert (body, link) == (ids.obj, -1) and robot == ids.robot and finger in ids.fingers
+        assert on_pad == tuple(-t for t in on_object)
+    assert max(np.linalg.norm(t) for _, _, t in applied) > 1e-4
+
+
+def test_a_hold_with_one_finger_out_of_contact_is_a_drop() -> None:
+    """The cube is lifted, but once it is up PyBullet reports no contact on the second finger
+    (the real contact query, with that finger's answers emptied): the hold is judged on both
+    fingers at every sample, so the attempt is a drop, where the same attempt untouched lifts."""
+    with GraspSimulator(CUBE) as sim:
+        assert sim.attempt(CENTRE, planned_width=0.05).lifted
+        real = sim.client.getContactPoints
+        second = sim.ids.finger_links[1]
+
+        def second_finger_lost_once_up(*args: object, **kwargs: object) -> tuple[object, ...]:
+            up = sim.object_pose()[2, 3] - sim.T_world_obj0[2, 3] > sim.cfg.lift_threshold
+            if up and kwargs.get("linkIndexA") == second:
+                return ()
+            return tuple(real(*args, **kwargs))
+
+        sim.client.getContactPoints = second_finger_lost_once_up
+        out = sim.attempt(CENTRE, planned_width=0.05)
+    assert not out.lifted and out.failure is Failure.DROPPED
+    assert out.min_height > sim.cfg.lift_threshold  # it was up all along: only the finger left

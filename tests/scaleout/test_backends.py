@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from worker_tasks import warn_and_return
 
@@ -50,3 +52,18 @@ def test_a_ray_workers_warning_reaches_the_driver_as_a_warning(
     assert sorted(x for x, _ in results.values()) == [1, 2]
     said = sorted(str(w.message) for w in caught if w.category is UserWarning)
     assert said == [f"object {x} left out: no contact pair fits" for x in (1, 2)]
+
+
+def test_a_task_that_keeps_killing_its_worker_is_given_up_after_max_retries(
+    tmp_path: Path,
+) -> None:
+    """A task whose worker dies on its first 5 runs: with 2 retries the job fails after its
+    third loss, naming the task; with 5 retries the sixth run returns its result."""
+    from worker_tasks import die_the_first_times
+
+    tally = str(tmp_path / "runs")
+    with pytest.raises(RuntimeError, match="task 0 lost its worker 3 times"):
+        list(run_tasks(die_the_first_times, [(7, tally, 5)], Backend("local", 2, max_retries=2)))
+    tally = str(tmp_path / "runs-again")
+    done = list(run_tasks(die_the_first_times, [(7, tally, 5)], Backend("local", 2, max_retries=5)))
+    assert done == [(0, 7)]

@@ -210,3 +210,19 @@ def test_backprojection_inverts_projection() -> None:
     np.testing.assert_allclose(u, uu.ravel(), atol=1e-9)
     np.testing.assert_allclose(v, vv.ravel(), atol=1e-9)
     np.testing.assert_allclose(cam[:, 2], depth.ravel(), atol=1e-12)
+
+
+def test_speckle_nearer_the_centre_does_not_win_over_the_object() -> None:
+    """Three 3 x 3 pixel specks (flying pixels, 2 cm above the table) right under the camera,
+    where the object is looked for first, and a box 12 cm away: specks smaller than
+    ``min_points`` are not objects, so the box is found, and alone."""
+    a = (0.05, 0.05, 0.05)
+    box = _box(a, box_on_table(a, (0.65, 0.12), 0.0))
+    T_cam = overhead()
+    depth = render([box], T_cam)
+    v0, u0 = int(K.cy), int(K.cx)
+    for du in (-40, 0, 40):
+        depth[v0 - 1 : v0 + 2, u0 + du - 1 : u0 + du + 2] -= 0.02
+    seen = _fit(depth, T_cam)
+    assert seen.objects_in_view == 1 and not seen.notes
+    np.testing.assert_allclose(seen.box.T_world_box[:2, 3], (0.65, 0.12), atol=2e-3)
