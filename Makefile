@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TORCH_VERSION ?= 2.13.0
 
-.PHONY: install test lint typecheck browser demo bench meshes clean rehearsal
+.PHONY: install test lint typecheck browser demo bench meshes clean rehearsal mutants
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -111,6 +111,13 @@ bench: $(STAMP)
 
 meshes: $(STAMP)
 	$(PY) -m meshes.generate
+
+# Mutation testing of the modules where a silent bug is dangerous (not part of `make test`; about
+# an hour on two cores). Fails when a module's score drops below mutation/scores.json.
+MUTMUT_VERSION ?= 3.10.0
+mutants: $(STAMP)
+	@$(PY) -c "import mutmut" 2>/dev/null || $(PY) -m pip install -qq "mutmut==$(MUTMUT_VERSION)"
+	$(PY) mutation/run.py $(MUTANTS_ARGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache build *.egg-info
