@@ -308,8 +308,8 @@ def _check_limits(q: np.ndarray, where: str) -> None:
 
 
 def _finger_points(q: np.ndarray, span: float) -> np.ndarray:
-    """(3, 3) base-frame points of the open gripper at arm angles ``q``: the tip and the two
-    fingers' pads."""
+    """(3, 3) base-frame points of the open gripper at arm angles ``q``: the tip, then the
+    pads ``span`` to either side of it along the tip frame's -y and +y."""
     T = forward_kinematics(q, "right_gripper_tip")
     return np.array([T[:3, 3] + s * span * T[:3, 1] for s in (0.0, -1.0, 1.0)])
 
