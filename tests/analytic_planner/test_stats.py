@@ -53,3 +53,37 @@ def test_spearman_matches_scipy(pairs: list[tuple[int, int]]) -> None:
         assert np.isnan(ours)
     else:
         assert ours == pytest.approx(scipy_stats.spearmanr(x, y).statistic)
+
+
+def test_wilson_at_the_ends_of_the_counts() -> None:
+    """No trials is refused; one trial is fine. At 0 or n successes the open end is exactly 0
+    or 1 (the formula alone gives 1e-17 or 1 - 1e-16 for some n), and 1 success of 1 has the
+    closed-form lower bound 1 / (1 + z^2)."""
+    z = 1.959963984540054
+    with pytest.raises(ValueError, match="trials > 0"):
+        wilson(0, 0)
+    assert wilson(1, 1)[0] == pytest.approx(1 / (1 + z * z), rel=1e-12)
+    assert wilson(1, 1)[1] == 1.0
+    for n in range(1, 50):
+        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0
+        assert wilson(1, n)[0] > 0.0
+
+
+def test_spearman_is_nan_without_a_warning_when_one_side_is_constant() -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.isnan(spearman(np.array([1.0, 1.0, 1.0]), np.array([1.0, 2.0, 3.0])))
+        assert np.isnan(spearman(np.array([1.0, 2.0, 3.0]), np.array([4.0, 4.0, 4.0])))
+        assert np.isnan(spearman(np.array([1.0]), np.array([2.0])))
+    assert spearman(np.array([1.0, 2.0]), np.array([5.0, 3.0])) == pytest.approx(-1.0)
+
+
+def test_spearman_takes_boolean_outcomes() -> None:
+    """Real lifts are booleans: ranked as 0 and 1 (ties averaged), as scipy does."""
+    lifted = np.array([True, False, True, True, False])
+    score = np.array([0.9, 0.1, 0.7, 0.4, 0.5])
+    expected = scipy_stats.spearmanr(lifted.astype(float), score).statistic
+    assert spearman(lifted, score) == pytest.approx(expected)
+    assert spearman(score, lifted) == pytest.approx(expected)
