@@ -190,20 +190,34 @@ def run_target(
             shutil.rmtree(scratch, ignore_errors=True)
 
 
+#: run in the scratch copy (mutmut reads its configuration from the working directory)
+_DIFFS = """
+import json, sys
+from mutmut.__main__ import find_mutant, get_diff_for_mutant
+names = json.loads(sys.stdin.read())
+print(json.dumps({n: get_diff_for_mutant(n, path=find_mutant(n).path) for n in names}))
+"""
+
+
 def write_report(result: Result, scratch: Path, equivalent: dict[str, str]) -> None:
     """The diff of every mutant no test caught, and of the listed equivalent ones."""
     REPORTS.mkdir(parents=True, exist_ok=True)
     path = REPORTS / (result.target.name.split(" ")[0].replace("/", "_") + ".md")
-    parts = [f"# {result.target.name}: {result.detected} of {len(result.counted)} detected\n"]
-    for name in [*result.missed, *sorted(result.equivalent)]:
-        shown = subprocess.run(
-            [sys.executable, "-m", "mutmut", "show", name],
+    names = [*result.missed, *sorted(result.equivalent)]
+    diffs = json.loads(
+        subprocess.run(
+            [sys.executable, "-c", _DIFFS],
             cwd=scratch,
+            input=json.dumps(names),
             capture_output=True,
             text=True,
+            check=True,
         ).stdout
+    )
+    parts = [f"# {result.target.name}: {result.detected} of {len(result.counted)} detected\n"]
+    for name in names:
         label = f"equivalent: {equivalent[name]}" if name in equivalent else result.status[name]
-        parts.append(f"## {name} ({label})\n\n```diff\n{shown.strip()}\n```\n")
+        parts.append(f"## {name} ({label})\n\n```diff\n{diffs[name].strip()}\n```\n")
     path.write_text("\n".join(parts), encoding="utf-8")
 
 
