@@ -128,7 +128,7 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
     from sawyer_grasp_env.candidates import object_files
     from scaleout.backends import run_tasks
     from scaleout.jobs import EPISODES_PER_SHARD, ROW_VERSION, episode_rows, row_schema, scene_rows
-    from scaleout.shards import ShardStore
+    from scaleout.shards import ShardStore, summarize
 
     files = object_files(args.objects)
     settings = {
@@ -155,16 +155,22 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
     todo = [k for k in range(len(tasks)) if not store.done(k)]
     rest = (args.grasps_per_object, args.seed, args.place, args.profile)
     pending = [(*tasks[k], *rest) for k in todo]
-    start, rows = time.perf_counter(), 0
-    with progress_bar(len(pending), "shards") as advance:
-        for done, (k, (columns, note)) in enumerate(run_tasks(job, pending, _backend(args))):
-            store.write(todo[k], columns, note)
-            rows += len(columns["object"])
-            advance(done + 1, len(pending))
-    seconds = time.perf_counter() - start
+    start, rows, written = time.perf_counter(), 0, 0
+    try:
+        with progress_bar(len(pending), "shards") as advance:
+            for done, (k, (columns, note)) in enumerate(run_tasks(job, pending, _backend(args))):
+                store.write(todo[k], columns, note)
+                rows, written = rows + len(columns["object"]), written + 1
+                advance(done + 1, len(pending))
+    finally:  # a stopped run still adds its time and shards to the summary
+        seconds = time.perf_counter() - start
+        if written or not todo:
+            summary = summarize(Path(args.out), seconds)
     rate = rows / seconds if seconds > 0 else 0.0
     print(
         f"{args.out}: {len(tasks) - len(todo)} shards already there, {len(todo)} written "
-        f"({rows} grasps simulated in {seconds:.0f} s, {rate:.2f} grasps/s)"
+        f"({rows} grasps simulated in {seconds:.0f} s, {rate:.2f} grasps/s); in all "
+        f"{summary['rows']} grasps of {summary['objects_with_rows']} objects, success "
+        f"{summary['success_rate'] or 0.0:.1%} (summary.json)"
     )
     return 0

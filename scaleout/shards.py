@@ -1,7 +1,8 @@
 """A dataset folder of Parquet shards, one per task, written atomically and resumable.
 
 Layout of ``DATASET/``: ``manifest.json`` (the job's settings: a re-run with other settings is
-refused rather than mixed in) and ``shard-NNNNN.parquet`` per task (NNNNN the task index). A
+refused rather than mixed in), ``shard-NNNNN.parquet`` per task (NNNNN the task index) and
+``summary.json`` (rows, objects, success rate, failure kinds, wall time of all runs so far). A
 shard is written to a temporary name and renamed, so a file under its final name is complete;
 a re-run skips the tasks whose shard exists. A task with no rows (an object the gripper cannot
 grasp) still writes its shard, empty, with the reason in the file's metadata.
@@ -16,9 +17,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from meshes.errors import InputError
 
 MANIFEST = "manifest.json"
+SUMMARY = "summary.json"
 
 
 def _pyarrow() -> Any:
@@ -118,6 +122,49 @@ def shard_notes(folder: Path) -> dict[int, str]:
         note = meta.get(b"note", b"").decode()
         if note:
             out[int(s.stem.split("-")[1])] = note
+    return out
+
+
+def summarize(folder: Path, seconds: float) -> dict[str, Any]:
+    """What a dataset folder holds, written to its ``summary.json``, and returned.
+
+    Parameters
+    ----------
+    folder : Path
+    seconds : float
+        Wall time of the run that just ended, s; added to the earlier runs' (a resumed dataset
+        counts every run that wrote to it).
+
+    Returns
+    -------
+    dict
+        ``shards`` written of ``tasks`` (from the manifest's object or episode count),
+        ``objects_with_rows``, ``rows``, ``success_rate`` and ``failures`` (count per kind),
+        ``wall_seconds`` and ``runs``.
+    """
+    pa = _pyarrow()
+    folder = Path(folder)
+    settings = json.loads((folder / MANIFEST).read_text())
+    earlier = folder / SUMMARY
+    before = json.loads(earlier.read_text()) if earlier.is_file() else {}
+    shards = sorted(folder.glob("shard-*.parquet"))
+    columns = ["object", "success", "failure"]
+    table = pa.concat_tables([pa.parquet.read_table(s, columns=columns) for s in shards])
+    success = np.asarray(table.column("success").to_numpy(zero_copy_only=False), dtype=bool)
+    kinds, counts = np.unique(
+        [f for f in table.column("failure").to_pylist() if f], return_counts=True
+    )
+    out = {
+        "shards": len(shards),
+        "tasks": settings.get("objects_count") if "trials" in settings else None,
+        "objects_with_rows": len(set(table.column("object").to_pylist())),
+        "rows": table.num_rows,
+        "success_rate": float(success.mean()) if len(success) else None,
+        "failures": {str(k): int(c) for k, c in zip(kinds, counts, strict=True)},
+        "wall_seconds": round(float(before.get("wall_seconds", 0.0)) + seconds, 1),
+        "runs": int(before.get("runs", 0)) + 1,
+    }
+    _write_atomic(earlier, (json.dumps(out, indent=2) + "\n").encode())
     return out
 
 

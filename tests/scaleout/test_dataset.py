@@ -77,11 +77,25 @@ def test_ray_gives_the_same_rows(tmp_path: Path, reference: list[tuple[object, .
 def test_rerun_writes_only_missing_shards(
     tmp_path: Path, reference: list[tuple[object, ...]]
 ) -> None:
+    """A re-run writes only the missing shard; the summary counts every row of the folder, its
+    successes and failure kinds as the rows say, and adds up both runs' wall time."""
+    import json
+    from collections import Counter
+
     out = tmp_path / "ds"
     _run(out, "--workers", "1")
+    first = json.loads((out / "summary.json").read_text())
     (out / "shard-00001.parquet").unlink()
     assert "2 shards already there, 1 written" in _run(out, "--workers", "1")
     assert _rows(out) == reference
+    summary = json.loads((out / "summary.json").read_text())
+    names = row_schema().names
+    success = [r[names.index("success")] for r in reference]
+    kinds = Counter(r[names.index("failure")] for r in reference if r[names.index("failure")])
+    assert summary["rows"] == len(reference) and summary["shards"] == summary["tasks"] == 3
+    assert summary["success_rate"] == sum(success) / len(success)
+    assert summary["failures"] == dict(kinds) and summary["objects_with_rows"] == 3
+    assert summary["runs"] == 2 and summary["wall_seconds"] > first["wall_seconds"] > 0
 
 
 def test_other_settings_are_refused_not_mixed(tmp_path: Path) -> None:
