@@ -23,6 +23,7 @@ from hardware.motion import (
     _finger_points,
     _line,
     _on_the_way,
+    describe,
     plan_motion,
 )
 from hardware.robot import NEUTRAL, arm_lowest, forward_kinematics
@@ -203,4 +204,46 @@ def test_the_refusals_name_the_phase_the_pose_and_the_miss() -> None:
         plan_motion(GraspSequence((goal,)), q, SafetyConfig(table_z=TABLE))
     assert str(at_limit.value) == (
         f"ready: joint angles {np.round(bent, 3).tolist()} needs a joint at its limit"
+    )
+
+
+@pytest.mark.parametrize(
+    ("settings", "said"),
+    [
+        ({"speed_ratio": 0.0}, "speed ratio must be in (0, 0.5], got 0.0"),
+        ({"speed_ratio": 0.6}, "speed ratio must be in (0, 0.5], got 0.6"),
+        ({"speed_ratio": 0.6, "max_speed_ratio": 1.5}, "speed ratio must be in (0, 1.5], got 0.6"),
+        ({"workspace_min": (0.0, 0.0), "workspace_max": (1.0, 1.0, 1.0)}, "workspace_min must"),
+        ({"workspace_max": (1.0, 0.6)}, "workspace_min must be below workspace_max on every axis"),
+        ({"workspace_min": (0.25, 0.6, 0.0)}, "workspace_min must be below workspace_max"),
+        ({"table_z": math.inf}, "table_z must be a finite height in m, got inf"),
+        ({"path_check_step": 0.0}, "path_check_step must be > 0 rad, got 0.0"),
+    ],
+)
+def test_a_bad_safety_setting_is_refused_saying_which(settings: dict, said: str) -> None:
+    with pytest.raises(ValueError) as refused:
+        SafetyConfig(**settings)
+    assert str(refused.value).startswith(said)
+
+
+def test_the_limits_of_the_safety_settings_are_allowed() -> None:
+    SafetyConfig(speed_ratio=0.5)  # at its cap
+    SafetyConfig(speed_ratio=1.0, max_speed_ratio=1.0)  # full speed, when a lab allows it
+    SafetyConfig(path_check_step=1e-6)
+
+
+def test_the_dry_run_table() -> None:
+    q = np.asarray(NEUTRAL)
+    end = TIP.copy()
+    end[:3, 3] = (0.5, 0.125, 0.0625)
+    plans = plan_motion(
+        GraspSequence((Step(Phase.PREGRASP, Motion.MOVE, end, 2.5),)), q, SafetyConfig(table_z=-0.5)
+    )
+    lines = describe(plans).splitlines()
+    assert (
+        lines[0] == f"{'phase':<10} {'motion':<6} {'tip x y z (m)':<24} {'waypoints':>9} {'s':>6}"
+    )
+    assert (
+        lines[1]
+        == f"{'pregrasp':<10} {'move':<6} {'  0.500   0.125   0.062':<24} {1:>9} {'2.50':>6}"
     )
