@@ -317,3 +317,140 @@ def test_a_silent_link_is_lost_a_quarter_second_after_its_last_joint_state() -> 
     with pytest.raises(ConnectionLost, match="no joint state for"):
         robot.follow(goal[None, :], 2.0)
     assert fake.t - 0.5 == pytest.approx(STALE_JOINT_STATES, abs=0.015)
+
+
+def _uncalibrated(**kwargs: object) -> FakeIntera:
+    fake = FakeIntera(**kwargs)  # type: ignore[arg-type]
+    fake.calibrated = False
+    fake.state = fake._published = fake._signals()
+    return fake
+
+
+def test_the_operator_is_asked_in_words_and_only_yes_calibrates() -> None:
+    """The prompt says what happens; "Y", " yes" agree, "" (the default) and "no" refuse
+    without a command sent."""
+    asked: list[str] = []
+    for answer in ("", "no", "maybe"):
+        fake = _uncalibrated()
+        with pytest.raises(GripperFault) as refused:
+            _robot(fake).prepare_gripper(lambda prompt: asked.append(prompt) or answer)
+        assert str(refused.value) == "the gripper is not calibrated" and fake.received == []
+    assert asked[0] == "the gripper is not calibrated: calibrate it now (the fingers move)? [y/N] "
+    for answer in ("Y", " yes"):
+        fake = _uncalibrated()
+        _robot(fake).prepare_gripper(lambda prompt: answer)
+        assert fake.received[0][1] == {"calibrate": True}
+
+
+def test_without_an_operator_an_uncalibrated_gripper_is_calibrated_at_once() -> None:
+    fake = _uncalibrated()
+    _robot(fake).prepare_gripper(None)
+    assert fake.received[0][1] == {"calibrate": True} and fake.gripper_signals()["is_calibrated"]
+    assert fake.t < 1.0
+
+
+def test_a_gripper_in_error_is_refused_with_what_to_do() -> None:
+    fake = FakeIntera()
+    fake.error = True
+    fake.state = fake._published = fake._signals()
+    with pytest.raises(GripperFault) as refused:
+        _robot(fake).prepare_gripper(lambda prompt: "y")
+    assert str(refused.value) == "the gripper reports an error: reboot it and calibrate it"
+    assert fake.received == []
+
+
+def test_no_gripper_state_at_all_is_a_gripper_fault_after_the_timeout() -> None:
+    """The arm answers but the gripper's IO node publishes nothing: a fault (not a lost
+    connection) after the robot's 10 s timeout."""
+    fake = FakeIntera()
+    fake.state = {}
+    robot = _robot(fake)
+    start = fake.t
+    with pytest.raises(GripperFault) as refused:
+        robot.prepare_gripper(None)
+    assert str(refused.value) == "no gripper state within 10 s"
+    assert fake.t - start == pytest.approx(10.0, abs=0.05)
+
+
+def test_a_calibrate_command_never_acknowledged_is_a_fault() -> None:
+    fake = _uncalibrated(drop=10**6)
+    with pytest.raises(GripperFault) as refused:
+        _robot(fake).prepare_gripper(None)
+    assert str(refused.value) == "the gripper did not acknowledge the calibrate command"
+    assert fake.t == pytest.approx(intera.ACK_TIMEOUT, abs=0.3)
+
+
+def test_a_calibration_that_never_finishes_is_a_fault_after_its_timeout() -> None:
+    """The command is acknowledged but the gripper never reports calibrated: a fault once
+    CALIBRATE_TIMEOUT has passed after the acknowledgement, not before."""
+    fake = _uncalibrated()
+    fake._apply = lambda signals: None  # type: ignore[method-assign]
+    robot = _robot(fake)
+    with pytest.raises(GripperFault) as refused:
+        robot.prepare_gripper(None)
+    assert str(refused.value) == "the gripper did not calibrate within 5 s"
+    acked = fake.received[0][0]
+    assert fake.t - acked == pytest.approx(intera.CALIBRATE_TIMEOUT, abs=0.35)
+
+
+def test_the_reading_is_the_gripper_state_as_sent_and_nan_where_a_signal_is_missing() -> None:
+    from hardware.replay import GripperReading
+
+    fake = FakeIntera()
+    robot = _robot(fake)
+    fake.state = {"position_response_m": 0.0155, "is_gripping": True, "force_response_n": 19.5}
+    assert robot.reading() == GripperReading(0.0155, True, 19.5)
+    fake.state = {}
+    empty = robot.reading()
+    assert math.isnan(empty.position) and empty.gripping is False and math.isnan(empty.force)
+
+
+@pytest.mark.parametrize(
+    ("signals", "kind", "said"),
+    [
+        ({"collision": True}, Collided, "the robot reports a collision"),
+        ({"stopped": True}, RobotStopped, "e-stop pressed or robot disabled (/robot/state)"),
+        ({"enabled": False}, RobotStopped, "e-stop pressed or robot disabled (/robot/state)"),
+        ({"estop_button": 1}, RobotStopped, "e-stop pressed or robot disabled (/robot/state)"),
+        ({"cuff": True}, RobotStopped, "the cuff is squeezed: someone holds the arm"),
+    ],
+)
+def test_each_safety_signal_stops_with_its_own_words(
+    signals: dict[str, object], kind: type[Exception], said: str
+) -> None:
+    fake = FakeIntera()
+    robot = _robot(fake)
+    fake.safety.update(signals)
+    with pytest.raises(kind) as stopped:
+        robot.wait(0.05)
+    assert str(stopped.value) == said
+
+
+def test_joint_states_exactly_at_the_stale_limit_are_still_alive() -> None:
+    fake = FakeIntera()
+    robot = _robot(fake)
+    fake.silent_since = fake.t - STALE_JOINT_STATES
+    robot._alive()
+    fake.silent_since = fake.t - STALE_JOINT_STATES - 0.01
+    with pytest.raises(ConnectionLost, match=r"no joint state for 0\.26 s: the link is dead"):
+        robot._alive()
+
+
+def test_a_motion_streams_one_command_per_tick_along_the_path_then_holds_the_goal() -> None:
+    """0.05 s at 100 Hz: the first five commands are the path at 1/5, 2/5, ... 5/5 of the
+    way; then the goal is held until the arm has been on it for GOAL_SETTLE s. The speed
+    ratio is set once, before the first motion."""
+    ratios: list[float] = []
+    fake = FakeIntera()
+    fake.set_speed_ratio = ratios.append  # type: ignore[method-assign]
+    robot = _robot(fake)
+    start = np.asarray(NEUTRAL, dtype=np.float64)
+    goal = start + 0.05
+    robot.follow(goal[None, :], 0.05)
+    sent = np.array(fake.joint_commands)
+    expected = [start + (goal - start) * k / 5 for k in range(1, 6)]
+    np.testing.assert_allclose(sent[:5], expected, atol=1e-12)
+    np.testing.assert_allclose(sent[5:], np.repeat(goal[None, :], len(sent) - 5, 0), atol=1e-12)
+    assert fake.t == pytest.approx(0.05 + GOAL_SETTLE, abs=0.015)
+    robot.follow(start[None, :], 0.05)
+    assert ratios == [0.3]
