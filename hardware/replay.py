@@ -227,7 +227,7 @@ def execute_on_robot(
             if phase is Phase.OPEN and opened.position < GRIPPER_OPEN - proto.open_tolerance:
                 raise GripperFault(
                     f"the gripper did not open before the grasp (opening "
-                    f"{opened.position * 1000:.1f} mm of {GRIPPER_OPEN * 1000:.1f}): is it "
+                    f"{opened.position * 1000:.1f} mm of {GRIPPER_OPEN * 1000:.1f} mm): is it "
                     "still holding something?"
                 )
         else:

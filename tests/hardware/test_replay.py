@@ -636,3 +636,112 @@ def test_a_joint_jump_over_the_limit_between_waypoints_is_refused() -> None:
         _check_jumps(path, step, SafetyConfig(table_z=-0.15))
     path[2, 3] = 0.14
     _check_jumps(path, step, SafetyConfig(table_z=-0.15))
+
+
+class JudgingBackend(FakeBackend):
+    """A fake backend whose trials are judged by ``judge`` (an operator's answers), recording
+    what it was asked."""
+
+    def __init__(self, robot: FakeRobot, answer: tuple[bool, bool | None], **kw: object) -> None:
+        super().__init__(robot, on_table(), **kw)  # type: ignore[arg-type]
+        self.answer, self.asked = answer, []  # type: list[tuple[bool, bool]]
+
+    def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+        def judge(holding: bool, placed: bool) -> tuple[bool, bool | None]:
+            self.asked.append((holding, placed))
+            return self.answer
+
+        return execute_on_robot(self.robot, plans, judge, self.protocol)
+
+
+def _one(backend: FakeBackend, place: bool) -> AttemptOutcome:
+    cfg = ReplayConfig(execute=True, place=place)
+    return replay(cube_plan(1), backend, cfg, None, say=lambda s: None)[0][2]
+
+
+@pytest.mark.parametrize(
+    ("answer", "failure"),
+    [((True, True), None), ((True, False), Failure.TOPPLED), ((False, None), Failure.DROPPED)],
+)
+def test_a_place_is_judged_as_the_operator_says(
+    answer: tuple[bool, bool | None], failure: Failure | None
+) -> None:
+    """The operator is asked with the gripper's guess (holding) and placed=True; a lifted
+    object put down on its side is toppled, not a success."""
+    backend = JudgingBackend(FakeRobot(), answer)
+    out = _one(backend, place=True)
+    assert backend.asked == [(True, True)]
+    assert (out.lifted, out.placed_upright, out.failure) == (answer[0], answer[1], failure)
+
+
+def test_a_lift_only_trial_asks_no_placement_and_records_the_fingers() -> None:
+    """Lift-only: asked with placed=False, no upright recorded whatever the answer; the
+    closed and the held opening (beyond closed, m), the force and each phase's time go into
+    the outcome."""
+    backend = JudgingBackend(FakeRobot(width=0.05), (True, True))
+    out = _one(backend, place=False)
+    assert backend.asked == [(True, False)] and out.placed_upright is None
+    assert out.failure is None and out.grip_forces == (12.0, 12.0)
+    assert out.extra["gripper_opening_m"] == pytest.approx(0.05 - CLOSED_GAP)
+    assert out.extra["held_opening_m"] == pytest.approx(0.05 - CLOSED_GAP)
+    phases = [k for k in out.extra if k.endswith("_s")]
+    assert phases[:3] == ["ready_s", "open_s", "pregrasp_s"]
+    assert all(0.0 <= out.extra[k] < 1.0 for k in phases)
+
+
+def test_nothing_held_is_asked_as_such_and_nothing_is_placed() -> None:
+    backend = JudgingBackend(FakeRobot(holds=False), (False, None))
+    out = _one(backend, place=True)
+    assert backend.asked == [(False, False)]
+    assert out.failure is Failure.DROPPED and out.placed_upright is None
+    assert out.grip_forces == (0.0, 0.0) and out.extra["gripper_opening_m"] == 0.0
+
+
+def test_the_payload_is_set_while_held_and_cleared_at_release() -> None:
+    robot = FakeRobot()
+    _one(JudgingBackend(robot, (True, None), protocol=TrialProtocol(payload=0.25)), place=False)
+    payloads = [arg for kind, arg in robot.sent if kind == "payload"]
+    assert payloads == [0.25, 0.0]
+    kinds = _kinds(robot)
+    assert kinds.index("payload") == kinds.index("gripper close") + 1
+    robot = FakeRobot(holds=False)
+    _one(JudgingBackend(robot, (False, None), protocol=TrialProtocol(payload=0.25)), place=False)
+    assert [k for k, _ in robot.sent if k == "payload"] == []
+
+
+def test_an_opening_short_of_open_by_more_than_the_tolerance_stops_the_run() -> None:
+    """3 mm short of open is allowed with a 3 mm tolerance (a worn finger); 11.7 mm short is
+    a fault, said with both openings in millimetres."""
+    from hardware.replay import GripperFault
+
+    robot = FakeRobot()
+    robot.stuck_open = True  # opens to 30 mm
+    proto = TrialProtocol(open_tolerance=GRIPPER_OPEN - 0.03)
+    assert _one(JudgingBackend(robot, (True, None), protocol=proto), place=False).lifted
+    robot = FakeRobot()
+    robot.stuck_open = True
+    with pytest.raises(GripperFault) as fault:
+        execute_on_robot(robot, _plans(), auto_judge, TrialProtocol())
+    assert str(fault.value) == (
+        "the gripper did not open before the grasp (opening 30.0 mm of 41.7 mm): is it still "
+        "holding something?"
+    )
+
+
+def _plans() -> list[StepPlan]:
+    """The checked plans of the cube plan's first grasp, lift only."""
+    captured: list[list[StepPlan]] = []
+
+    class Capture(FakeBackend):
+        def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+            captured.append(plans)
+            return AttemptOutcome(True, None, None)
+
+    replay(
+        cube_plan(1),
+        Capture(FakeRobot(), on_table()),
+        ReplayConfig(execute=True),
+        None,
+        say=lambda s: None,
+    )
+    return captured[0]
