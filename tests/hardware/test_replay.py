@@ -745,3 +745,79 @@ def _plans() -> list[StepPlan]:
         say=lambda s: None,
     )
     return captured[0]
+
+
+def test_waiting_for_the_object_reads_every_second_tells_once_and_stops_at_the_deadline() -> None:
+    """Without an operator: one line said, the tag read again each 1 s slept, and at exactly
+    the deadline the run stops, in words that say how to go on."""
+    t = [0.0]
+    slept: list[float] = []
+
+    def sleep(seconds: float) -> None:
+        slept.append(seconds)
+        t[0] += seconds
+
+    said: list[str] = []
+    backend = Vanishing(FakeRobot(), seen=1)
+    backend.calibrate()
+    with pytest.raises(RunStopped) as stopped:
+        find_object(backend, TrialProtocol(object_wait=3), said.append, None, lambda: t[0], sleep)
+    assert slept == [1.0, 1.0, 1.0] and backend.calibrations == 1 + 4  # at t = 0, 1, 2, 3 s
+    tag = "saw AR tag 3 0 times in 10 s, needed 10"
+    assert said == [f"object not seen ({tag}); waiting up to 3 s"]
+    assert str(stopped.value) == (
+        f"the object was not seen for 3 s ({tag}); resume with --resume once it is back"
+    )
+    with pytest.raises(RunStopped) as by_hand:
+        find_object(Vanishing(FakeRobot(), seen=0), TrialProtocol(), print, lambda p: " Q")
+    assert str(by_hand.value) == "stopped by the operator"
+
+
+class Recording(FakeBackend):
+    """Keeps the sequence of every trial."""
+
+    def __init__(self, robot: FakeRobot) -> None:
+        super().__init__(robot, on_table())
+        self.sequences: list[GraspSequence] = []
+
+    def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+        self.sequences.append(sequence)
+        return super().execute(plans, sequence)
+
+
+def test_places_alternate_direction_so_the_object_walks_to_and_fro() -> None:
+    """Four place trials of one grasp: the transport goes place_offset, then back by it, then
+    out again, then back; each from the grasp the plan gives (its own pre-grasp offset)."""
+    from hardware.sequence import Phase
+
+    backend = Recording(FakeRobot())
+    plan = cube_plan(1)
+    replay(
+        plan, backend, ReplayConfig(trials=4, execute=True, place=True), None, say=lambda s: None
+    )
+    dx, dy = SequenceConfig().place_offset
+    moves = []
+    for seq in backend.sequences:
+        poses = {s.phase: s.T_base_tip for s in seq.steps}
+        moves.append(poses[Phase.TRANSPORT][:2, 3] - poses[Phase.LIFT][:2, 3])
+        above = poses[Phase.PREGRASP][:3, 3] - poses[Phase.APPROACH][:3, 3]
+        assert np.linalg.norm(above) == pytest.approx(plan.grasps[0].pregrasp_offset, abs=1e-9)
+    np.testing.assert_allclose(moves, [(dx, dy), (-dx, -dy), (dx, dy), (-dx, -dy)], atol=1e-9)
+
+
+def test_each_log_line_names_the_backend_and_its_time(tmp_path: Path) -> None:
+    from datetime import datetime
+
+    log_path = tmp_path / "t.jsonl"
+    log = TrialWriter(log_path, {"plan_sha256": "x"})
+    replay(
+        cube_plan(1),
+        FakeBackend(FakeRobot(), on_table()),
+        ReplayConfig(execute=True),
+        log,
+        say=lambda s: None,
+    )
+    [trial] = read_log(log_path).trials
+    assert trial["backend"] == "fake"
+    stamp = datetime.fromisoformat(trial["time"])
+    assert abs((datetime.now(stamp.tzinfo) - stamp).total_seconds()) < 120
