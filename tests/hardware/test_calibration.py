@@ -116,3 +116,110 @@ def test_the_robots_finger_slot_must_match_the_plans(tmp_path: Path) -> None:
     path.write_text(base + "finger_slot: 5\n")
     with pytest.raises(ValueError, match="finger_slot must be 2, 3 or 4"):
         load_tag_offset(path)
+
+
+NO_OFFSET = TagOffset("x", 0, np.eye(4))
+
+
+def _at(x: float, angle: float = 0.0) -> np.ndarray:
+    return _pose(np.array([0.0, 0.0, angle]), np.array([0.5 + x, 0.0, 0.0]))
+
+
+def test_exactly_the_minimum_number_of_readings_is_enough() -> None:
+    assert calibrate([_at(0.0)] * 3, NO_OFFSET).used == 3
+    with pytest.raises(ValueError) as few:
+        calibrate([_at(0.0)] * 2, NO_OFFSET)
+    assert str(few.value) == "need at least 3 tag readings, got 2"
+
+
+def test_a_reading_exactly_at_the_translation_limit_is_kept() -> None:
+    """Limit 2^-7 m from the median (exact in binary): at it kept, 2^-12 m beyond dropped."""
+    limit = 2.0**-7
+    kept = calibrate([_at(0.0)] * 4 + [_at(limit)], NO_OFFSET, max_translation=limit)
+    assert (kept.used, kept.rejected) == (5, 0)
+    dropped = calibrate([_at(0.0)] * 4 + [_at(limit + 2.0**-12)], NO_OFFSET, max_translation=limit)
+    assert (dropped.used, dropped.rejected) == (4, 1)
+
+
+def test_a_reading_turned_past_the_angle_limit_is_dropped() -> None:
+    limit = np.radians(5.0)
+    near = calibrate([_at(0.0)] * 4 + [_at(0.0, 0.999 * limit)], NO_OFFSET)
+    assert near.rejected == 0
+    far = calibrate([_at(0.0)] * 4 + [_at(0.0, 1.3 * limit)], NO_OFFSET)
+    assert (far.used, far.rejected) == (4, 1)
+
+
+def test_the_spread_is_the_largest_distance_from_the_mean() -> None:
+    """Readings at -3, -1, +1, +3 mm along x: the mean is the middle, the spread 3 mm."""
+    out = calibrate([_at(d) for d in (-0.003, -0.001, 0.001, 0.003)], NO_OFFSET)
+    np.testing.assert_allclose(out.T_base_obj[:3, 3], [0.5, 0.0, 0.0], atol=1e-15)
+    assert out.spread == pytest.approx(0.003, abs=1e-15)
+    assert out.to_json() == {
+        "T_base_obj": out.T_base_obj.tolist(),
+        "used": 4,
+        "rejected": 0,
+        "spread": out.spread,
+    }
+
+
+def test_disagreeing_readings_are_refused_saying_the_limits() -> None:
+    readings = [_at(0.1), _at(0.1), _at(0.0), _at(0.3), _at(0.5)]  # median 0.1
+    with pytest.raises(ValueError) as refused:
+        calibrate(readings, NO_OFFSET, max_translation=0.0125, max_angle=np.radians(6.0))
+    assert str(refused.value) == (
+        "only 2 of 5 tag readings agree (within 12 mm and 6 degrees); need 3: is the tag steady "
+        "and in view?"
+    )
+    with pytest.raises(ValueError, match="tag reading"):
+        calibrate([np.eye(4) * 2] * 3, NO_OFFSET)  # not a rigid transform
+
+
+def test_a_pose_is_four_by_four_from_a_finite_position_and_quaternion() -> None:
+    c = np.sqrt(0.5)
+    T = pose_matrix([0.1, 0.2, 0.3], [0.0, 0.0, c, c])  # 90 degrees about z
+    assert T.shape == (4, 4)
+    np.testing.assert_allclose(T[:3, :3], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    np.testing.assert_allclose(T[3], [0, 0, 0, 1])
+    for position, quaternion in (([0, 0, float("nan")], [0, 0, 0, 1]), ([0, 0, 0], [0, 0, 1])):
+        with pytest.raises(ValueError, match=r"expected a position \(3\) and a quaternion \(4\)"):
+            pose_matrix(position, quaternion)
+
+
+def _tag_file(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "tag.yaml"
+    path.write_text(text)
+    return path
+
+
+BODY = "object: pawn\ntranslation: [0, 0, 0]\nrotation_xyzw: [0, 0, 0, 1]\n"
+
+
+@pytest.mark.parametrize("slot", [2, 3, 4])
+def test_tag_zero_and_every_finger_slot_are_accepted(tmp_path: Path, slot: int) -> None:
+    tag = load_tag_offset(_tag_file(tmp_path, f"{BODY}tag_id: 0\nfinger_slot: {slot}\n"))
+    assert (tag.tag_id, tag.finger_slot) == (0, slot)
+
+
+@pytest.mark.parametrize(
+    ("text", "said"),
+    [
+        (BODY + "tag_id: -1\n", "tag_id must be a whole number >= 0, got -1"),
+        (BODY + "tag_id: 2.5\n", "tag_id must be a whole number >= 0, got 2.5"),
+        (BODY + "tag_id: 1\nfinger_slot: 5\n", "finger_slot must be 2, 3 or 4, got 5"),
+        (
+            "- just\n- a list\n",
+            "expected a mapping with object, tag_id, translation, rotation_xyzw",
+        ),
+        ("object: [unclosed\n", "not YAML ("),
+    ],
+)
+def test_a_bad_tag_file_is_refused_saying_what_is_wrong(
+    tmp_path: Path, text: str, said: str
+) -> None:
+    path = _tag_file(tmp_path, text)
+    with pytest.raises(ValueError) as refused:
+        load_tag_offset(path)
+    assert str(refused.value).startswith(f"{path}: {said}")
+    with pytest.raises(ValueError) as missing:
+        load_tag_offset(tmp_path / "nowhere.yaml")
+    assert str(missing.value) == f"tag offset file not found: {tmp_path / 'nowhere.yaml'}"
