@@ -105,6 +105,15 @@ class Result:
     def score(self) -> float:
         return self.detected / len(self.counted) if self.counted else 1.0
 
+    def entry(self) -> dict[str, float | int]:
+        """The row of scores.json."""
+        return {
+            "score": round(self.score, 3),
+            "mutants": len(self.status),
+            "detected": self.detected,
+            "equivalent": len(self.equivalent),
+        }
+
 
 def load_targets() -> list[Target]:
     rows = tomllib.loads(TARGETS.read_text(encoding="utf-8"))["target"]
@@ -219,6 +228,7 @@ def write_report(result: Result, scratch: Path, equivalent: dict[str, str]) -> N
         label = f"equivalent: {equivalent[name]}" if name in equivalent else result.status[name]
         parts.append(f"## {name} ({label})\n\n```diff\n{diffs[name].strip()}\n```\n")
     path.write_text("\n".join(parts), encoding="utf-8")
+    path.with_suffix(".json").write_text(json.dumps(result.entry()) + "\n", encoding="utf-8")
 
 
 def table(results: list[Result], recorded: dict[str, dict[str, float]]) -> str:
@@ -269,12 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"diffs of the mutants no test caught: {REPORTS}/")
     if args.record:
         for r in results:
-            recorded[r.target.name] = {
-                "score": round(r.score, 3),
-                "mutants": len(r.status),
-                "detected": r.detected,
-                "equivalent": len(r.equivalent),
-            }
+            recorded[r.target.name] = r.entry()
         SCORES.write_text(json.dumps(recorded, indent=2, sort_keys=True) + "\n", encoding="utf-8")
         print(f"recorded in {SCORES.relative_to(ROOT)}")
         return 0
