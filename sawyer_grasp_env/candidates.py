@@ -83,7 +83,7 @@ class ObjectCandidates:
     pose_gravity_resistance: np.ndarray
 
 
-def _key(mesh: trimesh.Trimesh, pairs: int) -> str:
+def _key(mesh: trimesh.Trimesh, pairs: int, gripper: GripperSpec) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices).tobytes())
     h.update(np.ascontiguousarray(mesh.faces).tobytes())
@@ -91,6 +91,7 @@ def _key(mesh: trimesh.Trimesh, pairs: int) -> str:
         "pairs": pairs,
         "planner": asdict(_planner(pairs)),
         "grasp": asdict(_grasp_model(mesh)),
+        "gripper": asdict(gripper),
         "v": 2,
     }
     h.update(json.dumps(settings, sort_keys=True, default=str).encode())
@@ -107,18 +108,25 @@ def _grasp_model(mesh: trimesh.Trimesh) -> GraspConfig:
     return GraspConfig(robust=RobustConfig(n_samples=50), center_of_mass=com)  # type: ignore[arg-type]
 
 
-def candidates_cached(mesh: trimesh.Trimesh, pairs: int = 300) -> bool:
+def candidates_cached(
+    mesh: trimesh.Trimesh, pairs: int = 300, gripper: GripperSpec | None = None
+) -> bool:
     """Whether :func:`object_candidates` would read this mesh's candidates from the cache."""
-    return (cache_dir() / f"candidates-{_key(mesh, pairs)}.npz").exists()
+    key = _key(mesh, pairs, gripper or GripperSpec())
+    return (cache_dir() / f"candidates-{key}.npz").exists()
 
 
-def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidates:
-    """The object's candidates, from the cache when this mesh and configuration were seen."""
-    path = cache_dir() / f"candidates-{_key(mesh, pairs)}.npz"
+def object_candidates(
+    mesh: trimesh.Trimesh, pairs: int = 300, gripper: GripperSpec | None = None
+) -> ObjectCandidates:
+    """The object's candidates for ``gripper`` (default: slot 3), from the cache when this
+    mesh, gripper and configuration were seen."""
+    spec = gripper or GripperSpec()
+    path = cache_dir() / f"candidates-{_key(mesh, pairs, spec)}.npz"
     if path.exists():
         with np.load(path) as data:
             return ObjectCandidates(**{k: data[k] for k in FIELDS})
-    cands = _compute(mesh, pairs)
+    cands = _compute(mesh, pairs, spec)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
     os.close(fd)
     np.savez(tmp, **asdict(cands))
@@ -126,17 +134,17 @@ def object_candidates(mesh: trimesh.Trimesh, pairs: int = 300) -> ObjectCandidat
     return cands
 
 
-def _compute(mesh: trimesh.Trimesh, pairs: int) -> ObjectCandidates:
+def _compute(mesh: trimesh.Trimesh, pairs: int, spec: GripperSpec) -> ObjectCandidates:
     """The object's candidates (first use; a progress bar on a terminal)."""
     with stage_bar(PLAN_STAGES, "SawyerGrasp-v0: grasp candidates (first use)") as say:
-        return _plan_candidates(mesh, pairs, say)
+        return _plan_candidates(mesh, pairs, spec, say)
 
 
 def _plan_candidates(
-    mesh: trimesh.Trimesh, pairs: int, say: Callable[[str], None]
+    mesh: trimesh.Trimesh, pairs: int, spec: GripperSpec, say: Callable[[str], None]
 ) -> ObjectCandidates:
     rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
-    cfg, gcfg, spec = _planner(pairs), _grasp_model(mesh), GripperSpec()
+    cfg, gcfg = _planner(pairs), _grasp_model(mesh)
     say("sampling")
     contact_pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
     say("collision checks")

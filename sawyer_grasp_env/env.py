@@ -323,7 +323,9 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             return self._exclude(idx, err)
         self._announce_first_use(idx, mesh)
         try:
-            self._cands[idx] = object_candidates(mesh, self.config.candidate_pairs)
+            self._cands[idx] = object_candidates(
+                mesh, self.config.candidate_pairs, self.config.sim.gripper
+            )
         except ValueError as err:  # too large or small, no collision-free approach
             return self._exclude(idx, err)
         self._meshes[idx] = mesh
@@ -342,7 +344,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             work.append(
                 "its collision shape (CoACD: 13 s median for a random_urdfs object, 1 s-2.5 min)"
             )
-        if not candidates_cached(mesh, self.config.candidate_pairs):
+        if not candidates_cached(mesh, self.config.candidate_pairs, self.config.sim.gripper):
             work.append("its grasp candidates (1-3 s)")
         if work:
             print(
@@ -410,12 +412,12 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
     def _select_candidates(self) -> None:
         """World poses of the best ``top_k`` feasible candidates under the believed pose."""
         from analytic_planner.collision import lowest_points
-        from analytic_planner.gripper import GripperSpec, collision_parts
+        from analytic_planner.gripper import collision_parts
 
         assert self._current is not None
         c, sim, cfg = self._cands[self._current], self._sims[self._current], self.config
         T_world = self._T_believed @ c.T_obj_tip
-        spec = GripperSpec()
+        spec = cfg.sim.gripper  # the simulated gripper's slot, as the candidates were planned
         parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.sequence.pregrasp_offset)
         clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
         downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 
 from hypothesis import HealthCheck, settings
 
-# generated URDFs and convex decompositions go to a fresh folder, not the user's cache
-os.environ.setdefault("SAWYER_GRASP_CACHE", tempfile.mkdtemp(prefix="sawyer-grasp-test-cache-"))
+# generated URDFs and convex decompositions go to a fresh folder, not the user's cache, removed
+# when the run ends (subprocesses of the tests inherit it through the environment)
+if "SAWYER_GRASP_CACHE" not in os.environ:
+    _cache = tempfile.mkdtemp(prefix="sawyer-grasp-test-cache-")
+    os.environ["SAWYER_GRASP_CACHE"] = _cache
+    atexit.register(shutil.rmtree, _cache, True)
 
 settings.register_profile(
     "ci",

@@ -333,12 +333,12 @@ def test_the_operator_is_asked_in_words_and_only_yes_calibrates() -> None:
     for answer in ("", "no", "maybe"):
         fake = _uncalibrated()
         with pytest.raises(GripperFault) as refused:
-            _robot(fake).prepare_gripper(lambda prompt: asked.append(prompt) or answer)
+            _robot(fake).prepare_gripper(lambda prompt, a=answer: asked.append(prompt) or a)
         assert str(refused.value) == "the gripper is not calibrated" and fake.received == []
     assert asked[0] == "the gripper is not calibrated: calibrate it now (the fingers move)? [y/N] "
     for answer in ("Y", " yes"):
         fake = _uncalibrated()
-        _robot(fake).prepare_gripper(lambda prompt: answer)
+        _robot(fake).prepare_gripper(lambda prompt, a=answer: a)
         assert fake.received[0][1] == {"calibrate": True}
 
 

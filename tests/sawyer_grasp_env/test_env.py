@@ -505,3 +505,21 @@ def test_first_use_of_an_object_says_what_it_builds_once(
             assert "collision shape (CoACD" in said[0] and "grasp candidates (1-3 s)" in said[0]
         else:
             assert said == []
+
+
+def test_a_slot_2_simulation_is_offered_only_what_slot_2_can_grasp() -> None:
+    """The offer follows the simulated gripper (it used to be slot 3's candidates whatever
+    EnvConfig.sim.gripper said): every offered width fits slot 2's opening."""
+    from analytic_planner.gripper import GripperSpec
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.sim import SimConfig
+
+    slot2 = GripperSpec(slot=2)
+    env = SawyerGraspEnv(EnvConfig(objects="bundled", sim=SimConfig(gripper=slot2)))
+    widths = []
+    for seed in range(6):
+        env.reset(seed=seed)
+        widths += [slot["width"] for slot in env.offered]
+    env.close()
+    assert widths and max(widths) <= slot2.max_opening and min(widths) >= slot2.min_opening
