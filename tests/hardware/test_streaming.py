@@ -454,3 +454,59 @@ def test_a_motion_streams_one_command_per_tick_along_the_path_then_holds_the_goa
     assert fake.t == pytest.approx(0.05 + GOAL_SETTLE, abs=0.015)
     robot.follow(start[None, :], 0.05)
     assert ratios == [0.3]
+
+
+class StuckMoving(FakeIntera):
+    """A gripper whose state says ``is_moving`` forever, its opening steady."""
+
+    def _signals(self) -> dict[str, object]:
+        return {**super()._signals(), "is_moving": True}
+
+
+class Creeping(FakeIntera):
+    """A gripper that says it stopped while the opening it reports creeps 1 mm per reading."""
+
+    reads = 0
+
+    def gripper_signals(self) -> dict[str, object]:
+        self.reads += 1
+        state = super().gripper_signals()
+        return {**state, "is_moving": False, "position_response_m": 0.001 * self.reads}
+
+
+def test_fingers_that_never_stop_moving_are_a_fault_after_the_timeout() -> None:
+    for fake in (StuckMoving(), Creeping()):
+        robot = _robot(fake)
+        start = fake.t
+        with pytest.raises(GripperFault) as fault:
+            robot.gripper(close=True)
+        assert str(fault.value) == "the fingers did not settle within 10 s"
+        assert 10.0 < fake.t - start < 10.25  # counted from the acknowledgement (5 Hz states)
+
+
+def test_a_steady_gripper_is_read_once_steady_for_the_settle_time_and_the_minimum() -> None:
+    """Already open and still, an open command returns SETTLED_TIME after it was acknowledged
+    (the opening must be seen unchanged that long), or after min_time when that is longer."""
+    fake = FakeIntera()
+    fake.opening = fake.target = GRIPPER_OPEN
+    fake.state = fake._published = fake._signals()
+    robot = _robot(fake)
+    start = fake.t
+    robot.gripper(close=False)
+    acked = fake.t - start
+    assert 0.0 < acked - intera.SETTLED_TIME < 0.25  # the ack comes with the next 5 Hz state
+    start = fake.t
+    robot.gripper(close=False, min_time=1.5)
+    assert 1.5 <= fake.t - start < 1.5 + 0.25
+
+
+def test_the_payload_is_sent_as_intera_names_it_and_a_lost_one_is_a_fault() -> None:
+    fake = FakeIntera()
+    robot = _robot(fake)
+    robot.set_payload(0.25)
+    assert fake.received[-1][1] == {"right_gripper_tip_object_kg": 0.25}
+    fake.drop = 10**6
+    fake.publishes = 0
+    with pytest.raises(GripperFault) as fault:
+        robot.set_payload(0.0)
+    assert str(fault.value) == "the gripper did not acknowledge the payload"
