@@ -223,3 +223,25 @@ def test_over_confident_logits_get_a_temperature_above_one() -> None:
         return float(np.mean(np.logaddexp(0.0, z2 / scale) - y2 * z2 / scale))
 
     assert log_loss(t) < log_loss(1.0) - 0.05
+
+
+def test_reliability_bins_by_hand() -> None:
+    """Ten bins: 0.0 and 0.05 in the first, 0.15 twice in the second, 0.95 and exactly 1.0
+    in the last (the top edge belongs to it); empty bins are left out."""
+    from agents.predictor import reliability
+
+    p = np.array([0.05, 0.15, 0.15, 0.95, 1.0, 0.0])
+    labels = np.array([0, 1, 0, 1, 1, 0])
+    assert reliability(p, labels) == [
+        {"predicted": pytest.approx(0.025), "observed": 0.0, "count": 2},
+        {"predicted": pytest.approx(0.15), "observed": 0.5, "count": 2},
+        {"predicted": pytest.approx(0.975), "observed": 1.0, "count": 2},
+    ]
+
+
+def test_a_probability_on_a_bin_edge_goes_to_the_bin_above() -> None:
+    from agents.predictor import reliability
+
+    rows = reliability(np.array([0.25, 0.5, 0.74]), np.array([1, 0, 1]), bins=4)
+    assert [r["count"] for r in rows] == [1, 2]
+    assert rows[0]["predicted"] == 0.25 and rows[1]["observed"] == 0.5
