@@ -730,21 +730,9 @@ def test_an_opening_short_of_open_by_more_than_the_tolerance_stops_the_run() -> 
 
 def _plans() -> list[StepPlan]:
     """The checked plans of the cube plan's first grasp, lift only."""
-    captured: list[list[StepPlan]] = []
-
-    class Capture(FakeBackend):
-        def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
-            captured.append(plans)
-            return AttemptOutcome(True, None, None)
-
-    replay(
-        cube_plan(1),
-        Capture(FakeRobot(), on_table()),
-        ReplayConfig(execute=True),
-        None,
-        say=lambda s: None,
-    )
-    return captured[0]
+    backend = Recording(FakeRobot())
+    replay(cube_plan(1), backend, ReplayConfig(execute=True), None, say=lambda s: None)
+    return backend.plans[0]
 
 
 def test_waiting_for_the_object_reads_every_second_tells_once_and_stops_at_the_deadline() -> None:
@@ -774,13 +762,15 @@ def test_waiting_for_the_object_reads_every_second_tells_once_and_stops_at_the_d
 
 
 class Recording(FakeBackend):
-    """Keeps the sequence of every trial."""
+    """Keeps the checked plans and the sequence of every trial."""
 
     def __init__(self, robot: FakeRobot) -> None:
         super().__init__(robot, on_table())
+        self.plans: list[list[StepPlan]] = []
         self.sequences: list[GraspSequence] = []
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+        self.plans.append(plans)
         self.sequences.append(sequence)
         return super().execute(plans, sequence)
 
