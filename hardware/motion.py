@@ -26,7 +26,9 @@ from hardware.robot import (
     MAX_VELOCITY,
     UPPER,
     arm_lowest,
+    arm_lowest_many,
     forward_kinematics,
+    forward_kinematics_many,
     solve_ik,
 )
 from hardware.sequence import GraspSequence, Motion, Step
@@ -261,12 +263,24 @@ def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig, table: float) ->
 
 def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> None:
     """The joint-space line through ``path`` (m, 7), as the robot is streamed along it, checked
-    every ``path_check_step`` rad: tip in the workspace box, pads and links above the table."""
-    for q in _on_the_way(path, cfg.path_check_step, ends=False):
-        T = forward_kinematics(q, "right_gripper_tip")
-        where = f"{step.phase.value}: on the way, tip at {np.round(T[:3, 3], 3).tolist()} m"
+    every ``path_check_step`` rad: tip in the workspace box, pads and links above the table.
+
+    All points are checked at once; the first one flagged is checked again on its own, which
+    raises with the message of the limit it breaks."""
+    Q = np.array(list(_on_the_way(path, cfg.path_check_step, ends=False))).reshape(-1, 7)
+    if not len(Q):
+        return
+    T = forward_kinematics_many(Q, "right_gripper_tip")
+    p = T[:, :3, 3]
+    outside = np.any((p < cfg.workspace_min) | (p > cfg.workspace_max), axis=1)
+    pads = p[:, 2] + cfg.pad_reach * np.minimum(0.0, T[:, 2, 2])
+    low = (pads < table + cfg.table_clearance) | (arm_lowest_many(Q) < table + cfg.arm_clearance)
+    for k in np.flatnonzero(outside | low):
+        q = Q[k]
+        T_k = forward_kinematics(q, "right_gripper_tip")
+        where = f"{step.phase.value}: on the way, tip at {np.round(T_k[:3, 3], 3).tolist()} m"
         dips = " (the joint-space motion dips)"
-        _check_tip(T, where, cfg, table, dips)
+        _check_tip(T_k, where, cfg, table, dips)
         _check_arm(q, where, cfg, table, dips)
 
 
@@ -307,26 +321,28 @@ def _check_limits(q: np.ndarray, where: str) -> None:
         raise UnsafeMotion(f"{where} needs a joint at its limit")
 
 
-def _finger_points(q: np.ndarray, span: float) -> np.ndarray:
-    """(3, 3) base-frame points of the open gripper at arm angles ``q``: the tip, then the
-    pads ``span`` to either side of it along the tip frame's -y and +y."""
-    T = forward_kinematics(q, "right_gripper_tip")
-    return np.array([T[:3, 3] + s * span * T[:3, 1] for s in (0.0, -1.0, 1.0)])
+def _finger_points(Q: np.ndarray, span: float) -> np.ndarray:
+    """(n, 3, 3) base-frame points of the open gripper at arm angles ``Q`` (n, 7): the tip,
+    then the pads ``span`` to either side of it along the tip frame's -y and +y."""
+    T = forward_kinematics_many(Q, "right_gripper_tip")
+    tip, y = T[:, None, :3, 3], T[:, None, :3, 1]
+    return np.asarray(tip + np.array([0.0, -span, span])[None, :, None] * y)
 
 
 def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
     """The open fingers stay out of the object's box along the joint-space line of a MOVE
     (unless the move ends inside it)."""
-    if obj.contains(_finger_points(path[-1], cfg.finger_span), cfg.object_margin).any():
+    if obj.contains(_finger_points(path[-1:], cfg.finger_span)[0], cfg.object_margin).any():
         return
-    for q in _on_the_way(path, cfg.path_check_step, ends=True):
-        points = _finger_points(q, cfg.finger_span)
-        if obj.contains(points, cfg.object_margin).any():
-            where = np.round(points[0], 3).tolist()
-            raise UnsafeMotion(
-                f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
-                "sweep through the object"
-            )
+    Q = np.array(list(_on_the_way(path, cfg.path_check_step, ends=True))).reshape(-1, 7)
+    points = _finger_points(Q, cfg.finger_span)
+    inside = obj.contains(points.reshape(-1, 3), cfg.object_margin).reshape(len(Q), 3)
+    if inside.any():
+        where = np.round(points[int(np.argmax(inside.any(axis=1))), 0], 3).tolist()
+        raise UnsafeMotion(
+            f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
+            "sweep through the object"
+        )
 
 
 def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:

@@ -177,28 +177,36 @@ def forward_kinematics(
     return _chain(q, link, tip_to_base)[0]
 
 
+#: Each joint's fixed transform from its parent link (the joint table's xyz and rpy), then the
+#: hand's mount: built once, the chain multiplies them with the joint rotations.
+_JOINT_FIXED = tuple(_transform(j[3], j[4]) for j in ARM_JOINTS)
+_HAND_FIXED = _transform(*HAND_XYZ_RPY)
+
+
 def _chain(
     q: np.ndarray | tuple[float, ...] | list[float], link: str, tip_to_base: float | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The link pose, and each joint's axis and origin in the base frame ((7, 3) each)."""
+    if link not in ("right_hand", "right_gripper_tip"):
+        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
     T = np.eye(4)
-    axes, origins = np.zeros((7, 3)), np.zeros((7, 3))
-    for i, ((_, _, _, xyz, rpy, *_), qi) in enumerate(zip(ARM_JOINTS, q, strict=True)):
-        T = T @ _transform(xyz, rpy)
+    axes, origins = np.empty((7, 3)), np.empty((7, 3))
+    for i, (fixed, qi) in enumerate(zip(_JOINT_FIXED, q, strict=True)):
+        T = T @ fixed
         axes[i], origins[i] = T[:3, 2], T[:3, 3]
-        Rz = np.eye(4)
-        Rz[:2, :2] = [[math.cos(qi), -math.sin(qi)], [math.sin(qi), math.cos(qi)]]
-        T = T @ Rz
-    T = T @ _transform(*HAND_XYZ_RPY)
+        c, s = math.cos(qi), math.sin(qi)
+        # T @ Rz(qi): only the first two columns change
+        x, y = T[:3, 0].copy(), T[:3, 1]
+        T[:3, 0] = c * x + s * y
+        T[:3, 1] = c * y - s * x
+    T = T @ _HAND_FIXED
     if link == "right_gripper_tip":
         if tip_to_base is None:
             from analytic_planner.gripper import GripperSpec
 
             tip_to_base = GripperSpec().tip_to_base
-        T = T @ _transform((0, 0, GRIPPER_BASE_OFFSET + tip_to_base), (0, 0, 0))
-    elif link != "right_hand":
-        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
-    return np.asarray(T), axes, origins
+        T[:3, 3] += (GRIPPER_BASE_OFFSET + tip_to_base) * T[:3, 2]
+    return T, axes, origins
 
 
 def arm_lowest(q: np.ndarray | tuple[float, ...] | list[float]) -> float:
@@ -215,14 +223,72 @@ def arm_lowest(q: np.ndarray | tuple[float, ...] | list[float]) -> float:
     return float(min(min(ends[i, 2], ends[i + 1, 2]) - r for i, r in enumerate(radii)))
 
 
+def forward_kinematics_many(
+    Q: np.ndarray, link: str = "right_hand", tip_to_base: float | None = None
+) -> np.ndarray:
+    """:func:`forward_kinematics` of many joint configurations at once.
+
+    Parameters
+    ----------
+    Q : (n, 7) float, radians
+
+    Returns
+    -------
+    T_base_link : (n, 4, 4) float
+    """
+    return _chain_many(Q, link, tip_to_base)[0]
+
+
+def arm_lowest_many(Q: np.ndarray) -> np.ndarray:
+    """:func:`arm_lowest` of many joint configurations: (n,) base frame z, m, for ``Q`` (n, 7)."""
+    T, origins = _chain_many(Q, "right_hand", None)
+    ends = np.concatenate([origins, T[:, None, :3, 3]], axis=1)[:, :, 2]  # (n, 8)
+    radii = np.array([LINK_RADIUS[j[2]] for j in ARM_JOINTS])
+    return np.asarray((np.minimum(ends[:, :-1], ends[:, 1:]) - radii).min(axis=1))
+
+
+def _chain_many(
+    Q: np.ndarray, link: str, tip_to_base: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The link poses (n, 4, 4) and the joint origins (n, 7, 3) of ``Q`` (n, 7), base frame."""
+    Q = np.asarray(Q, dtype=np.float64).reshape(-1, 7)
+    T = np.repeat(np.eye(4)[None], len(Q), axis=0)
+    origins = np.empty((len(Q), 7, 3))
+    cos, sin = np.cos(Q)[:, :, None], np.sin(Q)[:, :, None]
+    for i, fixed in enumerate(_JOINT_FIXED):
+        T = T @ fixed
+        origins[:, i] = T[:, :3, 3]
+        x, y = T[:, :3, 0].copy(), T[:, :3, 1].copy()
+        T[:, :3, 0] = cos[:, i] * x + sin[:, i] * y
+        T[:, :3, 1] = cos[:, i] * y - sin[:, i] * x
+    T = T @ _HAND_FIXED
+    if link == "right_gripper_tip":
+        if tip_to_base is None:
+            from analytic_planner.gripper import GripperSpec
+
+            tip_to_base = GripperSpec().tip_to_base
+        T[:, :3, 3] += (GRIPPER_BASE_OFFSET + tip_to_base) * T[:, :3, 2]
+    elif link != "right_hand":
+        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
+    return T, origins
+
+
 def jacobian(
     q: np.ndarray, link: str = "right_gripper_tip", tip_to_base: float | None = None
 ) -> np.ndarray:
     """(6, 7) geometric Jacobian of ``link`` in the base frame: rows linear then angular
     velocity, per unit joint rate."""
     T, axes, origins = _chain(q, link, tip_to_base)
-    J = np.zeros((6, 7))
-    J[:3] = np.cross(axes, T[:3, 3] - origins).T
+    return _jacobian_of(T, axes, origins)
+
+
+def _jacobian_of(T: np.ndarray, axes: np.ndarray, origins: np.ndarray) -> np.ndarray:
+    r = T[:3, 3] - origins  # (7, 3) each joint to the link
+    J = np.empty((6, 7))
+    # axes x r, written out (np.cross's axis handling costs more than the product here)
+    J[0] = axes[:, 1] * r[:, 2] - axes[:, 2] * r[:, 1]
+    J[1] = axes[:, 2] * r[:, 0] - axes[:, 0] * r[:, 2]
+    J[2] = axes[:, 0] * r[:, 1] - axes[:, 1] * r[:, 0]
     J[3:] = axes.T
     return J
 
@@ -321,8 +387,26 @@ def solve_ik(
 
 def _pose_error(T: np.ndarray, T_goal: np.ndarray) -> np.ndarray:
     """(6,) twist from ``T`` to ``T_goal``: position difference and rotation vector (base)."""
-    w = Rotation.from_matrix(T_goal[:3, :3] @ T[:3, :3].T).as_rotvec()
+    w = rotation_vector(T_goal[:3, :3] @ T[:3, :3].T)
     return np.concatenate([T_goal[:3, 3] - T[:3, 3], w])
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """(3,) axis times angle (rad, in [0, pi]) of the rotation matrix ``R`` (3, 3).
+
+    The closed form from the trace and the skew part; within 1e-3 rad of a half turn, where the
+    skew part vanishes, scipy's quaternion route. Agrees with
+    ``scipy.spatial.transform.Rotation.from_matrix(R).as_rotvec()`` (tested).
+
+    >>> rotation_vector(np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])).round(6).tolist()
+    [0.0, 0.0, 1.570796]
+    """
+    skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    angle = math.atan2(float(np.linalg.norm(skew)), 0.5 * (float(np.trace(R)) - 1.0))
+    if angle > PI - 1e-3:
+        return np.asarray(Rotation.from_matrix(R).as_rotvec())
+    sin = math.sin(angle)
+    return skew * (angle / sin) if sin > 1e-12 else skew
 
 
 def _dls(
@@ -330,11 +414,11 @@ def _dls(
 ) -> IKSolution:
     lam2 = cfg.damping**2
     for _ in range(cfg.iterations):
-        T = _chain(q, link, tip_to_base)[0]
+        T, axes, origins = _chain(q, link, tip_to_base)
         e = _pose_error(T, T_goal)
         if np.linalg.norm(e[:3]) < cfg.tolerance and np.linalg.norm(e[3:]) < cfg.tolerance:
             break
-        J = jacobian(q, link, tip_to_base)
+        J = _jacobian_of(T, axes, origins)
         dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
         largest = float(np.abs(dq).max())
         if largest > cfg.max_step:  # far from the goal the linearization misleads: short steps

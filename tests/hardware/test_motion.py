@@ -107,7 +107,7 @@ def test_the_object_box_includes_its_faces_and_grows_by_the_margin() -> None:
 
 def test_the_open_fingers_are_the_tip_and_a_pad_either_side_along_y() -> None:
     q = np.asarray(NEUTRAL)
-    points = _finger_points(q, 0.048)
+    points = _finger_points(q[None], 0.048)[0]
     tip, y = TIP[:3, 3], TIP[:3, 1]
     np.testing.assert_allclose(points, [tip, tip - 0.048 * y, tip + 0.048 * y], atol=1e-12)
 
@@ -171,7 +171,7 @@ def test_the_fingers_may_not_sweep_through_the_object_even_at_a_waypoint() -> No
     T_obj = np.eye(4)
     T_obj[:3, 3] = tip1[:3, 3]
     box = ObjectBox(T_obj, (-0.002, -0.002, -0.002), (0.002, 0.002, 0.002))
-    assert not box.contains(_finger_points(q2, 0.048), 0.0).any()
+    assert not box.contains(_finger_points(q2[None], 0.048)[0], 0.0).any()
     step = Step(Phase.PREGRASP, Motion.MOVE, np.eye(4), 1.0)
     cfg = SafetyConfig(table_z=TABLE, object_margin=0.0)
     with pytest.raises(UnsafeMotion) as refused:

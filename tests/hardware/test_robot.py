@@ -5,14 +5,19 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 from hardware.robot import (
     LOWER,
     NEUTRAL,
     UPPER,
     IKSettings,
+    arm_lowest,
+    arm_lowest_many,
     forward_kinematics,
+    forward_kinematics_many,
     jacobian,
+    rotation_vector,
     solve_ik,
 )
 
@@ -61,3 +66,37 @@ def test_an_out_of_reach_pose_is_reported_not_faked() -> None:
     sol = solve_ik(T, settings=IKSettings(iterations=100))
     assert sol.position_error > 0.5
     assert not sol.within(0.005, 0.05)
+
+
+@given(q=joint_sets, q2=joint_sets)
+def test_many_configurations_at_once_equal_one_by_one(q: np.ndarray, q2: np.ndarray) -> None:
+    """The batched chain (the motion checks' path) against the one the inverse kinematics uses."""
+    Q = np.array([q, q2])
+    for link in ("right_hand", "right_gripper_tip"):
+        many = forward_kinematics_many(Q, link)
+        for k in range(2):
+            np.testing.assert_allclose(many[k], forward_kinematics(Q[k], link), atol=1e-12)
+    np.testing.assert_allclose(arm_lowest_many(Q), [arm_lowest(q), arm_lowest(q2)], atol=1e-12)
+
+
+@given(
+    axis=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(
+        lambda v: float(np.linalg.norm(v)) > 1e-3
+    ),
+    angle=st.one_of(
+        st.floats(0.0, np.pi),
+        st.floats(np.pi - 2e-3, np.pi),  # both sides of the half-turn switch
+        st.floats(0.0, 1e-9),
+    ),
+)
+def test_the_rotation_vector_is_scipys(axis: list[float], angle: float) -> None:
+    """The closed form of the inverse kinematics' orientation error against scipy's."""
+    rotvec = np.asarray(axis) / np.linalg.norm(axis) * angle
+    R = Rotation.from_rotvec(rotvec).as_matrix()
+    expected = Rotation.from_matrix(R).as_rotvec()
+    got = rotation_vector(R)
+    if angle > np.pi - 1e-6:  # a half turn about a and about -a are the same rotation
+        assert np.isclose(np.linalg.norm(got), np.linalg.norm(expected), atol=1e-9)
+        assert abs(abs(float(got @ expected)) - float(expected @ expected)) < 1e-6
+    else:
+        np.testing.assert_allclose(got, expected, atol=1e-9)

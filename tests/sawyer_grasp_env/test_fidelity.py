@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 import meshes
 from analytic_planner.config import STANDARD_GRAVITY
 from analytic_planner.poses import tip_poses_from_contacts
+from meshes.errors import InputError
 from meshes.mass import mass_frame
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.config import FAST, REFERENCE, ContactPhysics, PhysicsProfile
@@ -241,6 +242,39 @@ def test_believed_pose_noise_moves_the_aim_by_the_configured_sigma() -> None:
     yaws = np.arctan2(turns[:, 1, 0], turns[:, 0, 0])
     assert float(yaws.std()) == pytest.approx(yaw_sigma, rel=0.15)
     np.testing.assert_allclose(turns[:, 2, 2], 1.0, atol=1e-12)  # about the table normal only
+
+
+@pytest.mark.parametrize("sigma, yaw_sigma", [(0.004, 0.0), (0.0, np.radians(2)), (0.0, 0.0)])
+def test_each_noise_term_is_drawn_alone_and_centred(sigma: float, yaw_sigma: float) -> None:
+    """Position noise alone leaves the yaw exact and yaw noise alone the position; each
+    spread is its sigma about a zero mean; without noise the believed pose is the true one and
+    needs no generator. The draws are the generator's, in order: x and y, then the yaw."""
+    cfg = SimConfig(pose_noise=sigma, yaw_noise=yaw_sigma)
+    with GraspSimulator(meshes.load("cube").mesh, cfg) as sim:
+        T0 = sim.T_world_obj0
+        if sigma == yaw_sigma == 0:
+            np.testing.assert_array_equal(sim.believed_object_pose(None), T0)
+            return
+        with pytest.raises(InputError, match=r"^pose noise is on: pass rng=np\.random"):
+            sim.believed_object_pose(None)
+        first = sim.believed_object_pose(np.random.default_rng(5))
+        rngs = [np.random.default_rng(s) for s in range(400)]
+        believed = np.array([sim.believed_object_pose(r) for r in rngs])
+    same = np.random.default_rng(5)
+    dxy = same.normal(0.0, sigma, 2) if sigma else np.zeros(2)
+    dyaw = same.normal(0.0, yaw_sigma) if yaw_sigma else 0.0
+    np.testing.assert_allclose(first[:2, 3] - T0[:2, 3], dxy, atol=1e-15)
+    turn = first[:3, :3] @ T0[:3, :3].T
+    assert np.arctan2(turn[1, 0], turn[0, 0]) == pytest.approx(dyaw, abs=1e-12)
+    shifts = believed[:, :2, 3] - T0[:2, 3]
+    turns = believed[:, :3, :3] @ T0[:3, :3].T
+    yaws = np.arctan2(turns[:, 1, 0], turns[:, 0, 0])
+    for spread, draws in ((sigma, shifts), (yaw_sigma, yaws)):
+        if spread == 0:
+            np.testing.assert_allclose(draws, 0.0, atol=1e-12)
+        else:  # the mean of 400 draws is within 4 standard errors (0.2 sigma) of 0
+            np.testing.assert_allclose(draws.std(axis=0), spread, rtol=0.15)
+            assert np.all(np.abs(draws.mean(axis=0)) < 0.2 * spread)
 
 
 def test_an_approach_the_table_stops_is_blocked_not_missed() -> None:
