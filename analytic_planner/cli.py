@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -214,6 +215,28 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
             "recorded in the plan file for the simulator"
         ),
     )
+    plan.add_argument(
+        "--robot",
+        choices=("sawyer", "none"),
+        default="sawyer",
+        help=(
+            "sawyer (default): keep only grasps the Sawyer can carry out with the object on "
+            "the table at --object-pose (or the camera's estimate): the whole grasp sequence "
+            "(pre-grasp, approach, lift, place) within reach and the joint limits, every arm "
+            "link and the pads above the table, the open fingers clear of the object on the "
+            "way; none: object-only planning"
+        ),
+    )
+    plan.add_argument(
+        "--object-pose",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "YAW"),
+        help=(
+            "where the object stands for --robot sawyer: robot base frame x and y (m) and yaw "
+            "about the vertical (degrees); default 0.65 0 0, the simulator's workspace"
+        ),
+    )
     plan.add_argument("--out", required=True, help="plan file to write (JSON)")
     plan.add_argument("--png", help="also draw the chosen grasps into this PNG")
     _add_model_args(plan)
@@ -304,12 +327,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     else:
         loaded = mesh_from_args(args)
     gcfg = with_center_of_mass(gcfg, args.com, loaded.mesh)
+    robot = _robot_placement(args, loaded.mesh, record)
     print(f"{loaded.name}: {loaded.report.summary()}", file=sys.stderr)
     with stage_bar(PLAN_STAGES, f"planning {loaded.name}") as say:
         result, plan = plan_mesh(
-            loaded, seed=args.seed, config=cfg, grasp_config=gcfg, gripper=spec, stage=say
+            loaded,
+            seed=args.seed,
+            config=cfg,
+            grasp_config=gcfg,
+            gripper=spec,
+            stage=say,
+            robot=robot,
         )
-    _report_planning(result, args.top)
+    _report_planning(result, args.top, robot is not None)
     if record is not None:
         from analytic_planner.camera_plan import camera_block
 
@@ -332,7 +362,25 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _report_planning(result: object, top: int) -> None:
+def _robot_placement(args: argparse.Namespace, mesh: Any, record: dict[str, Any] | None) -> Any:
+    """The robot check of ``--robot`` and ``--object-pose`` (None for ``--robot none``)."""
+    if args.robot == "none":
+        if args.object_pose is not None:
+            raise InputError("--object-pose places the object for --robot sawyer, not none")
+        return None
+    from hardware.feasibility import OBJECT_POSE, TABLE_Z, RobotPlacement, object_pose
+
+    if record is not None:
+        if args.object_pose is not None:
+            raise InputError("--from-camera gives the object's pose: leave out --object-pose")
+        T = np.asarray(record["estimate"]["T_world_obj"], dtype=float)
+    else:
+        x, y, yaw_deg = args.object_pose or (*OBJECT_POSE[:2], math.degrees(OBJECT_POSE[2]))
+        T = object_pose(x, y, math.radians(yaw_deg), float(mesh.bounds[0, 2]), TABLE_Z)
+    return RobotPlacement(T, np.asarray(mesh.bounds, dtype=float))
+
+
+def _report_planning(result: object, top: int, robot: bool = False) -> None:
     from analytic_planner.planner import PlanResult
 
     assert isinstance(result, PlanResult)
@@ -350,11 +398,23 @@ def _report_planning(result: object, top: int) -> None:
         file=sys.stderr,
     )
     found = len(result.chosen.points)
+    refused = sum(result.robot_rejected.values())
+    if robot:
+        limits = ", ".join(f"{k} {v}" for k, v in sorted(result.robot_rejected.items()))
+        print(
+            f"robot check (the Sawyer, the whole grasp sequence): {found + refused} ranked "
+            f"grasps checked, {refused} refused" + (f" ({limits})" if refused else ""),
+            file=sys.stderr,
+        )
+    arm = " the arm can carry out" if robot else ""
     if found == 0:
-        raise InputError("no candidate grasp is in force closure; try more --candidates")
+        raise InputError(
+            f"no candidate grasp{arm} is in force closure; try more --candidates"
+            + (", another --object-pose, or --robot none" if robot else "")
+        )
     if found < top:
         warnings.warn(
-            f"--top {top}: only {found} distinct grasps in force closure were found; "
+            f"--top {top}: only {found} distinct grasps in force closure{arm} were found; "
             "try more --candidates",
             stacklevel=2,
         )

@@ -27,12 +27,15 @@ from analytic_planner.scoring import Scores, score_grasps
 from meshes.errors import InputError
 
 if TYPE_CHECKING:
+    from hardware.feasibility import RobotPlacement
     from meshes import LoadedMesh
 
 Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined", "learned"]
 METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
 #: What ``plan`` ranks by: the analytic metrics, or a learned success model's P(success).
 PLAN_METRICS: tuple[str, ...] = (*METRICS, "learned")
+#: A robot check: the limit a grasp's object-frame tip pose (4, 4) breaks, or None.
+RobotCheck = Callable[[FloatArray], str | None]
 
 
 @dataclass(frozen=True)
@@ -162,6 +165,8 @@ class PlanResult:
         Seconds spent in sampling, collision filtering and scoring.
     learned : (k,) float or None
         The chosen grasps' P(success) by the success model (``metric="learned"`` only).
+    robot_rejected : dict of str to int
+        Ranked grasps the robot check refused (``robot_check`` only), by the limit broken.
     """
 
     chosen: Candidates
@@ -170,6 +175,7 @@ class PlanResult:
     rejected: dict[str, int] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     learned: FloatArray | None = None
+    robot_rejected: dict[str, int] = field(default_factory=dict)
 
 
 #: The steps :func:`plan_grasps` reports to its ``stage`` hook, in order.
@@ -192,6 +198,7 @@ def plan_grasps(
     grasp_config: GraspConfig | None = None,
     gripper: GripperSpec | None = None,
     stage: Callable[[str], None] | None = None,
+    robot_check: RobotCheck | None = None,
 ) -> PlanResult:
     """Plan the best ``top_k`` parallel-jaw grasps on ``mesh``.
 
@@ -205,6 +212,10 @@ def plan_grasps(
     stage : callable, optional
         Called with the name of each step (sampling, collision checks, each metric) as it
         starts: :data:`PLAN_STAGES` in order.
+    robot_check : callable, optional
+        Given a tip pose in the object frame ((4, 4)), the limit the robot would break carrying
+        the grasp out, or None when it can (``hardware.feasibility.RobotPlacement.limit``):
+        the ranking skips what it refuses and counts it in ``robot_rejected``.
 
     Raises
     ------
@@ -245,7 +256,8 @@ def plan_grasps(
     t3 = time.perf_counter()
     candidates = Candidates(P, N, T[keep], scores)
     learned = learned_success(mesh, candidates, cfg, gcfg) if cfg.metric == "learned" else None
-    order = select(candidates, cfg, learned)
+    robot_rejected: dict[str, int] = {}
+    order = select(candidates, cfg, learned, robot_check, robot_rejected)
     chosen_scores = _take(scores, order)
     if cfg.rescore_samples and len(order):
         from analytic_planner.robust import robust_force_closure
@@ -262,7 +274,9 @@ def plan_grasps(
     chosen = Candidates(P[order], N[order], T[keep][order], chosen_scores)
     timings = {"sampling": t1 - t0, "collision": t2 - t1, "scoring": t3 - t2}
     chosen_p = None if learned is None else np.asarray(learned)[order]
-    return PlanResult(chosen, candidates, len(pairs.points), rejected, timings, chosen_p)
+    return PlanResult(
+        chosen, candidates, len(pairs.points), rejected, timings, chosen_p, robot_rejected
+    )
 
 
 def _count_width_rejections(w: FloatArray, spec: GripperSpec, rejected: dict[str, int]) -> None:
@@ -519,9 +533,15 @@ def learned_success(
 
 
 def select(
-    candidates: Candidates, cfg: PlannerConfig, learned: FloatArray | None = None
+    candidates: Candidates,
+    cfg: PlannerConfig,
+    learned: FloatArray | None = None,
+    robot_check: RobotCheck | None = None,
+    robot_rejected: dict[str, int] | None = None,
 ) -> np.ndarray:
-    """Indices of the top-K grasps, best first, skipping near-duplicates of better ones.
+    """Indices of the top-K grasps, best first, skipping near-duplicates of better ones and,
+    with ``robot_check``, the grasps the robot cannot carry out (counted by limit in
+    ``robot_rejected``; checked in ranking order, only until K are kept).
 
     Values of the ranking metric equal to 6 significant digits are ties (solver noise is not a
     preference: on a cube with the course's gamma = 0.1 m every perpendicular side grasp holds the
@@ -540,8 +560,14 @@ def select(
     order = order[s.force_closure[order] | (cfg.metric == "combined")]
     picked: list[int] = []
     for i in order:
-        if not any(_duplicate(candidates, int(i), j, cfg) for j in picked):
-            picked.append(int(i))
+        if any(_duplicate(candidates, int(i), j, cfg) for j in picked):
+            continue
+        limit = None if robot_check is None else robot_check(candidates.T_obj_tip[i])
+        if limit is not None:
+            if robot_rejected is not None:
+                robot_rejected[limit] = robot_rejected.get(limit, 0) + 1
+            continue
+        picked.append(int(i))
         if len(picked) == cfg.top_k:
             break
     return np.asarray(picked, dtype=np.int64)
@@ -646,9 +672,11 @@ def plan_mesh(
     grasp_config: GraspConfig,
     gripper: GripperSpec,
     stage: Callable[[str], None] | None = None,
+    robot: RobotPlacement | None = None,
 ) -> tuple[PlanResult, Plan]:
     """Plan a loaded mesh and make its plan file's content (what ``sawyer-grasp plan`` writes;
-    the report plans through here too)."""
+    the report plans through here too). With ``robot``, only grasps the Sawyer can carry out
+    with the object there are kept, and the plan's settings record where that was."""
     result = plan_grasps(
         loaded.mesh,
         rng=np.random.default_rng(seed),
@@ -656,6 +684,7 @@ def plan_mesh(
         grasp_config=grasp_config,
         gripper=gripper,
         stage=stage,
+        robot_check=None if robot is None else robot.limit,
     )
     plan = build_plan(
         result,
@@ -669,4 +698,6 @@ def plan_mesh(
         grasp_config=grasp_config,
         gripper=gripper,
     )
+    if robot is not None:
+        plan.settings["robot"] = robot.settings()
     return result, plan

@@ -157,7 +157,34 @@ class StepPlan:
 
 
 class UnsafeMotion(InputError):
-    """A motion that breaks a :class:`SafetyConfig` limit: nothing is sent to the robot."""
+    """A motion that breaks a :class:`SafetyConfig` limit: nothing is sent to the robot.
+
+    Attributes
+    ----------
+    kind : str
+        Which limit: a key of :data:`LIMITS`.
+    """
+
+    def __init__(self, message: str, kind: str) -> None:
+        if kind not in LIMITS:
+            raise ValueError(f"kind must be one of {', '.join(LIMITS)}, got {kind!r}")
+        super().__init__(message)
+        self.kind = kind
+
+
+#: The limits a motion is refused for, and whether the arm could not get there ("unreachable":
+#: out of reach, a joint at its limit, out of the workspace box, a jump through a singularity)
+#: or would hit something on the way ("blocked": the pads or the arm's links at the table, the
+#: open fingers through the object).
+LIMITS = {
+    "reach": "unreachable",
+    "joint limit": "unreachable",
+    "workspace": "unreachable",
+    "jump": "unreachable",
+    "pads at table": "blocked",
+    "arm at table": "blocked",
+    "object": "blocked",
+}
 
 
 def plan_motion(
@@ -244,7 +271,8 @@ def _reach(
     if not sol.within(cfg.position_tolerance, cfg.angle_tolerance):
         raise UnsafeMotion(
             f"{where} is out of reach (inverse kinematics misses by "
-            f"{sol.position_error * 1000:.1f} mm, {math.degrees(sol.angle_error):.1f} deg)"
+            f"{sol.position_error * 1000:.1f} mm, {math.degrees(sol.angle_error):.1f} deg)",
+            "reach",
         )
     _check_limits(sol.q, where)
     _check_arm(sol.q, where, cfg, table)
@@ -298,12 +326,14 @@ def _check_tip(T: np.ndarray, where: str, cfg: SafetyConfig, table: float, note:
     p = T[:3, 3]
     if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
         raise UnsafeMotion(
-            f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}"
+            f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}",
+            "workspace",
         )
     if p[2] + cfg.pad_reach * min(0.0, float(T[2, 2])) < table + cfg.table_clearance:
         raise UnsafeMotion(
             f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the "
-            f"table{note}"
+            f"table{note}",
+            "pads at table",
         )
 
 
@@ -312,13 +342,14 @@ def _check_arm(q: np.ndarray, where: str, cfg: SafetyConfig, table: float, note:
     if arm_lowest(q) < table + cfg.arm_clearance:
         raise UnsafeMotion(
             f"{where}: the arm's links would come within {cfg.arm_clearance * 1000:.0f} mm of "
-            f"the table{note}"
+            f"the table{note}",
+            "arm at table",
         )
 
 
 def _check_limits(q: np.ndarray, where: str) -> None:
     if np.any(q <= LOWER + 1e-6) or np.any(q >= UPPER - 1e-6):
-        raise UnsafeMotion(f"{where} needs a joint at its limit")
+        raise UnsafeMotion(f"{where} needs a joint at its limit", "joint limit")
 
 
 def _finger_points(Q: np.ndarray, span: float) -> np.ndarray:
@@ -341,7 +372,8 @@ def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyCon
         where = np.round(points[int(np.argmax(inside.any(axis=1))), 0], 3).tolist()
         raise UnsafeMotion(
             f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
-            "sweep through the object"
+            "sweep through the object",
+            "object",
         )
 
 
@@ -352,7 +384,8 @@ def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
     if jump > cfg.max_joint_step:
         raise UnsafeMotion(
             f"{step.phase.value}: a joint jumps {jump:.2f} rad between waypoints "
-            f"(limit {cfg.max_joint_step}): the straight line passes near a singularity"
+            f"(limit {cfg.max_joint_step}): the straight line passes near a singularity",
+            "jump",
         )
 
 

@@ -9,9 +9,11 @@ from dataclasses import dataclass, field
 class Failure(str, enum.Enum):
     """What went wrong first in an attempt (the value is what logs and tables print)."""
 
-    #: inverse kinematics found no joint angles for the pre-grasp or the approach
+    #: inverse kinematics found no joint angles for the pre-grasp or the approach, or the motion
+    #: check refused the sequence as out of reach (``refused`` names the limit)
     UNREACHABLE = "unreachable"
-    #: the approach stopped short of the grasp: the arm hit the table or the object
+    #: the approach stopped short of the grasp: the arm hit the table or the object, or the
+    #: motion check refused the sequence for coming too near them (``refused``)
     BLOCKED = "blocked"
     #: the fingers closed on nothing
     MISSED = "missed"
@@ -87,6 +89,10 @@ class AttemptOutcome:
     contact_error : float
         Mean distance of the simulated finger contacts from the planned contacts, m (nan without
         contact).
+    refused : str
+        The limit (a key of :data:`hardware.motion.LIMITS`) for which the motion check refused
+        the grasp before anything moved, as the real robot's replay would (:mod:`hardware.
+        feasibility`); "" when it was not refused.
     """
 
     lifted: bool
@@ -99,3 +105,4 @@ class AttemptOutcome:
     grip_forces: tuple[float, float] = (float("nan"), float("nan"))
     contact_error: float = float("nan")
     extra: dict[str, float] = field(default_factory=dict)
+    refused: str = ""

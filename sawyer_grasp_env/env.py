@@ -2,8 +2,10 @@
 
 Each episode puts one object of the configured set in a random stable resting pose at a random
 place in the workspace; the analytic planner's candidates for that object (computed once per
-object and cached on disk) are moved into the world, those that would hit the table or that the
-arm cannot reach are dropped, and the best ``top_k`` by the configured metric are offered. The
+object and cached on disk) are moved into the world, those that would hit the table or whose
+grasp sequence the robot's motion check refuses (:mod:`hardware.feasibility`, the rule the
+planner, the executor and the real-robot replay share) are dropped, and the best ``top_k`` by
+the configured metric are offered. The
 action picks one (and, in the residual modes, offsets its tip pose); the Sawyer executes it in
 PyBullet and the episode ends after ``max_attempts`` attempts or the first success.
 
@@ -189,7 +191,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             success = False
         else:
             T = self._slots[choice] @ self._residual_transform(residual)
-            outcome = sim.execute(T)
+            outcome = sim.execute(T, T_world_obj=self._T_believed)
             terms["lift"] = 1.0 if outcome.lifted else 0.0
             terms["place"] = 0.5 if outcome.placed_upright else 0.0
             terms["unreachable"] = -0.1 if outcome.failure is Failure.UNREACHABLE else 0.0
@@ -229,7 +231,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             raise InputError(f"candidate must be 0..{len(self._slots) - 1}, got {k}")
         r = np.zeros(6) if residual is None else np.asarray(residual, dtype=float)
         outcome: AttemptOutcome = self._sims[self._current].execute(
-            self._slots[k] @ self._residual_transform(r)
+            self._slots[k] @ self._residual_transform(r), T_world_obj=self._T_believed
         )
         return outcome
 
@@ -429,7 +431,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         for i in order:
             if not (clear[i] and downward[i] and c.force_closure[i]):
                 continue
-            if sim.pregrasp_reach(T_world[i]) > cfg.sim.ik_tolerance:  # execute's own check
+            if not self._feasible(sim, T_world[i]):
                 continue
             self._slots.append(T_world[i])
             self._slot_info.append(
@@ -447,6 +449,18 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             )
             if len(self._slots) == cfg.top_k:
                 break
+
+    def _feasible(self, sim: Any, T_world_tip: np.ndarray) -> bool:
+        """Whether the executor will try the grasp: its sequence passes the motion check
+        (under the believed object pose, as the attempt is aimed) and, as the attempt's first
+        step, the simulated arm's inverse kinematics reaches the pre-grasp."""
+        from hardware.sequence import grasp_sequence
+
+        if sim.cfg.check_motion:
+            seq = grasp_sequence(T_world_tip, sim.cfg.motion, place=sim.cfg.place)
+            if not sim.feasibility(seq, self._T_believed).ok:
+                return False
+        return bool(sim.pregrasp_reach(T_world_tip) <= self.config.sim.ik_tolerance)
 
     def _observation(self) -> Any:
         cfg = self.config

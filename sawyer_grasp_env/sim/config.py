@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from analytic_planner.gripper import GripperSpec
+from hardware.feasibility import OBJECT_POSE, TABLE_Z
+from hardware.motion import SafetyConfig
 from hardware.sequence import SequenceConfig
 from meshes.errors import InputError, check_numbers
 
@@ -280,6 +282,14 @@ class SimConfig:
     reach_tolerance : float
         After the approach the tip must be this close to the grasp pose, m; farther means the
         arm was blocked (by the table, or the object) and the attempt fails as ``"blocked"``.
+    check_motion : bool
+        Before anything moves, check the attempt's grasp sequence as the real robot's replay
+        does (:func:`hardware.feasibility.check_sequence` with ``safety``) and fail a refused
+        one as ``"unreachable"`` or ``"blocked"`` (the outcome's ``refused`` names the limit)
+        without simulating it. Off, only the simulated arm's own inverse kinematics and
+        collisions decide.
+    safety : SafetyConfig
+        The limits of that check (its ``table_z`` is the scene's ``table_height``).
     show_collision : bool
         Draw the object as its collision parts (one colour each) instead of its mesh.
     record_tip_trace : bool
@@ -287,9 +297,9 @@ class SimConfig:
     """
 
     physics: PhysicsProfile = REFERENCE
-    table_height: float = -0.15
-    object_xy: tuple[float, float] = (0.65, 0.0)
-    object_yaw: float = 0.0
+    table_height: float = TABLE_Z
+    object_xy: tuple[float, float] = (OBJECT_POSE[0], OBJECT_POSE[1])
+    object_yaw: float = OBJECT_POSE[2]
     object_mass: float = 0.25
     contact: ContactPhysics = field(default_factory=ContactPhysics)
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
@@ -306,6 +316,8 @@ class SimConfig:
     max_speed: float = 5.0
     ik_tolerance: float = 0.005
     reach_tolerance: float = 0.01
+    check_motion: bool = True
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
     show_collision: bool = False
     record_tip_trace: bool = False
 

@@ -14,6 +14,8 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from hardware.feasibility import Feasibility, check_sequence
+from hardware.motion import LIMITS, ObjectBox
 from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.errors import InputError
 from meshes.mass import require_solid
@@ -93,6 +95,7 @@ class GraspSimulator:
             ids.obj, self.cfg.object_mass * ids.obj_shapes.inertia, self.cfg.contact.friction
         )
         self._ik_memo: dict[bytes, tuple[np.ndarray, float]] = {}
+        self._feasible: dict[bytes, Feasibility] = {}
         # bound once: BulletClient builds a new partial on every attribute access, and these
         # run every physics step
         self._step_simulation = self.client.stepSimulation
@@ -193,7 +196,8 @@ class GraspSimulator:
         ``planned_width`` (m) gives the outcome's ``contact_error`` diagnostic.
         """
         T_believed = self.believed_object_pose(rng)
-        return self.execute(T_believed @ np.asarray(T_obj_tip, dtype=float), planned_width)
+        T_grasp = T_believed @ np.asarray(T_obj_tip, dtype=float)
+        return self.execute(T_grasp, planned_width, T_world_obj=T_believed)
 
     def execute(
         self,
@@ -202,6 +206,7 @@ class GraspSimulator:
         *,
         follow_on: bool = False,
         sequence: GraspSequence | None = None,
+        T_world_obj: np.ndarray | None = None,
     ) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the world, from the saved settled state.
 
@@ -212,12 +217,18 @@ class GraspSimulator:
         attempt back (the sequence's reset steps), opening the fingers and letting the object
         settle. The outcome is judged as without it. ``sequence`` gives the steps to run (a
         replay's, with its own place offset); by default they are built from ``T_grasp`` and
-        the configured sequence."""
+        the configured sequence. ``T_world_obj`` is where the robot believes the object is,
+        for the motion check (``check_motion``; default: where it starts)."""
         if follow_on:
             self._continue_world()
         else:
             self._reset_world()
         seq = sequence or grasp_sequence(T_grasp, self.cfg.motion, place=self.cfg.place)
+        verdict = self.feasibility(seq, T_world_obj) if self.cfg.check_motion else None
+        if verdict is not None and not verdict.ok:
+            assert verdict.limit is not None
+            failure = Failure(LIMITS[verdict.limit])
+            return AttemptOutcome(False, None, failure, refused=verdict.limit)
         out = self._run_attempt(seq, T_grasp, planned_width)
         if follow_on:
             if out.lifted and seq.reset_steps:
@@ -546,6 +557,26 @@ class GraspSimulator:
             self._ik_memo[key] = solve_tip_ik(self.client, self.ids, T_world_tip, seed)
         q, err = self._ik_memo[key]
         return q.copy(), err
+
+    def feasibility(self, seq: GraspSequence, T_world_obj: np.ndarray | None = None) -> Feasibility:
+        """The motion check of a grasp sequence (:func:`hardware.feasibility.check_sequence`)
+        from the safe pose, with this scene's table and the object's box at ``T_world_obj``
+        (default: where it starts). The last :data:`IK_MEMO` answers are kept: the
+        environment's offer and the attempt that follows check the same sequence once."""
+        T_obj = self.T_world_obj0 if T_world_obj is None else np.asarray(T_world_obj, float)
+        key = b"".join(s.T_base_tip.tobytes() for s in seq.steps) + T_obj.tobytes()
+        if key not in self._feasible:
+            if len(self._feasible) >= IK_MEMO:
+                self._feasible.pop(next(iter(self._feasible)))
+            lower, upper = (tuple(float(v) for v in row) for row in self.mesh.bounds)
+            self._feasible[key] = check_sequence(
+                seq,
+                table_z=self.cfg.table_height,
+                sequence=self.cfg.motion,
+                safety=self.cfg.safety,
+                obj=ObjectBox(T_obj, lower, upper),  # type: ignore[arg-type]
+            )
+        return self._feasible[key]
 
     def pregrasp_reach(self, T_grasp: np.ndarray) -> float:
         """The inverse-kinematics error of the grasp's pre-grasp pose from the neutral arm, m:

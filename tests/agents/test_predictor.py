@@ -226,15 +226,18 @@ def test_over_confident_logits_get_a_temperature_above_one() -> None:
 
 
 def test_reliability_bins_by_hand() -> None:
-    """Ten bins: 0.0 and 0.05 in the first, 0.15 twice in the second, 0.95 and exactly 1.0
-    in the last (the top edge belongs to it); empty bins are left out."""
+    """Ten bins: 0.0, 0.05 and 0.095 in the first (eleven bins would move 0.095 up), 0.15
+    twice in the second, 0.85 alone in the ninth, 0.95 and exactly 1.0 in the last (the top
+    edge belongs to it; a cap one bin lower would merge the ninth into it); empty bins are
+    left out."""
     from agents.predictor import reliability
 
-    p = np.array([0.05, 0.15, 0.15, 0.95, 1.0, 0.0])
-    labels = np.array([0, 1, 0, 1, 1, 0])
+    p = np.array([0.05, 0.15, 0.15, 0.95, 1.0, 0.0, 0.095, 0.85])
+    labels = np.array([0, 1, 0, 1, 1, 0, 0, 0])
     assert reliability(p, labels) == [
-        {"predicted": pytest.approx(0.025), "observed": 0.0, "count": 2},
+        {"predicted": pytest.approx(0.145 / 3), "observed": 0.0, "count": 3},
         {"predicted": pytest.approx(0.15), "observed": 0.5, "count": 2},
+        {"predicted": pytest.approx(0.85), "observed": 0.0, "count": 1},
         {"predicted": pytest.approx(0.975), "observed": 1.0, "count": 2},
     ]
 

@@ -415,10 +415,10 @@ def test_with_placing_success_needs_the_object_upright() -> None:
     env = _make(place=True).unwrapped
     env.reset(seed=0)
     sim = env._sims[env._current]  # type: ignore[attr-defined]
-    sim.execute = lambda T, planned_width=None: AttemptOutcome(True, False, Failure.TOPPLED)
+    sim.execute = lambda T, planned_width=None, **_: AttemptOutcome(True, False, Failure.TOPPLED)
     _, reward, _, _, info = env.step(np.eye(env.config.top_k + 6, dtype=np.float32)[0])  # type: ignore[attr-defined]
     assert not info["is_success"] and reward == 1.0  # lifted, not placed
-    sim.execute = lambda T, planned_width=None: AttemptOutcome(True, True, None)
+    sim.execute = lambda T, planned_width=None, **_: AttemptOutcome(True, True, None)
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.eye(env.config.top_k + 6, dtype=np.float32)[0])  # type: ignore[attr-defined]
     assert info["is_success"] and reward == 1.5

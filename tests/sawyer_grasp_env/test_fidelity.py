@@ -282,10 +282,14 @@ def test_an_approach_the_table_stops_is_blocked_not_missed() -> None:
     tip reaches the grasp. That is reported as "blocked" with the shortfall, not as a miss."""
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2] = (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
-    with GraspSimulator(meshes.load("cube").mesh) as sim:
+    with GraspSimulator(meshes.load("cube").mesh, SimConfig(check_motion=False)) as sim:
         out = sim.attempt(T)
     assert out.failure is Failure.BLOCKED, out
     assert out.extra["shortfall"] > SimConfig().reach_tolerance
+    # the motion check sees it coming: refused before anything moves, for the arm's links
+    with GraspSimulator(meshes.load("cube").mesh) as sim:
+        out = sim.attempt(T)
+    assert out.failure is Failure.BLOCKED and out.refused == "arm at table", out
     # a top-down grasp of the same cube reaches
     with GraspSimulator(meshes.load("cube").mesh) as sim:
         assert sim.attempt(_grasp_at(0.0, 0.025)).lifted

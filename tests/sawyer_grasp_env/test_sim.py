@@ -113,9 +113,15 @@ def test_same_seed_same_outcomes() -> None:
 
 
 def test_unreachable_pose_is_reported() -> None:
-    with GraspSimulator(CUBE, SimConfig(object_xy=(1.6, 0.0))) as sim:
+    """1.6 m out the simulated arm's own inverse kinematics misses (the motion check off); with
+    it on, the attempt is refused before anything moves, for the workspace box (1 m)."""
+    with GraspSimulator(CUBE, SimConfig(object_xy=(1.6, 0.0), check_motion=False)) as sim:
         out = sim.attempt(CENTRE)
     assert out.failure is Failure.UNREACHABLE and not out.lifted and out.ik_error > 0.005
+    assert out.refused == ""
+    with GraspSimulator(CUBE, SimConfig(object_xy=(1.6, 0.0))) as sim:
+        out = sim.attempt(CENTRE)
+    assert out.failure is Failure.UNREACHABLE and out.refused == "workspace"
 
 
 def test_noise_needs_a_generator() -> None:
