@@ -18,6 +18,10 @@ Schema ``sawyer-grasp/plan`` version 1 (documented in the README)::
       ]
     }
 
+Optional blocks: ``robot`` (``plan --robot sawyer``: ``T_base_obj``, the object's pose in the
+robot base frame the grasps were checked at, ``yaw_deg``, ``table_z`` and ``place``; ``simulate``
+puts the object there), ``camera`` (``plan --from-camera``) and ``learned``.
+
 ``mesh_path`` is absolute when written; a relative one (older files) is resolved against the plan
 file's folder, then the working folder. ``mesh_scale`` (metres per mesh-file unit; 1 when absent)
 is applied when the mesh is loaded again. Files are written atomically (a temporary file renamed
@@ -227,10 +231,23 @@ def _plan_in(doc: dict[str, Any], path: Path) -> Plan:
         except InputError as exc:
             raise InputError(f"grasp {rank}: {exc}") from None
     settings = {k: doc[k] for k in ("planner", "grasp_model", "gripper")}
-    settings.update({k: doc[k] for k in ("camera", "learned") if k in doc})
+    settings.update({k: doc[k] for k in ("camera", "learned", "robot") if k in doc})
     for key, value in settings.items():
         if not isinstance(value, dict):
             raise InputError(f"{key!r} must be a JSON object, got {value!r}")
+    if "robot" in settings:
+        from analytic_planner.poses import check_rigid
+
+        try:
+            T = np.asarray(settings["robot"]["T_base_obj"], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            T = np.zeros(0)
+        if T.shape != (4, 4):
+            raise InputError("the robot block needs T_base_obj, a 4x4 pose")
+        try:
+            check_rigid(T, "T_base_obj")
+        except InputError as exc:
+            raise InputError(f"the robot block's {exc}") from None
     from analytic_planner.gripper import GripperSpec
 
     GripperSpec.from_settings(settings["gripper"])  # refuses unknown keys and bad values

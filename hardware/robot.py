@@ -181,6 +181,7 @@ def forward_kinematics(
 #: hand's mount: built once, the chain multiplies them with the joint rotations.
 _JOINT_FIXED = tuple(_transform(j[3], j[4]) for j in ARM_JOINTS)
 _HAND_FIXED = _transform(*HAND_XYZ_RPY)
+_W = (0.0, 0.0, 0.0, 1.0)
 
 
 def _chain(
@@ -192,13 +193,10 @@ def _chain(
     T = np.eye(4)
     axes, origins = np.empty((7, 3)), np.empty((7, 3))
     for i, (fixed, qi) in enumerate(zip(_JOINT_FIXED, q, strict=True)):
-        T = T @ fixed
-        axes[i], origins[i] = T[:3, 2], T[:3, 3]
+        A = T @ fixed  # the joint's frame before it turns
+        axes[i], origins[i] = A[:3, 2], A[:3, 3]
         c, s = math.cos(qi), math.sin(qi)
-        # T @ Rz(qi): only the first two columns change
-        x, y = T[:3, 0].copy(), T[:3, 1]
-        T[:3, 0] = c * x + s * y
-        T[:3, 1] = c * y - s * x
+        T = A @ np.array(((c, -s, 0.0, 0.0), (s, c, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), _W))
     T = T @ _HAND_FIXED
     if link == "right_gripper_tip":
         if tip_to_base is None:
@@ -424,5 +422,6 @@ def _dls(
         if largest > cfg.max_step:  # far from the goal the linearization misleads: short steps
             dq *= cfg.max_step / largest
         q = np.clip(q + dq, LOWER, UPPER)
-    e = _pose_error(_chain(q, link, tip_to_base)[0], T_goal)
+    else:  # out of iterations: the error of the last step's angles
+        e = _pose_error(_chain(q, link, tip_to_base)[0], T_goal)
     return IKSolution(q, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])))

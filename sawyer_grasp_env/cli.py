@@ -266,7 +266,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure
     from sawyer_grasp_env.sim.trials import GraspTrials, run_trials
 
+    xy, yaw = _plan_object_pose(args)
     cfg = SimConfig(
+        object_xy=xy,
+        object_yaw=yaw,
         sequence=sequence,
         place=not args.no_place,
         shake=args.shake,
@@ -304,6 +307,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             written = write_frame_strips(sim, poses, widths, folder, loaded.name, args.seed)
             print(f"wrote {len(written)} frame strips to {folder}", file=sys.stderr)
     return 0
+
+
+def _plan_object_pose(args: argparse.Namespace) -> tuple[tuple[float, float], float]:
+    """Where the object stands: where a plan's robot check had it (``plan --object-pose``),
+    else the simulator's default workspace pose."""
+    from hardware.feasibility import OBJECT_POSE
+
+    robot = None
+    if args.plan:
+        robot = json.loads(Path(args.plan).read_text()).get("robot")
+    if not isinstance(robot, dict) or "T_base_obj" not in robot:
+        return (OBJECT_POSE[0], OBJECT_POSE[1]), OBJECT_POSE[2]
+    T = np.asarray(robot["T_base_obj"], dtype=float)
+    return (float(T[0, 3]), float(T[1, 3])), float(math.atan2(T[1, 0], T[0, 0]))
 
 
 def _plan_camera(args: argparse.Namespace) -> dict[str, Any] | None:

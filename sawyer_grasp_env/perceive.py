@@ -267,7 +267,10 @@ def camera_trials(
             outcomes = []
             for _ in range(trials):
                 T_noisy = sim.believed_object_pose(noise) @ np.linalg.inv(sim.T_world_obj0)
-                outcomes.append(sim.execute(T_noisy @ T_est @ T, planned_width=float(w)))
+                T_believed = T_noisy @ T_est  # the motion check's object box is here too
+                outcomes.append(
+                    sim.execute(T_believed @ T, planned_width=float(w), T_world_obj=T_believed)
+                )
                 if progress:
                     progress(len(out) * trials + len(outcomes), len(tip_poses) * trials)
             out.append(GraspTrials(i, outcomes, sim.cfg.place))

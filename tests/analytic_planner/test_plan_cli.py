@@ -127,3 +127,37 @@ def test_a_learned_plan_prints_the_success_it_ranked_by(
     assert len(ranked) == 2 and ranked[0] >= ranked[1]
     line = next(x for x in said.splitlines() if x.startswith("P(success) by the success model"))
     assert line.endswith(f"#0 {ranked[0]:.2f}, #1 {ranked[1]:.2f}")
+
+
+def test_the_robot_check_is_on_by_default_and_follows_the_object_pose(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """By default the plan records the robot check (the object at 0.65 0 0) and says how many
+    ranked grasps it refused; --object-pose turned 90 degrees moves it, and simulate puts the
+    object there; --robot none plans the object alone."""
+    import math
+
+    quick = ["--candidates", "120", "--mc-samples", "50", "--robust-samples", "10", "--top", "2"]
+    default, turned, alone = (tmp_path / f"{n}.json" for n in ("default", "turned", "alone"))
+    assert main(["plan", "--object", "cube", *quick, "--out", str(default)]) == 0
+    line = next(x for x in capsys.readouterr().err.splitlines() if x.startswith("robot check"))
+    assert " ranked grasps checked, " in line and " refused" in line
+    robot = load_plan(default).settings["robot"]
+    assert robot["robot"] == "sawyer" and robot["T_base_obj"][0][3] == 0.65
+    argv = ["plan", "--object", "cube", *quick, "--object-pose", "0.6", "0.1", "90"]
+    assert main([*argv, "--out", str(turned)]) == 0
+    capsys.readouterr()
+    T = np.asarray(load_plan(turned).settings["robot"]["T_base_obj"])
+    assert T[:2, 3].tolist() == [0.6, 0.1] and math.isclose(
+        math.atan2(T[1, 0], T[0, 0]), math.pi / 2
+    )
+    assert main(["plan", "--object", "cube", *quick, "--robot", "none", "--out", str(alone)]) == 0
+    assert "robot" not in load_plan(alone).settings
+    assert not any(x.startswith("robot check") for x in capsys.readouterr().err.splitlines())
+    from sawyer_grasp_env.cli import _plan_object_pose
+
+    class Args:
+        plan = str(turned)
+
+    xy, yaw = _plan_object_pose(Args())  # type: ignore[arg-type]
+    assert xy == (0.6, 0.1) and math.isclose(yaw, math.pi / 2)

@@ -523,3 +523,45 @@ def test_a_slot_2_simulation_is_offered_only_what_slot_2_can_grasp() -> None:
         widths += [slot["width"] for slot in env.offered]
     env.close()
     assert widths and max(widths) <= slot2.max_opening and min(widths) >= slot2.min_opening
+
+
+def test_no_offered_candidate_fails_as_unreachable_or_blocked() -> None:
+    """The offer passes the executor's own motion check (the one rule of hardware.feasibility)
+    and its inverse kinematics: over 6 episodes of the bundled set, without calibration noise,
+    every offered candidate tried is neither unreachable nor blocked, and none is refused."""
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.sim.outcome import Failure
+
+    env = SawyerGraspEnv(EnvConfig(objects="bundled", pose_noise=0.0, yaw_noise=0.0))
+    outcomes = []
+    for seed in range(6):
+        env.reset(seed=seed)
+        outcomes += [env.simulate_candidate(k) for k in range(len(env.offered))]
+    env.close()
+    assert len(outcomes) >= 6 * 4
+    bad = [o for o in outcomes if o.failure in (Failure.UNREACHABLE, Failure.BLOCKED)]
+    assert bad == [] and all(o.refused == "" for o in outcomes)
+
+
+def test_the_offer_drops_what_the_motion_check_refuses() -> None:
+    """With the pads' clearance of the table raised from 2 mm to 7 cm, the check refuses the
+    low grasps: the offer holds only candidates that pass it, and fewer."""
+    from hardware.motion import SafetyConfig
+    from hardware.sequence import grasp_sequence
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.sim import SimConfig
+
+    strict = SimConfig(safety=SafetyConfig(table_clearance=0.07))
+    counts = []
+    for sim_cfg in (SimConfig(), strict):
+        env = SawyerGraspEnv(EnvConfig(objects="bundled", sim=sim_cfg))
+        env.reset(seed=1)
+        sim = env.simulator
+        for slot in env.offered:
+            seq = grasp_sequence(slot["T_world_tip"], sim.cfg.motion, place=sim.cfg.place)
+            assert sim.feasibility(seq, env._T_believed).ok  # type: ignore[attr-defined]
+        counts.append(len(env.offered))
+        env.close()
+    assert 0 < counts[1] < counts[0]
