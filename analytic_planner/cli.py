@@ -368,15 +368,17 @@ def _robot_placement(args: argparse.Namespace, mesh: Any, record: dict[str, Any]
         if args.object_pose is not None:
             raise InputError("--object-pose places the object for --robot sawyer, not none")
         return None
-    from hardware.feasibility import OBJECT_POSE, TABLE_Z, RobotPlacement, object_pose
+    from hardware.feasibility import TABLE_Z, RobotPlacement, default_placement, object_pose
 
     if record is not None:
         if args.object_pose is not None:
             raise InputError("--from-camera gives the object's pose: leave out --object-pose")
         T = np.asarray(record["estimate"]["T_world_obj"], dtype=float)
-    else:
-        x, y, yaw_deg = args.object_pose or (*OBJECT_POSE[:2], math.degrees(OBJECT_POSE[2]))
+    elif args.object_pose is not None:
+        x, y, yaw_deg = args.object_pose
         T = object_pose(x, y, math.radians(yaw_deg), float(mesh.bounds[0, 2]), TABLE_Z)
+    else:
+        return default_placement(mesh)
     return RobotPlacement(T, np.asarray(mesh.bounds, dtype=float))
 
 
@@ -414,8 +416,8 @@ def _report_planning(result: object, top: int, robot: bool = False) -> None:
         )
     if found < top:
         warnings.warn(
-            f"--top {top}: only {found} distinct grasps in force closure{arm} were found; "
-            "try more --candidates",
+            f"--top {top}: only {found} distinct grasps in force closure{arm} were found "
+            f"among {result.sampled} sampled pairs; try more --candidates",
             stacklevel=2,
         )
 

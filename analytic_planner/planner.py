@@ -80,6 +80,11 @@ class PlannerConfig:
         curse); the fresh estimate is not. The ranking itself keeps the first estimate.
     model : str or None
         Success model file of ``metric="learned"`` (:mod:`analytic_planner.learned`).
+    refill_rounds : int
+        When fewer than ``top_k`` distinct grasps survive every check (the width, the
+        collisions, force closure, the robot check), up to this many more rounds of
+        ``candidates`` pairs are drawn (from the same generator: the same seed, the same
+        plan), checked and scored, and the ranking is made again over all of them.
     """
 
     sampler: Literal["antipodal", "surface_pairs"] = "antipodal"
@@ -98,6 +103,7 @@ class PlannerConfig:
     mc_samples: int = 1000
     rescore_samples: int = 1000
     model: str | None = None
+    refill_rounds: int = 3
 
     def __post_init__(self) -> None:
         if self.sampler not in ("antipodal", "surface_pairs"):
@@ -115,10 +121,10 @@ class PlannerConfig:
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise InputError(f"{name} must be a positive integer, got {value!r}")
-        if int(self.rescore_samples) != self.rescore_samples or self.rescore_samples < 0:
-            raise InputError(
-                f"rescore_samples must be a whole number >= 0, got {self.rescore_samples!r}"
-            )
+        for name in ("rescore_samples", "refill_rounds"):
+            value = getattr(self, name)
+            if int(value) != value or value < 0:
+                raise InputError(f"{name} must be a whole number >= 0, got {value!r}")
         finite = all(math.isfinite(w) and w >= 0 for w in self.weights)
         if len(self.weights) != 3 or not finite or sum(self.weights) <= 0:
             raise InputError(
@@ -228,55 +234,111 @@ def plan_grasps(
     spec = gripper or GripperSpec()
     # the pose disturbance re-closes the jaws from this gripper's open gap
     gcfg = replace(gcfg, robust=replace(gcfg.robust, jaw_opening=spec.open_gap))
-    t0 = time.perf_counter()
-    width_rejected: dict[str, int] = {}
-    say("sampling")
-    pairs = collect_pairs(mesh, cfg, gcfg, spec, rng, width_rejected)
-    t1 = time.perf_counter()
-    say("collision checks")
-    keep, T, rejected = filter_collisions(mesh, pairs, cfg, gcfg, spec)
-    rejected = {**width_rejected, **rejected}
-    t2 = time.perf_counter()
-    if not np.any(keep):
+    rejected: dict[str, int] = {}
+    timings = {"sampling": 0.0, "collision": 0.0, "scoring": 0.0}
+    robot_rejected: dict[str, int] = {}
+    check = None if robot_check is None else _counting(robot_check, robot_rejected)
+    rounds: list[Candidates] = []
+    sampled = 0
+    for _ in range(1 + cfg.refill_rounds):
+        found, n_pairs = _scored_round(mesh, cfg, gcfg, spec, rng, say, rejected, timings)
+        sampled += n_pairs
+        if found is not None:
+            rounds.append(found)
+        if not rounds:
+            continue
+        candidates = _joined(rounds)
+        learned = learned_success(mesh, candidates, cfg, gcfg) if cfg.metric == "learned" else None
+        order = select(candidates, cfg, learned, check)
+        if len(order) == cfg.top_k:
+            break
+    if not rounds:
         raise InputError(
-            f"no collision-free approach for any of {len(pairs.points)} candidate grasps "
+            f"no collision-free approach for any of {sampled} candidate grasps "
             f"(rejected: {_reasons(rejected)})"
         )
-    P, N = pairs.points[keep], pairs.normals[keep]
-    scores = score_grasps(
-        mesh,
-        P,
-        N,
-        rng=rng,
-        config=gcfg,
-        tip_poses=T[keep],
-        mc_samples=cfg.mc_samples,
-        stage=say,
-    )
-    t3 = time.perf_counter()
-    candidates = Candidates(P, N, T[keep], scores)
-    learned = learned_success(mesh, candidates, cfg, gcfg) if cfg.metric == "learned" else None
-    robot_rejected: dict[str, int] = {}
-    order = select(candidates, cfg, learned, robot_check, robot_rejected)
-    chosen_scores = _take(scores, order)
+    P, N, T = candidates.points[order], candidates.normals[order], candidates.T_obj_tip[order]
+    chosen_scores = _take(candidates.scores, order)
     if cfg.rescore_samples and len(order):
         from analytic_planner.robust import robust_force_closure
 
         fresh_cfg = replace(gcfg, robust=replace(gcfg.robust, n_samples=cfg.rescore_samples))
-        fresh = robust_force_closure(
-            mesh, P[order], N[order], fresh_cfg, rng=rng.spawn(1)[0], tip_poses=T[keep][order]
-        )
+        fresh = robust_force_closure(mesh, P, N, fresh_cfg, rng=rng.spawn(1)[0], tip_poses=T)
         chosen_scores = replace(
             chosen_scores,
             robust_force_closure=np.asarray(fresh.probability, dtype=np.float64),
             robust_force_closure_stderr=np.asarray(fresh.stderr, dtype=np.float64),
         )
-    chosen = Candidates(P[order], N[order], T[keep][order], chosen_scores)
-    timings = {"sampling": t1 - t0, "collision": t2 - t1, "scoring": t3 - t2}
+    chosen = Candidates(P, N, T, chosen_scores)
     chosen_p = None if learned is None else np.asarray(learned)[order]
-    return PlanResult(
-        chosen, candidates, len(pairs.points), rejected, timings, chosen_p, robot_rejected
+    return PlanResult(chosen, candidates, sampled, rejected, timings, chosen_p, robot_rejected)
+
+
+def _scored_round(
+    mesh: trimesh.Trimesh,
+    cfg: PlannerConfig,
+    gcfg: GraspConfig,
+    spec: GripperSpec,
+    rng: np.random.Generator,
+    say: Callable[[str], None],
+    rejected: dict[str, int],
+    timings: dict[str, float],
+) -> tuple[Candidates | None, int]:
+    """One round of sampling, collision checks and scoring: the scored collision-free
+    candidates (None when there are none) and the number of pairs sampled. Rejections and
+    timings are added to ``rejected`` and ``timings``."""
+    t0 = time.perf_counter()
+    say("sampling")
+    found: dict[str, int] = {}
+    pairs = collect_pairs(mesh, cfg, gcfg, spec, rng, found)
+    t1 = time.perf_counter()
+    say("collision checks")
+    keep, T, collided = filter_collisions(mesh, pairs, cfg, gcfg, spec)
+    for reason, count in (*found.items(), *collided.items()):
+        rejected[reason] = rejected.get(reason, 0) + count
+    t2 = time.perf_counter()
+    timings["sampling"] += t1 - t0
+    timings["collision"] += t2 - t1
+    if not np.any(keep):
+        return None, len(pairs.points)
+    P, N = pairs.points[keep], pairs.normals[keep]
+    scores = score_grasps(
+        mesh, P, N, rng=rng, config=gcfg, tip_poses=T[keep], mc_samples=cfg.mc_samples, stage=say
     )
+    timings["scoring"] += time.perf_counter() - t2
+    return Candidates(P, N, T[keep], scores), len(pairs.points)
+
+
+def _joined(rounds: list[Candidates]) -> Candidates:
+    """The candidates of every round, in round order."""
+    if len(rounds) == 1:
+        return rounds[0]
+    scores = {
+        k: np.concatenate([np.asarray(getattr(c.scores, k)) for c in rounds])
+        for k in vars(rounds[0].scores)
+    }
+    return Candidates(
+        np.concatenate([c.points for c in rounds]),
+        np.concatenate([c.normals for c in rounds]),
+        np.concatenate([c.T_obj_tip for c in rounds]),
+        Scores(**scores),
+    )
+
+
+def _counting(check: RobotCheck, rejected: dict[str, int]) -> RobotCheck:
+    """``check``, each pose asked once (a refill round ranks the earlier candidates again), its
+    refusals counted by limit in ``rejected``."""
+    verdicts: dict[bytes, str | None] = {}
+
+    def counted(T: FloatArray) -> str | None:
+        key = np.asarray(T, dtype=np.float64).tobytes()
+        if key not in verdicts:
+            verdicts[key] = limit = check(T)
+            if limit is not None:
+                rejected[limit] = rejected.get(limit, 0) + 1
+        return verdicts[key]
+
+    return counted
 
 
 def _count_width_rejections(w: FloatArray, spec: GripperSpec, rejected: dict[str, int]) -> None:
@@ -537,11 +599,10 @@ def select(
     cfg: PlannerConfig,
     learned: FloatArray | None = None,
     robot_check: RobotCheck | None = None,
-    robot_rejected: dict[str, int] | None = None,
 ) -> np.ndarray:
     """Indices of the top-K grasps, best first, skipping near-duplicates of better ones and,
-    with ``robot_check``, the grasps the robot cannot carry out (counted by limit in
-    ``robot_rejected``; checked in ranking order, only until K are kept).
+    with ``robot_check``, the grasps the robot cannot carry out (checked in ranking order, only
+    until K are kept).
 
     Values of the ranking metric equal to 6 significant digits are ties (solver noise is not a
     preference: on a cube with the course's gamma = 0.1 m every perpendicular side grasp holds the
@@ -562,10 +623,7 @@ def select(
     for i in order:
         if any(_duplicate(candidates, int(i), j, cfg) for j in picked):
             continue
-        limit = None if robot_check is None else robot_check(candidates.T_obj_tip[i])
-        if limit is not None:
-            if robot_rejected is not None:
-                robot_rejected[limit] = robot_rejected.get(limit, 0) + 1
+        if robot_check is not None and robot_check(candidates.T_obj_tip[i]) is not None:
             continue
         picked.append(int(i))
         if len(picked) == cfg.top_k:

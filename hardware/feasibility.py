@@ -185,3 +185,11 @@ class RobotPlacement:
             "table_z": self.table_z,
             "place": self.place,
         }
+
+
+def default_placement(mesh: object) -> RobotPlacement:
+    """The robot check with ``mesh`` (a :class:`trimesh.Trimesh`) standing at
+    :data:`OBJECT_POSE` on the table at :data:`TABLE_Z`, where the simulator puts it."""
+    bounds = np.asarray(mesh.bounds, dtype=np.float64)  # type: ignore[attr-defined]
+    T = object_pose(*OBJECT_POSE, float(bounds[0, 2]), TABLE_Z)
+    return RobotPlacement(T, bounds)

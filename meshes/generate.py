@@ -84,6 +84,34 @@ def make_nozzle() -> trimesh.Trimesh:
     return trimesh.boolean.difference([solid, bore], engine="manifold")
 
 
+def make_thin_nozzle(wall: float = 0.003) -> trimesh.Trimesh:
+    """The nozzle's bracket with thin walls, as 3-D printed course parts are: the channel widened
+    and heightened until its side walls, its floor and (where the slope comes lowest) its roof are
+    ``wall`` thick (m), and the side tube hollowed to that wall. Not bundled: the planner's tests
+    and benchmarks of thin objects use it."""
+    block = trimesh.creation.box((0.140, 0.057, 0.074))
+    block.apply_translation((-0.0155, 0.0, -0.032 + 0.037))
+    cutter = trimesh.creation.box((0.30, 0.10, 0.10))
+    cutter.apply_transform(trimesh.transformations.rotation_matrix(np.radians(-12.0), (0, 1, 0)))
+    cutter.apply_translation((0.02, 0.0, 0.042 + 0.05 / np.cos(np.radians(12.0)) - 0.004))
+    solid = trimesh.boolean.difference([block, cutter], engine="manifold")
+    ends = np.array([[solid.bounds[0, 0] + 1e-4, 0.0, 1.0], [solid.bounds[1, 0] - 1e-4, 0.0, 1.0]])
+    down = np.tile([0.0, 0.0, -1.0], (2, 1))
+    top, _, _ = solid.ray.intersects_location(ends, down, multiple_hits=False)
+    floor, roof = -0.032 + wall, float(top[:, 2].min()) - wall
+    channel = trimesh.creation.box((0.16, 0.057 - 2 * wall, roof - floor))
+    channel.apply_translation((-0.0155, 0.0, (floor + roof) / 2))
+    solid = trimesh.boolean.difference([solid, channel], engine="manifold")
+    outer = trimesh.creation.cylinder(radius=0.012, height=0.040, sections=64)
+    outer.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    outer.apply_translation((0.0545 + 0.0155 - 0.004, 0.0, 0.0))
+    bore = trimesh.creation.cylinder(radius=0.012 - wall, height=0.060, sections=64)
+    bore.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    bore.apply_translation((0.070, 0.0, 0.0))
+    solid = _union([solid, outer])
+    return trimesh.boolean.difference([solid, bore], engine="manifold")
+
+
 def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.ndarray]:
     """Seeded antipodal grasps in the course data format (no ``results``: no real trials).
 

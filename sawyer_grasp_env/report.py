@@ -147,9 +147,11 @@ def _metric_rows(
     from analytic_planner.plan_file import load_plan, save_plan
     from analytic_planner.planner import PlannerConfig, plan_mesh, with_center_of_mass
     from analytic_planner.render import render_plan
+    from hardware.feasibility import default_placement
 
     name = f"{loaded.name}-{metric}"
-    plan_path = out / "plans" / f"{name}-{config.key(loaded.sha256, metric)}.json"
+    key = config.key(loaded.sha256, metric, "robot check")  # plans before it are not reused
+    plan_path = out / "plans" / f"{name}-{key}.json"
     picture = out / "pictures" / f"{name}.png"
     if fresh or not plan_path.exists():
         cfg = PlannerConfig(
@@ -157,7 +159,12 @@ def _metric_rows(
         )
         gcfg = with_center_of_mass(GraspConfig(), "mesh", loaded.mesh)
         _, plan = plan_mesh(
-            loaded, seed=config.seed, config=cfg, grasp_config=gcfg, gripper=GripperSpec()
+            loaded,
+            seed=config.seed,
+            config=cfg,
+            grasp_config=gcfg,
+            gripper=GripperSpec(),
+            robot=default_placement(loaded.mesh),  # where the report's simulator puts it
         )
         save_plan(plan, plan_path)
     plan = load_plan(plan_path)

@@ -10,7 +10,8 @@ import trimesh
 
 import meshes
 from analytic_planner.gripper import GripperSpec, collision_parts
-from analytic_planner.planner import PlannerConfig, plan_grasps
+from analytic_planner.planner import PlannerConfig, _duplicate, plan_grasps
+from meshes.errors import InputError
 
 SPEC = GripperSpec()
 
@@ -194,3 +195,67 @@ def test_the_chosen_grasps_robust_scores_are_estimated_again_without_the_winners
         gap[rescore] = float(np.mean(diffs))
     assert gap[0] > 0.03  # the first estimates of the winners: too high
     assert abs(gap[1000]) < 0.03  # the fresh ones: not
+
+
+@pytest.fixture(scope="module")
+def thin_nozzle() -> trimesh.Trimesh:
+    """The nozzle's bracket with 3 mm walls (meshes.generate.make_thin_nozzle)."""
+    from meshes.generate import make_thin_nozzle
+
+    return make_thin_nozzle(0.003)
+
+
+@pytest.mark.parametrize("metric", ["gravity", "ferrari_canny", "robust_force_closure"])
+def test_a_thin_walled_bracket_gets_three_distinct_grasps_per_metric(
+    thin_nozzle: trimesh.Trimesh, metric: str
+) -> None:
+    """Default settings (the handout asks for three grasps per metric on the nozzle), with the
+    walls 3 mm thick: three grasps the gripper's slot fits, in force closure, no two of them
+    duplicates."""
+    cfg = PlannerConfig(metric=metric, rescore_samples=0)  # type: ignore[arg-type]
+    result = plan_grasps(thin_nozzle, rng=np.random.default_rng(0), config=cfg)
+    c, spec = result.chosen, GripperSpec()
+    assert len(c.points) == 3
+    assert np.all((c.scores.width >= spec.min_opening) & (c.scores.width <= spec.max_opening))
+    assert c.scores.force_closure.all()
+    assert not any(_duplicate(c, i, j, cfg) for i in range(3) for j in range(i))
+
+
+def test_too_few_survivors_draw_more_rounds_with_the_same_seed(
+    thin_nozzle: trimesh.Trimesh,
+) -> None:
+    """5 pairs a round: the first round leaves no collision-free grasp (an error without
+    refills); the refill rounds draw until 3 survive, and the same seed gives the same plan."""
+    quick = {"candidates": 5, "mc_samples": 50, "rescore_samples": 0}
+    with pytest.raises(InputError, match="no collision-free approach for any of 5 candidate"):
+        plan_grasps(
+            thin_nozzle,
+            rng=np.random.default_rng(0),
+            config=PlannerConfig(refill_rounds=0, **quick),
+        )
+    a, b = (
+        plan_grasps(thin_nozzle, rng=np.random.default_rng(0), config=PlannerConfig(**quick))
+        for _ in range(2)
+    )
+    assert len(a.chosen.points) == 3 and a.sampled == 10  # the second round found them
+    np.testing.assert_array_equal(a.chosen.T_obj_tip, b.chosen.T_obj_tip)
+
+
+def test_the_robot_check_is_asked_once_per_grasp_across_rounds() -> None:
+    """A check that refuses everything: every round ranks the earlier candidates again, but each
+    pose is asked and counted once, and nothing is chosen."""
+    asked: list[bytes] = []
+
+    def refuse(T: np.ndarray) -> str:
+        asked.append(np.asarray(T).tobytes())
+        return "reach"
+
+    cfg = PlannerConfig(candidates=40, mc_samples=50, rescore_samples=0, refill_rounds=2)
+    result = plan_grasps(
+        trimesh.creation.box((0.05, 0.05, 0.05)),
+        rng=np.random.default_rng(1),
+        config=cfg,
+        robot_check=refuse,
+    )
+    assert len(result.chosen.points) == 0 and result.sampled == 3 * 40
+    assert len(asked) == len(set(asked)) == result.robot_rejected["reach"]

@@ -18,6 +18,7 @@ from hardware.feasibility import (
     Feasibility,
     RobotPlacement,
     check_grasp,
+    default_placement,
     object_pose,
 )
 from hardware.motion import LIMITS, SafetyConfig
@@ -109,8 +110,9 @@ def pawn_plans() -> dict[str, tuple[object, object]]:
     robot check (the demo's settings)."""
     loaded = meshes.load("pawn")
     mesh = loaded.mesh
-    robot = RobotPlacement(
-        object_pose(*OBJECT_POSE, float(mesh.bounds[0, 2]), TABLE_Z), mesh.bounds
+    robot = default_placement(mesh)
+    np.testing.assert_array_equal(
+        robot.T_base_obj, object_pose(*OBJECT_POSE, float(mesh.bounds[0, 2]), TABLE_Z)
     )
     gcfg = with_center_of_mass(GraspConfig(), "mesh", mesh)
     out = {}
