@@ -87,9 +87,11 @@ def _key(mesh: trimesh.Trimesh, pairs: int, gripper: GripperSpec) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices).tobytes())
     h.update(np.ascontiguousarray(mesh.faces).tobytes())
+    planner = asdict(_planner(pairs))
+    del planner["refill_rounds"]  # plan_grasps' ranking loop: the candidates do not use it
     settings = {
         "pairs": pairs,
-        "planner": asdict(_planner(pairs)),
+        "planner": planner,
         "grasp": asdict(_grasp_model(mesh)),
         "gripper": asdict(gripper),
         "v": 2,
