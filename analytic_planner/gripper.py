@@ -252,3 +252,26 @@ def _setting(name: str, value: object) -> object:
     if not number(value):
         raise InputError(f"gripper setting {name!r} must be a finite number, got {value!r}")
     return value
+
+
+def padded(parts: list[Part], margin: float) -> list[Part]:
+    """``parts`` with the gripper's body, connector plate and wrist (the cylinders behind the
+    fingers) grown by ``margin`` (m) on every side: what must keep that distance from the object.
+
+    The fingers and pads are left as they are: their clearance of the object across the closing
+    axis is the slot's (``max_opening`` is ``approach_clearance`` short of the open gap), and
+    the closing pads end ``closing_clearance`` short of their contacts by design.
+
+    >>> body = padded([_cylinder("body", 0.03, -0.1, 0.0)], 0.005)[0]
+    >>> [round(v, 3) for v in body.size]
+    [0.035, 0.035, 0.11]
+    """
+    if margin == 0:
+        return parts
+    out = []
+    for part in parts:
+        if part.kind == "cylinder":
+            r, _, length = part.size
+            part = part._replace(size=(r + margin, r + margin, length + 2 * margin))
+        out.append(part)
+    return out

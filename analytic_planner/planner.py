@@ -19,7 +19,7 @@ import trimesh
 from analytic_planner._types import FloatArray
 from analytic_planner.collision import ObjectCollider, lowest_points
 from analytic_planner.config import PREGRASP_OFFSET, GraspConfig
-from analytic_planner.gripper import GripperSpec, collision_parts
+from analytic_planner.gripper import GripperSpec, collision_parts, padded
 from analytic_planner.plan_file import SCORE_KEYS, Plan, PlannedGrasp, config_dict
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
@@ -61,6 +61,12 @@ class PlannerConfig:
         Distance of the pre-grasp pose behind the grasp along the approach axis, metres.
     table_margin : float
         Every gripper part, along the whole approach, stays this far above the table, metres.
+    object_clearance : float
+        The gripper's body, connector plate and wrist, along the whole approach, stay this far
+        from the object, metres (:func:`analytic_planner.gripper.padded`): the object is never
+        quite where the calibration says (the simulator's and the demo's calibration noise is
+        5 mm per table axis and 2 degrees), and a deep grasp whose body passes closer hits a
+        sloped top when the object is off. The fingers keep the slot's own clearance.
     table_z : float, optional
         Table height in the object frame; default: the mesh's lowest point (its resting pose).
     antipodal_jitter : float
@@ -95,6 +101,7 @@ class PlannerConfig:
     top_k: int = 3
     pregrasp_offset: float = PREGRASP_OFFSET
     table_margin: float = 0.005
+    object_clearance: float = 0.005
     table_z: float | None = None
     antipodal_jitter: float = 0.2
     friction_cone_filter: bool = True
@@ -130,8 +137,9 @@ class PlannerConfig:
             raise InputError(
                 f"weights must be 3 non-negative numbers, not all 0, got {self.weights}"
             )
-        if not (0 <= self.pregrasp_offset < math.inf and 0 <= self.table_margin < math.inf):
-            raise InputError("pregrasp_offset and table_margin must be >= 0")
+        margins = (self.pregrasp_offset, self.table_margin, self.object_clearance)
+        if not all(0 <= v < math.inf for v in margins):
+            raise InputError("pregrasp_offset, table_margin and object_clearance must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -454,6 +462,7 @@ def collision_free_poses(
     for i in range(len(pairs.points)):
         parts = collision_parts(spec, float(widths[i]), cfg.pregrasp_offset)
         above = lowest_points(parts, poses[i]).min(axis=1) >= table_z + cfg.table_margin
+        parts = padded(parts, cfg.object_clearance)
         reason, found = "table", False
         for j in np.flatnonzero(above):
             hit = collider.first_collision(parts, poses[i, j])

@@ -1,7 +1,9 @@
 """Benchmark of the analytic-only planner on the bundled pawn (about 12,000 faces).
 
 Sampling + collision filtering + scoring 1,000 candidate pairs with all three metrics; the target
-is at most 5 s on a 2-core machine. Prints the median of three runs and its breakdown.
+is at most 5 s on a 2-core machine. Prints the median of three runs and its breakdown, then the
+same plans with the robot check (``plan --robot sawyer``: the pawn at the default workspace
+pose), as a ratio of medians against the runs without it in this process (target <= 1.5x).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ def main() -> None:
     print(f"total (median of 3): {total:.2f} s  (target <= 5 s)")
     for stage, seconds in result.timings.items():
         print(f"  {stage:<10} {seconds:6.2f} s")
+    _robot_check_ratio(mesh, cfg, [r[0] for r in runs])
     c = result.candidates
     P, N, T = c.points, c.normals, c.T_obj_tip
     parts = {
@@ -59,6 +62,29 @@ def main() -> None:
             fn()
             times.append(time.perf_counter() - t)
         print(f"    {name:<26} {statistics.median(times):6.3f} s")
+
+
+def _robot_check_ratio(mesh: object, cfg: PlannerConfig, plain: list[float]) -> None:
+    """The planner with the robot check, three seeds, against the plain runs' median."""
+    from hardware.feasibility import default_placement
+
+    robot = default_placement(mesh)
+    times, refused = [], []
+    for seed in range(3):
+        t = time.perf_counter()
+        result = plan_grasps(
+            mesh,  # type: ignore[arg-type]
+            rng=np.random.default_rng(seed),
+            config=cfg,
+            robot_check=robot.limit,
+        )
+        times.append(time.perf_counter() - t)
+        refused.append(sum(result.robot_rejected.values()))
+    ratio = statistics.median(times) / statistics.median(plain)
+    print(
+        f"with the robot check (median of 3): {statistics.median(times):.2f} s, "
+        f"{ratio:.2f}x the plain plan (target <= 1.5x); ranked grasps refused per plan: {refused}"
+    )
 
 
 if __name__ == "__main__":

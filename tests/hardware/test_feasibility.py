@@ -117,7 +117,8 @@ def pawn_plans() -> dict[str, tuple[object, object]]:
     gcfg = with_center_of_mass(GraspConfig(), "mesh", mesh)
     out = {}
     for metric in ("gravity", "robust_force_closure"):
-        cfg = PlannerConfig(metric=metric, top_k=3)  # type: ignore[arg-type]
+        # the planner as it was when make demo failed: without the body's object clearance
+        cfg = PlannerConfig(metric=metric, top_k=3, object_clearance=0.0)  # type: ignore[arg-type]
         args = {"seed": 0, "config": cfg, "grasp_config": gcfg, "gripper": GripperSpec()}
         plain, _ = plan_mesh(loaded, **args)  # type: ignore[arg-type]
         checked, plan = plan_mesh(loaded, **args, robot=robot)  # type: ignore[arg-type]
