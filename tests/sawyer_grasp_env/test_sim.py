@@ -204,3 +204,18 @@ def test_a_hold_with_one_finger_out_of_contact_is_a_drop() -> None:
         out = sim.attempt(CENTRE, planned_width=0.05)
     assert not out.lifted and out.failure is Failure.DROPPED
     assert out.min_height > sim.cfg.lift_threshold  # it was up all along: only the finger left
+
+
+def test_the_motion_check_of_a_sequence_is_answered_once() -> None:
+    """The environment's offer and the attempt that follows ask about the same sequence: the
+    second answer is the first (no second plan), and another object pose is asked anew."""
+    from hardware.sequence import grasp_sequence
+
+    with GraspSimulator(CUBE) as sim:
+        T = sim.T_world_obj0 @ CENTRE
+        seq = grasp_sequence(T, sim.cfg.motion, place=sim.cfg.place)
+        first = sim.feasibility(seq)
+        assert sim.feasibility(seq) is first and first.ok
+        moved = sim.T_world_obj0.copy()
+        moved[0, 3] += 0.3
+        assert sim.feasibility(seq, moved) is not first
