@@ -415,9 +415,12 @@ def _report_planning(result: object, top: int, robot: bool = False) -> None:
             + (", another --object-pose, or --robot none" if robot else "")
         )
     if found < top:
+        every = {**result.rejected, **{f"robot: {k}": v for k, v in result.robot_rejected.items()}}
+        worst = ", ".join(f"{k} {v}" for k, v in sorted(every.items(), key=lambda kv: -kv[1])[:2])
         warnings.warn(
             f"--top {top}: only {found} distinct grasps in force closure{arm} were found "
-            f"among {result.sampled} sampled pairs; try more --candidates",
+            f"among {result.sampled} sampled pairs (most rejected: {worst}); try more "
+            "--candidates",
             stacklevel=2,
         )
 
