@@ -456,11 +456,12 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         step, the simulated arm's inverse kinematics reaches the pre-grasp."""
         from hardware.sequence import grasp_sequence
 
-        if sim.cfg.check_motion:
-            seq = grasp_sequence(T_world_tip, sim.cfg.motion, place=sim.cfg.place)
-            if not sim.feasibility(seq, self._T_believed).ok:
-                return False
-        return bool(sim.pregrasp_reach(T_world_tip) <= self.config.sim.ik_tolerance)
+        if sim.pregrasp_reach(T_world_tip) > self.config.sim.ik_tolerance:  # the cheaper first
+            return False
+        if not sim.cfg.check_motion:
+            return True
+        seq = grasp_sequence(T_world_tip, sim.cfg.motion, place=sim.cfg.place)
+        return bool(sim.feasibility(seq, self._T_believed).ok)
 
     def _observation(self) -> Any:
         cfg = self.config
