@@ -156,3 +156,41 @@ def test_the_table_has_a_row_per_object_and_policy() -> None:
     ]  # fmt: skip
     many = Evaluation("random", "set", 0, [True] * 40, [f"o{k}" for k in range(40)])
     assert "(40 objects: per object in --json)" in table([many])
+
+
+def test_an_evaluation_record_by_hand() -> None:
+    """Three of four episodes succeed, two objects: the rate, the Wilson interval, the rates per
+    object and the JSON record; an evaluation with no episodes has no rate."""
+    import math
+
+    from agents.evaluate import Evaluation, table
+    from analytic_planner.stats import wilson
+
+    e = Evaluation(
+        "oracle", "bundled", 7, [True, False, True, True], ["cube", "pawn", "cube", "pawn"]
+    )
+    assert e.success_rate == 0.75 and e.ci95 == wilson(3, 4)
+    assert e.per_object() == {
+        "cube": {"success_rate": 1.0, "episodes": 2},
+        "pawn": {"success_rate": 0.5, "episodes": 2},
+    }
+    assert e.to_json() == {
+        "policy": "oracle",
+        "objects": "bundled",
+        "seed": 7,
+        "episodes": 4,
+        "success_rate": 0.75,
+        "ci95": list(wilson(3, 4)),
+        "per_object": e.per_object(),
+    }
+    assert math.isnan(Evaluation("random", "bundled", 0).success_rate)
+    lines = table([e]).splitlines()
+    assert lines[0].split() == ["policy", "objects", "success", "95%", "CI", "episodes"]
+    assert set(lines[1]) == {"-"} and len(lines[1]) == len(lines[0])
+    lo, hi = wilson(3, 4)
+    assert lines[2].split() == ["oracle", "bundled", "0.75", f"{lo:.2f}-{hi:.2f}", "4"]
+    assert lines[3] == "" and lines[4].split()[:2] == ["per", "object"]
+    lo, hi = wilson(1, 2)
+    assert lines[6].split() == ["oracle", "pawn", "0.50", f"{lo:.2f}-{hi:.2f}", "2"]
+    exactly = Evaluation("random", "set", 0, [True] * 30, [f"o{k}" for k in range(30)])
+    assert len(table([exactly]).splitlines()) == 3 + 2 + 30  # 30 objects still get their rows
