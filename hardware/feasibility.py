@@ -84,6 +84,13 @@ def object_pose(x: float, y: float, yaw: float, bottom_z: float, table_z: float)
     return T
 
 
+def object_box(T_base_obj: np.ndarray, bounds: np.ndarray) -> ObjectBox:
+    """The motion checks' view of an object at ``T_base_obj`` (4, 4) with mesh ``bounds``
+    (2, 3): lower and upper corners in the object frame, m."""
+    lower, upper = (tuple(float(v) for v in row) for row in np.asarray(bounds, dtype=np.float64))
+    return ObjectBox(np.asarray(T_base_obj, dtype=np.float64), lower, upper)  # type: ignore[arg-type]
+
+
 def check_grasp(
     T_base_tip: np.ndarray,
     *,
@@ -161,14 +168,13 @@ class RobotPlacement:
 
     def check(self, T_obj_tip: np.ndarray) -> Feasibility:
         """The feasibility of a grasp given in the object frame."""
-        lower, upper = (tuple(float(v) for v in row) for row in np.asarray(self.bounds))
         return check_grasp(
             self.T_base_obj @ np.asarray(T_obj_tip, dtype=np.float64),
             table_z=self.table_z,
             place=self.place,
             sequence=self.sequence,
             safety=self.safety,
-            obj=ObjectBox(self.T_base_obj, lower, upper),  # type: ignore[arg-type]
+            obj=object_box(self.T_base_obj, self.bounds),
         )
 
     def limit(self, T_obj_tip: np.ndarray) -> str | None:

@@ -14,8 +14,8 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from hardware.feasibility import Feasibility, check_sequence
-from hardware.motion import LIMITS, ObjectBox
+from hardware.feasibility import Feasibility, check_sequence, object_box
+from hardware.motion import LIMITS
 from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.errors import InputError
 from meshes.mass import require_solid
@@ -568,13 +568,12 @@ class GraspSimulator:
         if key not in self._feasible:
             if len(self._feasible) >= IK_MEMO:
                 self._feasible.pop(next(iter(self._feasible)))
-            lower, upper = (tuple(float(v) for v in row) for row in self.mesh.bounds)
             self._feasible[key] = check_sequence(
                 seq,
                 table_z=self.cfg.table_height,
                 sequence=self.cfg.motion,
                 safety=self.cfg.safety,
-                obj=ObjectBox(T_obj, lower, upper),  # type: ignore[arg-type]
+                obj=object_box(T_obj, self.mesh.bounds),
             )
         return self._feasible[key]
 
