@@ -34,8 +34,8 @@ Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined",
 METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
 #: What ``plan`` ranks by: the analytic metrics, or a learned success model's P(success).
 PLAN_METRICS: tuple[str, ...] = (*METRICS, "learned")
-#: A robot check: the limit a grasp's object-frame tip pose (4, 4) breaks, or None.
-RobotCheck = Callable[[FloatArray], str | None]
+#: A robot check: the limit each of the grasps' object-frame tip poses (n, 4, 4) breaks, or None.
+RobotCheck = Callable[[FloatArray], list[str | None]]
 
 
 @dataclass(frozen=True)
@@ -227,9 +227,10 @@ def plan_grasps(
         Called with the name of each step (sampling, collision checks, each metric) as it
         starts: :data:`PLAN_STAGES` in order.
     robot_check : callable, optional
-        Given a tip pose in the object frame ((4, 4)), the limit the robot would break carrying
-        the grasp out, or None when it can (``hardware.feasibility.RobotPlacement.limit``):
-        the ranking skips what it refuses and counts it in ``robot_rejected``.
+        Given tip poses in the object frame ((n, 4, 4)), the limit the robot would break
+        carrying out each grasp, or None when it can
+        (``hardware.feasibility.RobotPlacement.limits``, which checks them together): the
+        ranking skips what it refuses and counts it in ``robot_rejected``.
 
     Raises
     ------
@@ -245,7 +246,7 @@ def plan_grasps(
     rejected: dict[str, int] = {}
     timings = {"sampling": 0.0, "collision": 0.0, "scoring": 0.0}
     robot_rejected: dict[str, int] = {}
-    check = None if robot_check is None else _counting(robot_check, robot_rejected)
+    check = None if robot_check is None else _RobotVerdicts(robot_check, robot_rejected)
     rounds: list[Candidates] = []
     sampled = 0
     for _ in range(1 + cfg.refill_rounds):
@@ -333,20 +334,34 @@ def _joined(rounds: list[Candidates]) -> Candidates:
     )
 
 
-def _counting(check: RobotCheck, rejected: dict[str, int]) -> RobotCheck:
-    """``check``, each pose asked once (a refill round ranks the earlier candidates again), its
-    refusals counted by limit in ``rejected``."""
-    verdicts: dict[bytes, str | None] = {}
+class _RobotVerdicts:
+    """A robot check's verdicts: each pose asked once (a refill round ranks the earlier
+    candidates again), many at a time, and the refusals the ranking meets counted by limit in
+    ``rejected`` (a pose asked ahead that the ranking never reaches is not counted)."""
 
-    def counted(T: FloatArray) -> str | None:
+    def __init__(self, check: RobotCheck, rejected: dict[str, int]) -> None:
+        self.check, self.rejected = check, rejected
+        self.known: dict[bytes, str | None] = {}
+        self.counted: set[bytes] = set()
+
+    def ask(self, T: FloatArray) -> None:
+        """Check the poses (n, 4, 4) not asked yet, together."""
+        T = np.asarray(T, dtype=np.float64).reshape(-1, 4, 4)
+        new = {t.tobytes(): t for t in T if t.tobytes() not in self.known}
+        if new:
+            limits = self.check(np.array(list(new.values())))
+            self.known.update(zip(new, limits, strict=True))
+
+    def met(self, T: FloatArray) -> str | None:
+        """The verdict of a pose the ranking has reached (asked now if it was not)."""
         key = np.asarray(T, dtype=np.float64).tobytes()
-        if key not in verdicts:
-            verdicts[key] = limit = check(T)
-            if limit is not None:
-                rejected[limit] = rejected.get(limit, 0) + 1
-        return verdicts[key]
-
-    return counted
+        if key not in self.known:
+            self.ask(T)
+        limit = self.known[key]
+        if limit is not None and key not in self.counted:
+            self.counted.add(key)
+            self.rejected[limit] = self.rejected.get(limit, 0) + 1
+        return limit
 
 
 def _count_width_rejections(w: FloatArray, spec: GripperSpec, rejected: dict[str, int]) -> None:
@@ -607,11 +622,12 @@ def select(
     candidates: Candidates,
     cfg: PlannerConfig,
     learned: FloatArray | None = None,
-    robot_check: RobotCheck | None = None,
+    robot_check: RobotCheck | _RobotVerdicts | None = None,
 ) -> np.ndarray:
     """Indices of the top-K grasps, best first, skipping near-duplicates of better ones and,
-    with ``robot_check``, the grasps the robot cannot carry out (checked in ranking order, only
-    until K are kept).
+    with ``robot_check``, the grasps the robot cannot carry out (met in ranking order, until K
+    are kept; checked ahead in batches of twice the open places, among the grasps that are not
+    duplicates of those kept).
 
     Values of the ranking metric equal to 6 significant digits are ties (solver noise is not a
     preference: on a cube with the course's gamma = 0.1 m every perpendicular side grasp holds the
@@ -628,16 +644,41 @@ def select(
             s.gravity_resistance, s.ferrari_canny, s.robust_force_closure, cfg.metric, cfg.weights
         )
     order = order[s.force_closure[order] | (cfg.metric == "combined")]
+    robot = (
+        None
+        if robot_check is None
+        else robot_check
+        if isinstance(robot_check, _RobotVerdicts)
+        else _RobotVerdicts(robot_check, {})
+    )
     picked: list[int] = []
-    for i in order:
+    for n, i in enumerate(order):
         if any(_duplicate(candidates, int(i), j, cfg) for j in picked):
             continue
-        if robot_check is not None and robot_check(candidates.T_obj_tip[i]) is not None:
-            continue
+        if robot is not None:
+            if candidates.T_obj_tip[i].tobytes() not in robot.known:
+                robot.ask(candidates.T_obj_tip[_ahead(candidates, order[n:], picked, cfg)])
+            if robot.met(candidates.T_obj_tip[i]) is not None:
+                continue
         picked.append(int(i))
         if len(picked) == cfg.top_k:
             break
     return np.asarray(picked, dtype=np.int64)
+
+
+def _ahead(
+    candidates: Candidates, order: np.ndarray, picked: list[int], cfg: PlannerConfig
+) -> np.ndarray:
+    """The next ``2 (top_k - kept)`` grasps of ``order`` that are not duplicates of those kept:
+    the robot check's next batch."""
+    want = 2 * (cfg.top_k - len(picked))
+    out: list[int] = []
+    for i in order:
+        if not any(_duplicate(candidates, int(i), j, cfg) for j in picked):
+            out.append(int(i))
+            if len(out) == want:
+                break
+    return np.asarray(out, dtype=np.int64)
 
 
 def _quantize(key: FloatArray, digits: int = 6) -> FloatArray:
@@ -751,7 +792,7 @@ def plan_mesh(
         grasp_config=grasp_config,
         gripper=gripper,
         stage=stage,
-        robot_check=None if robot is None else robot.limit,
+        robot_check=None if robot is None else robot.limits,
     )
     plan = build_plan(
         result,

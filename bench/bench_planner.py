@@ -76,7 +76,7 @@ def _robot_check_ratio(mesh: object, cfg: PlannerConfig, plain: list[float]) -> 
             mesh,  # type: ignore[arg-type]
             rng=np.random.default_rng(seed),
             config=cfg,
-            robot_check=robot.limit,
+            robot_check=robot.limits,
         )
         times.append(time.perf_counter() - t)
         refused.append(sum(result.robot_rejected.values()))

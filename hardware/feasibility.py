@@ -2,7 +2,8 @@
 
 The planner (``plan --robot sawyer``), the environment's offer and the simulator's executor ask
 the same question the real-robot replay asks before anything moves (:func:`hardware.motion.
-plan_motion`). Given a grasp's tip pose in the robot base frame, the grasp sequence
+plan_motion`; many grasps at once, with the same answers, by :func:`hardware.motion.plan_motions`).
+Given a grasp's tip pose in the robot base frame, the grasp sequence
 (:func:`hardware.sequence.grasp_sequence`: safe pose, pre-grasp, approach line, close, lift line,
 hold, then the place or the put-back) is planned in joint space by the pure inverse kinematics,
 and it is feasible when every waypoint
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.motion import LIMITS, ObjectBox, SafetyConfig, UnsafeMotion, plan_motion
+from hardware.motion import LIMITS, ObjectBox, SafetyConfig, UnsafeMotion, plan_motions
 from hardware.sequence import GraspSequence, SequenceConfig, grasp_sequence
 from meshes.errors import InputError
 
@@ -117,8 +118,30 @@ def check_grasp(
     obj : ObjectBox, optional
         The object, for the open fingers' sweep on the way to the pre-grasp.
     """
-    seq = grasp_sequence(T_base_tip, sequence, place=place)
-    return check_sequence(seq, table_z=table_z, sequence=sequence, safety=safety, obj=obj)
+    [verdict] = check_grasps(
+        np.asarray(T_base_tip)[None],
+        table_z=table_z,
+        place=place,
+        sequence=sequence,
+        safety=safety,
+        obj=obj,
+    )
+    return verdict
+
+
+def check_grasps(
+    T_base_tips: np.ndarray,
+    *,
+    table_z: float,
+    place: bool,
+    sequence: SequenceConfig | None = None,
+    safety: SafetyConfig | None = None,
+    obj: ObjectBox | None = None,
+) -> list[Feasibility]:
+    """:func:`check_grasp` of many tip poses (n, 4, 4) at once, planned together
+    (:func:`hardware.motion.plan_motions`): the same answers, at about the cost of one."""
+    seqs = [grasp_sequence(T, sequence, place=place) for T in np.asarray(T_base_tips)]
+    return check_sequences(seqs, table_z=table_z, sequence=sequence, safety=safety, obj=obj)
 
 
 def check_sequence(
@@ -131,13 +154,28 @@ def check_sequence(
 ) -> Feasibility:
     """:func:`check_grasp` of a sequence already built (a replay's, or the simulator's), started
     from ``sequence.safe_pose``."""
+    [verdict] = check_sequences([seq], table_z=table_z, sequence=sequence, safety=safety, obj=obj)
+    return verdict
+
+
+def check_sequences(
+    seqs: list[GraspSequence],
+    *,
+    table_z: float,
+    sequence: SequenceConfig | None = None,
+    safety: SafetyConfig | None = None,
+    obj: ObjectBox | None = None,
+) -> list[Feasibility]:
+    """:func:`check_sequence` of many sequences, planned together."""
     cfg = sequence or SequenceConfig()
     limits = dataclasses.replace(safety or SafetyConfig(), table_z=float(table_z))
-    try:
-        plan_motion(seq, np.asarray(cfg.safe_pose, dtype=np.float64), limits, cfg.path_step, obj)
-    except UnsafeMotion as exc:
-        return Feasibility(False, exc.kind, str(exc))
-    return Feasibility(True)
+    start = np.asarray(cfg.safe_pose, dtype=np.float64)
+    return [
+        Feasibility(False, answer.kind, str(answer))
+        if isinstance(answer, UnsafeMotion)
+        else Feasibility(True)
+        for answer in plan_motions(seqs, start, limits, cfg.path_step, obj)
+    ]
 
 
 @dataclass(frozen=True)
@@ -168,8 +206,12 @@ class RobotPlacement:
 
     def check(self, T_obj_tip: np.ndarray) -> Feasibility:
         """The feasibility of a grasp given in the object frame."""
-        return check_grasp(
-            self.T_base_obj @ np.asarray(T_obj_tip, dtype=np.float64),
+        return self.check_many(np.asarray(T_obj_tip)[None])[0]
+
+    def check_many(self, T_obj_tips: np.ndarray) -> list[Feasibility]:
+        """The feasibility of grasps given in the object frame ((n, 4, 4)), checked together."""
+        return check_grasps(
+            self.T_base_obj @ np.asarray(T_obj_tips, dtype=np.float64).reshape(-1, 4, 4),
             table_z=self.table_z,
             place=self.place,
             sequence=self.sequence,
@@ -178,8 +220,13 @@ class RobotPlacement:
         )
 
     def limit(self, T_obj_tip: np.ndarray) -> str | None:
-        """The limit the grasp breaks, or None: the planner's ``robot_check``."""
+        """The limit the grasp breaks, or None."""
         return self.check(T_obj_tip).limit
+
+    def limits(self, T_obj_tips: np.ndarray) -> list[str | None]:
+        """The limit each grasp ((n, 4, 4), object frame) breaks, or None: the planner's
+        ``robot_check``."""
+        return [verdict.limit for verdict in self.check_many(T_obj_tips)]
 
     def settings(self) -> dict[str, object]:
         """What a plan file records of the check."""

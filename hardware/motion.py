@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +29,7 @@ from hardware.robot import (
     arm_lowest_many,
     forward_kinematics,
     forward_kinematics_many,
-    solve_ik,
+    solve_ik_many,
 )
 from hardware.sequence import GraspSequence, Motion, Step
 from meshes.errors import InputError
@@ -214,40 +214,146 @@ def plan_motion(
     UnsafeMotion
         Naming the phase and the limit broken.
     """
+    [out] = plan_motions([sequence], q_start, safety, path_step, obj)
+    if isinstance(out, UnsafeMotion):
+        raise out
+    return out
+
+
+def plan_motions(
+    sequences: list[GraspSequence],
+    q_start: np.ndarray,
+    safety: SafetyConfig | None = None,
+    path_step: float = 0.01,
+    obj: ObjectBox | None = None,
+) -> list[list[StepPlan] | UnsafeMotion]:
+    """:func:`plan_motion` of many sequences from the same arm angles: each one's plan, or the
+    :class:`UnsafeMotion` it would raise.
+
+    Sequences of the same shape (the grasp sequences of many candidates) are planned together:
+    the k-th waypoint of every one is solved in one batched inverse kinematics
+    (:func:`hardware.robot.solve_ik_many`) and checked in one pass, at about the cost of one.
+    Each sequence meets its checks in the same order as alone, so the answer, and the first
+    limit named, are the same as :func:`plan_motion`'s.
+    """
     cfg = safety or SafetyConfig()
     if cfg.table_z is None:
         raise InputError("plan_motion needs the table height: SafetyConfig(table_z=...)")
-    table = cfg.table_z
-    q = np.asarray(q_start, dtype=np.float64)
-    T_prev = forward_kinematics(q, "right_gripper_tip")
-    plans = []
-    closed = False
-    for step in sequence.steps:
-        if step.motion is Motion.LINE:
-            targets = _line(T_prev, step.T_base_tip, path_step)
-        elif step.motion is Motion.MOVE:
-            targets = [step.T_base_tip]
-        else:
-            targets = []
-        waypoints = []
-        if step.q_goal is not None:
-            q = _check_joints(np.asarray(step.q_goal, dtype=np.float64), step, cfg, table)
-            waypoints.append(q)
-            targets = []
-        for T in targets:
-            q = _reach(T, q, step, cfg, table)
-            waypoints.append(q)
-        path = np.array(waypoints) if waypoints else q[None, :]
-        if step.motion is Motion.LINE:
-            _check_jumps(path, step, cfg)
-        _check_between(np.vstack([q_start, path]), step, cfg, table)
-        closed = closed or step.motion is Motion.CLOSE
-        if obj is not None and step.motion is Motion.MOVE and not closed:
-            _check_clear_of(obj, np.vstack([q_start, path]), step, cfg)
-        plans.append(StepPlan(step, path, _duration(path, q_start, step, cfg)))
-        q_start = path[-1]
-        T_prev = step.T_base_tip
-    return plans
+    q0 = np.asarray(q_start, dtype=np.float64)
+    out: list[list[StepPlan] | UnsafeMotion] = [[] for _ in sequences]
+    groups: dict[tuple[tuple[Motion, bool], ...], list[int]] = {}
+    for i, seq in enumerate(sequences):
+        shape = tuple((s.motion, s.q_goal is not None) for s in seq.steps)
+        groups.setdefault(shape, []).append(i)
+    for rows in groups.values():
+        batch = _Batch([sequences[i] for i in rows], q0, cfg, cfg.table_z, obj)
+        for i, answer in zip(rows, batch.plan(path_step), strict=True):
+            out[i] = answer
+    return out
+
+
+class _Batch:
+    """Sequences of one shape planned step by step together; a row that breaks a limit keeps
+    its :class:`UnsafeMotion` and drops out."""
+
+    def __init__(
+        self,
+        sequences: list[GraspSequence],
+        q0: np.ndarray,
+        cfg: SafetyConfig,
+        table: float,
+        obj: ObjectBox | None,
+    ) -> None:
+        self.sequences, self.cfg, self.table, self.obj = sequences, cfg, table, obj
+        self.q = np.repeat(q0[None], len(sequences), axis=0)  # each row's angles now
+        T0 = forward_kinematics(q0, "right_gripper_tip")
+        self.T_prev = [T0] * len(sequences)
+        self.plans: list[list[StepPlan]] = [[] for _ in sequences]
+        self.failed: list[UnsafeMotion | None] = [None] * len(sequences)
+
+    def alive(self, rows: list[int] | range) -> list[int]:
+        return [r for r in rows if self.failed[r] is None]
+
+    def plan(self, path_step: float) -> list[list[StepPlan] | UnsafeMotion]:
+        closed = False
+        for j, first in enumerate(self.sequences[0].steps):
+            rows = self.alive(range(len(self.sequences)))
+            if not rows:
+                break
+            steps = {r: self.sequences[r].steps[j] for r in rows}
+            paths = self._waypoints(rows, steps, path_step)
+            closed = closed or first.motion is Motion.CLOSE
+            self._check_paths(steps, paths, sweep=first.motion is Motion.MOVE and not closed)
+            for r in self.alive(rows):
+                step, path = steps[r], paths[r]
+                self.plans[r].append(
+                    StepPlan(step, path, _duration(path, self.q[r], step, self.cfg))
+                )
+                self.q[r], self.T_prev[r] = path[-1], step.T_base_tip
+        return [f if f is not None else p for f, p in zip(self.failed, self.plans, strict=True)]
+
+    def _waypoints(
+        self, rows: list[int], steps: dict[int, Step], path_step: float
+    ) -> dict[int, np.ndarray]:
+        """Each row's joint waypoints of its step (the angles now for a step that does not
+        move)."""
+        cfg, table = self.cfg, self.table
+        found: dict[int, list[np.ndarray]] = {r: [] for r in rows}
+        targets: dict[int, list[np.ndarray]] = {}
+        for r in rows:
+            step = steps[r]
+            if step.q_goal is not None:
+                targets[r] = []
+                try:
+                    found[r].append(_check_joints(np.asarray(step.q_goal, float), step, cfg, table))
+                except UnsafeMotion as exc:
+                    self.failed[r] = exc
+            elif step.motion is Motion.LINE:
+                targets[r] = _line(self.T_prev[r], step.T_base_tip, path_step)
+            elif step.motion is Motion.MOVE:
+                targets[r] = [step.T_base_tip]
+            else:
+                targets[r] = []
+        for k in range(max(len(t) for t in targets.values())):
+            now = [r for r in self.alive(rows) if k < len(targets[r])]
+            if not now:
+                break
+            seeds = np.array([found[r][-1] if found[r] else self.q[r] for r in now])
+            T = np.array([targets[r][k] for r in now])
+            Q, errors = _reach_many(T, seeds, [steps[r] for r in now], cfg, table)
+            for r, q, err in zip(now, Q, errors, strict=True):
+                if err is None:
+                    found[r].append(q)
+                else:
+                    self.failed[r] = err
+        return {r: np.array(found[r]) if found[r] else self.q[r][None] for r in self.alive(rows)}
+
+    def _check_paths(
+        self, steps: dict[int, Step], paths: dict[int, np.ndarray], sweep: bool
+    ) -> None:
+        """The checks of each row's whole step: no jumps along a line, the joint-space line
+        streamed through the waypoints, the open fingers' sweep on the way to the grasp."""
+        cfg = self.cfg
+        for r, path in paths.items():
+            try:
+                if steps[r].motion is Motion.LINE:
+                    _check_jumps(path, steps[r], cfg)
+            except UnsafeMotion as exc:
+                self.failed[r] = exc
+        rows = self.alive(list(paths))
+        lines = [np.vstack([self.q[r], paths[r]]) for r in rows]
+        for r, err in zip(
+            rows, _between_many(lines, [steps[r] for r in rows], cfg, self.table), strict=True
+        ):
+            self.failed[r] = err
+        if self.obj is None or not sweep:
+            return
+        rows = self.alive(list(paths))
+        lines = [np.vstack([self.q[r], paths[r]]) for r in rows]
+        for r, err in zip(
+            rows, _clear_of_many(self.obj, lines, [steps[r] for r in rows], cfg), strict=True
+        ):
+            self.failed[r] = err
 
 
 def _line(T0: np.ndarray, T1: np.ndarray, path_step: float) -> list[np.ndarray]:
@@ -265,18 +371,58 @@ def _line(T0: np.ndarray, T1: np.ndarray, path_step: float) -> list[np.ndarray]:
 def _reach(
     T: np.ndarray, seed: np.ndarray, step: Step, cfg: SafetyConfig, table: float
 ) -> np.ndarray:
-    where = f"{step.phase.value}: tip at {np.round(T[:3, 3], 3).tolist()} m"
-    _check_tip(T, where, cfg, table)
-    sol = solve_ik(T, seeds=[seed])
-    if not sol.within(cfg.position_tolerance, cfg.angle_tolerance):
-        raise UnsafeMotion(
-            f"{where} is out of reach (inverse kinematics misses by "
-            f"{sol.position_error * 1000:.1f} mm, {math.degrees(sol.angle_error):.1f} deg)",
-            "reach",
-        )
-    _check_limits(sol.q, where)
-    _check_arm(sol.q, where, cfg, table)
-    return sol.q
+    """The checked joint angles reaching ``T`` from ``seed`` (:func:`_reach_many` of one)."""
+    Q, [err] = _reach_many(T[None], seed[None], [step], cfg, table)
+    if err is not None:
+        raise err
+    return np.asarray(Q[0])
+
+
+def _reach_many(
+    T: np.ndarray, seeds: np.ndarray, steps: list[Step], cfg: SafetyConfig, table: float
+) -> tuple[np.ndarray, list[UnsafeMotion | None]]:
+    """Joint angles (n, 7) reaching the tip poses ``T`` (n, 4, 4) from ``seeds`` (n, 7), and
+    per row the limit it breaks, checked in order: the tip in the workspace box and the pads
+    above the table, the inverse kinematics within its tolerances, no joint at its limit, the
+    arm's links above the table."""
+    errors: list[UnsafeMotion | None] = [None] * len(T)
+
+    def where(i: int | np.integer) -> str:  # only for the message of a refusal
+        return f"{steps[i].phase.value}: tip at {np.round(T[i, :3, 3], 3).tolist()} m"
+
+    for i in np.flatnonzero(np.any(_tip_flags(T, cfg, table), axis=0)):
+        errors[i] = _caught(_check_tip, T[i], where(i), cfg, table)
+    Q = seeds.astype(np.float64, copy=True)
+    ok = np.array([e is None for e in errors])
+    if ok.any():
+        sol = solve_ik_many(T[ok], seeds[ok])
+        Q[ok] = sol.q
+        for i, pos, ang in zip(
+            np.flatnonzero(ok), sol.position_error, sol.angle_error, strict=True
+        ):
+            if pos > cfg.position_tolerance or ang > cfg.angle_tolerance:
+                errors[i] = UnsafeMotion(
+                    f"{where(i)} is out of reach (inverse kinematics misses by "
+                    f"{pos * 1000:.1f} mm, {math.degrees(ang):.1f} deg)",
+                    "reach",
+                )
+    at_limit = _at_limits(Q)
+    low = arm_lowest_many(Q) < table + cfg.arm_clearance
+    for i in np.flatnonzero(at_limit | low):
+        if errors[i] is None:
+            errors[i] = _caught(_check_limits, Q[i], where(i)) or _caught(
+                _check_arm, Q[i], where(i), cfg, table
+            )
+    return Q, errors
+
+
+def _caught(check: Callable[..., object], *args: object) -> UnsafeMotion | None:
+    """The :class:`UnsafeMotion` ``check(*args)`` raises, or None."""
+    try:
+        check(*args)
+    except UnsafeMotion as exc:
+        return exc
+    return None
 
 
 def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> np.ndarray:
@@ -289,27 +435,43 @@ def _check_joints(q: np.ndarray, step: Step, cfg: SafetyConfig, table: float) ->
     return q
 
 
-def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> None:
-    """The joint-space line through ``path`` (m, 7), as the robot is streamed along it, checked
-    every ``path_check_step`` rad: tip in the workspace box, pads and links above the table.
-
-    All points are checked at once; the first one flagged is checked again on its own, which
-    raises with the message of the limit it breaks."""
-    Q = np.array(list(_on_the_way(path, cfg.path_check_step, ends=False))).reshape(-1, 7)
+def _between_many(
+    paths: list[np.ndarray], steps: list[Step], cfg: SafetyConfig, table: float
+) -> list[UnsafeMotion | None]:
+    """The joint-space line through each path (m, 7), as the robot is streamed along it,
+    checked every ``path_check_step`` rad: tip in the workspace box, pads and links above the
+    table. All points of all paths are checked at once; the first one flagged on a path is
+    checked again on its own, which names the limit it breaks."""
+    points = [
+        np.array(list(_on_the_way(p, cfg.path_check_step, ends=False))).reshape(-1, 7)
+        for p in paths
+    ]
+    errors: list[UnsafeMotion | None] = [None] * len(paths)
+    Q = np.vstack(points) if points else np.empty((0, 7))
     if not len(Q):
-        return
+        return errors
     T = forward_kinematics_many(Q, "right_gripper_tip")
-    p = T[:, :3, 3]
-    outside = np.any((p < cfg.workspace_min) | (p > cfg.workspace_max), axis=1)
-    pads = p[:, 2] + cfg.pad_reach * np.minimum(0.0, T[:, 2, 2])
-    low = (pads < table + cfg.table_clearance) | (arm_lowest_many(Q) < table + cfg.arm_clearance)
-    for k in np.flatnonzero(outside | low):
-        q = Q[k]
-        T_k = forward_kinematics(q, "right_gripper_tip")
-        where = f"{step.phase.value}: on the way, tip at {np.round(T_k[:3, 3], 3).tolist()} m"
+    flagged = np.any(_tip_flags(T, cfg, table), axis=0) | (
+        arm_lowest_many(Q) < table + cfg.arm_clearance
+    )
+    ends = np.cumsum([len(p) for p in points])
+    for k in np.flatnonzero(flagged):
+        i = int(np.searchsorted(ends, k, side="right"))
+        if errors[i] is not None:
+            continue
+        where = f"{steps[i].phase.value}: on the way, tip at {np.round(T[k, :3, 3], 3).tolist()} m"
         dips = " (the joint-space motion dips)"
-        _check_tip(T_k, where, cfg, table, dips)
-        _check_arm(q, where, cfg, table, dips)
+        errors[i] = _caught(_check_tip, T[k], where, cfg, table, dips) or _caught(
+            _check_arm, Q[k], where, cfg, table, dips
+        )
+    return errors
+
+
+def _check_between(path: np.ndarray, step: Step, cfg: SafetyConfig, table: float) -> None:
+    """:func:`_between_many` of one path, raising."""
+    [err] = _between_many([path], [step], cfg, table)
+    if err is not None:
+        raise err
 
 
 def _on_the_way(path: np.ndarray, spacing: float, ends: bool) -> Iterator[np.ndarray]:
@@ -321,15 +483,24 @@ def _on_the_way(path: np.ndarray, spacing: float, ends: bool) -> Iterator[np.nda
             yield a + (b - a) * (k / n)
 
 
+def _tip_flags(T: np.ndarray, cfg: SafetyConfig, table: float) -> np.ndarray:
+    """(2, n) bool of tip poses ``T`` (n, 4, 4): outside the workspace box; the pads (reaching
+    along tip z) within ``table_clearance`` of the table."""
+    p = T[:, :3, 3]
+    outside = np.any((p < cfg.workspace_min) | (p > cfg.workspace_max), axis=1)
+    pads = p[:, 2] + cfg.pad_reach * np.minimum(0.0, T[:, 2, 2])
+    return np.array([outside, pads < table + cfg.table_clearance])
+
+
 def _check_tip(T: np.ndarray, where: str, cfg: SafetyConfig, table: float, note: str = "") -> None:
     """The tip inside the workspace box, the pads (reaching along tip z) above the table."""
-    p = T[:3, 3]
-    if np.any(p < cfg.workspace_min) or np.any(p > cfg.workspace_max):
+    outside, low = _tip_flags(np.asarray(T)[None], cfg, table)[:, 0]
+    if outside:
         raise UnsafeMotion(
             f"{where} leaves the workspace box {cfg.workspace_min}-{cfg.workspace_max}",
             "workspace",
         )
-    if p[2] + cfg.pad_reach * min(0.0, float(T[2, 2])) < table + cfg.table_clearance:
+    if low:
         raise UnsafeMotion(
             f"{where}: the pads would come within {cfg.table_clearance * 1000:.0f} mm of the "
             f"table{note}",
@@ -347,8 +518,13 @@ def _check_arm(q: np.ndarray, where: str, cfg: SafetyConfig, table: float, note:
         )
 
 
+def _at_limits(Q: np.ndarray) -> np.ndarray:
+    """(n,) bool: which joint angles (n, 7) have a joint at (within 1e-6 rad of) its limit."""
+    return np.asarray(np.any((Q <= LOWER + 1e-6) | (Q >= UPPER - 1e-6), axis=1))
+
+
 def _check_limits(q: np.ndarray, where: str) -> None:
-    if np.any(q <= LOWER + 1e-6) or np.any(q >= UPPER - 1e-6):
+    if _at_limits(np.asarray(q)[None])[0]:
         raise UnsafeMotion(f"{where} needs a joint at its limit", "joint limit")
 
 
@@ -360,21 +536,40 @@ def _finger_points(Q: np.ndarray, span: float) -> np.ndarray:
     return np.asarray(tip + np.array([0.0, -span, span])[None, :, None] * y)
 
 
-def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
-    """The open fingers stay out of the object's box along the joint-space line of a MOVE
-    (unless the move ends inside it)."""
-    if obj.contains(_finger_points(path[-1:], cfg.finger_span)[0], cfg.object_margin).any():
-        return
-    Q = np.array(list(_on_the_way(path, cfg.path_check_step, ends=True))).reshape(-1, 7)
+def _clear_of_many(
+    obj: ObjectBox, paths: list[np.ndarray], steps: list[Step], cfg: SafetyConfig
+) -> list[UnsafeMotion | None]:
+    """The open fingers stay out of the object's box along the joint-space line of each MOVE's
+    path (m, 7), unless the move ends inside it; all paths' points checked at once."""
+    ends = _finger_points(np.array([p[-1] for p in paths]).reshape(-1, 7), cfg.finger_span)
+    into = [bool(obj.contains(e, cfg.object_margin).any()) for e in ends]
+    points_of = [
+        np.array(list(_on_the_way(p, cfg.path_check_step, ends=True))).reshape(-1, 7) for p in paths
+    ]
+    errors: list[UnsafeMotion | None] = [None] * len(paths)
+    Q = np.vstack(points_of) if points_of else np.empty((0, 7))
     points = _finger_points(Q, cfg.finger_span)
-    inside = obj.contains(points.reshape(-1, 3), cfg.object_margin).reshape(len(Q), 3)
-    if inside.any():
-        where = np.round(points[int(np.argmax(inside.any(axis=1))), 0], 3).tolist()
-        raise UnsafeMotion(
-            f"{step.phase.value}: on the way, the open fingers (tip at {where} m) would "
-            "sweep through the object",
-            "object",
-        )
+    inside = np.asarray(obj.contains(points.reshape(-1, 3), cfg.object_margin)).reshape(len(Q), 3)
+    hit = np.asarray(inside.any(axis=1))
+    start = 0
+    for i, Qi in enumerate(points_of):
+        hits = np.flatnonzero(hit[start : start + len(Qi)])
+        if len(hits) and not into[i]:
+            where = np.round(points[start + hits[0], 0], 3).tolist()
+            errors[i] = UnsafeMotion(
+                f"{steps[i].phase.value}: on the way, the open fingers (tip at {where} m) would "
+                "sweep through the object",
+                "object",
+            )
+        start += len(Qi)
+    return errors
+
+
+def _check_clear_of(obj: ObjectBox, path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:
+    """:func:`_clear_of_many` of one path, raising."""
+    [err] = _clear_of_many(obj, [path], [step], cfg)
+    if err is not None:
+        raise err
 
 
 def _check_jumps(path: np.ndarray, step: Step, cfg: SafetyConfig) -> None:

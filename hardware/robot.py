@@ -174,37 +174,15 @@ def forward_kinematics(
     >>> forward_kinematics(NEUTRAL)[:3, 3].round(3).tolist()
     [0.45, 0.16, 0.216]
     """
-    return _chain(q, link, tip_to_base)[0]
+    return np.asarray(_chain_many(_angles(q)[None], link, tip_to_base)[0][0])
 
 
 #: Each joint's fixed transform from its parent link (the joint table's xyz and rpy), then the
 #: hand's mount: built once, the chain multiplies them with the joint rotations.
 _JOINT_FIXED = tuple(_transform(j[3], j[4]) for j in ARM_JOINTS)
+_JOINT_STACK = np.array(_JOINT_FIXED)
 _HAND_FIXED = _transform(*HAND_XYZ_RPY)
 _W = (0.0, 0.0, 0.0, 1.0)
-
-
-def _chain(
-    q: np.ndarray | tuple[float, ...] | list[float], link: str, tip_to_base: float | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The link pose, and each joint's axis and origin in the base frame ((7, 3) each)."""
-    if link not in ("right_hand", "right_gripper_tip"):
-        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
-    T = np.eye(4)
-    axes, origins = np.empty((7, 3)), np.empty((7, 3))
-    for i, (fixed, qi) in enumerate(zip(_JOINT_FIXED, q, strict=True)):
-        A = T @ fixed  # the joint's frame before it turns
-        axes[i], origins[i] = A[:3, 2], A[:3, 3]
-        c, s = math.cos(qi), math.sin(qi)
-        T = A @ np.array(((c, -s, 0.0, 0.0), (s, c, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), _W))
-    T = T @ _HAND_FIXED
-    if link == "right_gripper_tip":
-        if tip_to_base is None:
-            from analytic_planner.gripper import GripperSpec
-
-            tip_to_base = GripperSpec().tip_to_base
-        T[:3, 3] += (GRIPPER_BASE_OFFSET + tip_to_base) * T[:3, 2]
-    return T, axes, origins
 
 
 def arm_lowest(q: np.ndarray | tuple[float, ...] | list[float]) -> float:
@@ -215,10 +193,7 @@ def arm_lowest(q: np.ndarray | tuple[float, ...] | list[float]) -> float:
     >>> round(arm_lowest(NEUTRAL), 3)  # the shoulder's envelope at the base (table: -0.15)
     0.01
     """
-    T, _, origins = _chain(q, "right_hand", None)
-    ends = np.vstack([origins, T[:3, 3]])
-    radii = [LINK_RADIUS[j[2]] for j in ARM_JOINTS]  # link i runs from joint i to joint i + 1
-    return float(min(min(ends[i, 2], ends[i + 1, 2]) - r for i, r in enumerate(radii)))
+    return float(arm_lowest_many(_angles(q)[None])[0])
 
 
 def forward_kinematics_many(
@@ -239,36 +214,41 @@ def forward_kinematics_many(
 
 def arm_lowest_many(Q: np.ndarray) -> np.ndarray:
     """:func:`arm_lowest` of many joint configurations: (n,) base frame z, m, for ``Q`` (n, 7)."""
-    T, origins = _chain_many(Q, "right_hand", None)
+    T, _, origins = _chain_many(Q, "right_hand", None)
     ends = np.concatenate([origins, T[:, None, :3, 3]], axis=1)[:, :, 2]  # (n, 8)
-    radii = np.array([LINK_RADIUS[j[2]] for j in ARM_JOINTS])
+    radii = np.array([LINK_RADIUS[j[2]] for j in ARM_JOINTS])  # link i: joint i to i + 1
     return np.asarray((np.minimum(ends[:, :-1], ends[:, 1:]) - radii).min(axis=1))
 
 
 def _chain_many(
     Q: np.ndarray, link: str, tip_to_base: float | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """The link poses (n, 4, 4) and the joint origins (n, 7, 3) of ``Q`` (n, 7), base frame."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The link poses (n, 4, 4) of ``Q`` (n, 7), and each joint's axis and origin ((n, 7, 3)
+    each), base frame.
+
+    Each joint contributes its fixed transform times its turn about its z axis; the turn leaves
+    that frame's z axis and origin where they were, so they are read off the product."""
+    if link not in ("right_hand", "right_gripper_tip"):
+        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
     Q = np.asarray(Q, dtype=np.float64).reshape(-1, 7)
-    T = np.repeat(np.eye(4)[None], len(Q), axis=0)
-    origins = np.empty((len(Q), 7, 3))
-    cos, sin = np.cos(Q)[:, :, None], np.sin(Q)[:, :, None]
-    for i, fixed in enumerate(_JOINT_FIXED):
-        T = T @ fixed
-        origins[:, i] = T[:, :3, 3]
-        x, y = T[:, :3, 0].copy(), T[:, :3, 1].copy()
-        T[:, :3, 0] = cos[:, i] * x + sin[:, i] * y
-        T[:, :3, 1] = cos[:, i] * y - sin[:, i] * x
-    T = T @ _HAND_FIXED
+    cos, sin = np.cos(Q)[..., None], np.sin(Q)[..., None]
+    x, y = _JOINT_STACK[:, :, 0], _JOINT_STACK[:, :, 1]  # (7, 4) each fixed frame's x and y
+    steps = np.empty((len(Q), 7, 4, 4))  # each joint's transform from its parent link
+    steps[..., 0] = cos * x + sin * y  # the fixed transform times the turn about its z axis
+    steps[..., 1] = cos * y - sin * x
+    steps[..., 2:] = _JOINT_STACK[:, :, 2:]
+    frames = np.empty_like(steps)
+    frames[:, 0] = steps[:, 0]
+    for i in range(1, 7):
+        frames[:, i] = frames[:, i - 1] @ steps[:, i]
+    T = frames[:, 6] @ _HAND_FIXED
     if link == "right_gripper_tip":
         if tip_to_base is None:
             from analytic_planner.gripper import GripperSpec
 
             tip_to_base = GripperSpec().tip_to_base
         T[:, :3, 3] += (GRIPPER_BASE_OFFSET + tip_to_base) * T[:, :3, 2]
-    elif link != "right_hand":
-        raise InputError(f"link must be right_hand or right_gripper_tip, got {link!r}")
-    return T, origins
+    return T, frames[:, :, :3, 2], frames[:, :, :3, 3]
 
 
 def jacobian(
@@ -276,19 +256,27 @@ def jacobian(
 ) -> np.ndarray:
     """(6, 7) geometric Jacobian of ``link`` in the base frame: rows linear then angular
     velocity, per unit joint rate."""
-    T, axes, origins = _chain(q, link, tip_to_base)
-    return _jacobian_of(T, axes, origins)
+    return np.asarray(_jacobian_many(*_chain_many(_angles(q)[None], link, tip_to_base))[0])
 
 
-def _jacobian_of(T: np.ndarray, axes: np.ndarray, origins: np.ndarray) -> np.ndarray:
-    r = T[:3, 3] - origins  # (7, 3) each joint to the link
-    J = np.empty((6, 7))
+def _jacobian_many(T: np.ndarray, axes: np.ndarray, origins: np.ndarray) -> np.ndarray:
+    """(n, 6, 7) Jacobians from :func:`_chain_many`'s poses (n, 4, 4), axes and origins."""
+    r = T[:, None, :3, 3] - origins  # (n, 7, 3) each joint to the link
+    J = np.empty((len(T), 6, 7))
     # axes x r, written out (np.cross's axis handling costs more than the product here)
-    J[0] = axes[:, 1] * r[:, 2] - axes[:, 2] * r[:, 1]
-    J[1] = axes[:, 2] * r[:, 0] - axes[:, 0] * r[:, 2]
-    J[2] = axes[:, 0] * r[:, 1] - axes[:, 1] * r[:, 0]
-    J[3:] = axes.T
+    J[:, 0] = axes[..., 1] * r[..., 2] - axes[..., 2] * r[..., 1]
+    J[:, 1] = axes[..., 2] * r[..., 0] - axes[..., 0] * r[..., 2]
+    J[:, 2] = axes[..., 0] * r[..., 1] - axes[..., 1] * r[..., 0]
+    J[:, 3:] = axes.transpose(0, 2, 1)
     return J
+
+
+def _angles(q: np.ndarray | tuple[float, ...] | list[float]) -> np.ndarray:
+    """``q`` as (7,) float, or an :class:`InputError` naming what came."""
+    out = np.asarray(q, dtype=np.float64)
+    if out.shape != (7,):
+        raise InputError(f"joint angles must be 7 values, got shape {out.shape}")
+    return out
 
 
 @dataclass(frozen=True)
@@ -361,16 +349,11 @@ def solve_ik(
     True
     """
     cfg = settings or IKSettings()
-    T_goal = np.asarray(T_base_target, dtype=np.float64)
+    T_goal = np.asarray(T_base_target, dtype=np.float64)[None]
     best: IKSolution | None = None
     for seed in seeds:
-        sol = _dls(
-            T_goal,
-            np.clip(np.asarray(seed, dtype=np.float64), LOWER, UPPER),
-            link,
-            cfg,
-            tip_to_base,
-        )
+        many = solve_ik_many(T_goal, _angles(seed)[None], link, cfg, tip_to_base)
+        sol = IKSolution(many.q[0], float(many.position_error[0]), float(many.angle_error[0]))
         if (
             best is None
             or sol.position_error + 0.1 * sol.angle_error
@@ -383,10 +366,86 @@ def solve_ik(
     return best
 
 
-def _pose_error(T: np.ndarray, T_goal: np.ndarray) -> np.ndarray:
-    """(6,) twist from ``T`` to ``T_goal``: position difference and rotation vector (base)."""
-    w = rotation_vector(T_goal[:3, :3] @ T[:3, :3].T)
-    return np.concatenate([T_goal[:3, 3] - T[:3, 3], w])
+@dataclass(frozen=True)
+class IKSolutions:
+    """:class:`IKSolution` of many targets at once (:func:`solve_ik_many`).
+
+    Attributes
+    ----------
+    q : (n, 7) float
+        Joint angles, rad, within the joint limits.
+    position_error : (n,) float
+        Distance of each reached tip from its target, m.
+    angle_error : (n,) float
+        Rotation between each reached and target orientation, rad.
+    """
+
+    q: np.ndarray
+    position_error: np.ndarray
+    angle_error: np.ndarray
+
+    def within(self, position: float, angle: float) -> np.ndarray:
+        """(n,) bool: which answers reach their target to ``position`` m and ``angle`` rad."""
+        return np.asarray((self.position_error <= position) & (self.angle_error <= angle))
+
+
+def solve_ik_many(
+    T_base_targets: np.ndarray,
+    seeds: np.ndarray,
+    link: str = "right_gripper_tip",
+    settings: IKSettings | None = None,
+    tip_to_base: float | None = None,
+) -> IKSolutions:
+    """:func:`solve_ik` of many targets, one seed each, iterated together: each row follows
+    exactly the iterations it would alone and stops when it converges (the batch costs about
+    what one solve costs in Python).
+
+    Parameters
+    ----------
+    T_base_targets : (n, 4, 4) float
+        Target poses of the link, arm base frame.
+    seeds : (n, 7) float
+        Starting joint angles of each, rad (clipped into the joint limits).
+    """
+    cfg = settings or IKSettings()
+    T_goal = np.asarray(T_base_targets, dtype=np.float64).reshape(-1, 4, 4)
+    q = np.clip(np.asarray(seeds, dtype=np.float64).reshape(-1, 7), LOWER, UPPER)
+    if len(q) != len(T_goal):
+        raise InputError(f"solve_ik_many: {len(T_goal)} targets but {len(q)} seeds")
+    lam2, tol2 = cfg.damping**2 * np.eye(6), cfg.tolerance**2
+    error = np.zeros((len(q), 6))
+    active = np.arange(len(q))
+    for _ in range(cfg.iterations):
+        T, axes, origins = _chain_many(q[active], link, tip_to_base)
+        e = _pose_error_many(T, T_goal[active])
+        error[active] = e
+        squared = e * e
+        going = np.maximum(squared[:, :3].sum(axis=1), squared[:, 3:].sum(axis=1)) >= tol2
+        active, e = active[going], e[going]
+        if not len(active):
+            break
+        J = _jacobian_many(T[going], axes[going], origins[going])
+        Jt = J.transpose(0, 2, 1)
+        dq = (Jt @ np.linalg.solve(J @ Jt + lam2, e[:, :, None]))[:, :, 0]
+        largest = np.abs(dq).max(axis=1)
+        # far from the goal the linearization misleads: short steps
+        dq *= np.where(largest > cfg.max_step, cfg.max_step / largest, 1.0)[:, None]
+        q[active] = np.clip(q[active] + dq, LOWER, UPPER)
+    else:  # out of iterations: the error of the last step's angles
+        if len(active):
+            error[active] = _pose_error_many(
+                _chain_many(q[active], link, tip_to_base)[0], T_goal[active]
+            )
+    return IKSolutions(
+        q, np.linalg.norm(error[:, :3], axis=1), np.linalg.norm(error[:, 3:], axis=1)
+    )
+
+
+def _pose_error_many(T: np.ndarray, T_goal: np.ndarray) -> np.ndarray:
+    """(n, 6) twists from ``T`` to ``T_goal`` (n, 4, 4 each): position differences and rotation
+    vectors (base frame)."""
+    w = rotation_vector_many(T_goal[:, :3, :3] @ T[:, :3, :3].transpose(0, 2, 1))
+    return np.concatenate([T_goal[:, :3, 3] - T[:, :3, 3], w], axis=1)
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
@@ -399,29 +458,19 @@ def rotation_vector(R: np.ndarray) -> np.ndarray:
     >>> rotation_vector(np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])).round(6).tolist()
     [0.0, 0.0, 1.570796]
     """
-    skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    angle = math.atan2(float(np.linalg.norm(skew)), 0.5 * (float(np.trace(R)) - 1.0))
-    if angle > PI - 1e-3:
-        return np.asarray(Rotation.from_matrix(R).as_rotvec())
-    sin = math.sin(angle)
-    return skew * (angle / sin) if sin > 1e-12 else skew
+    return np.asarray(rotation_vector_many(np.asarray(R, dtype=np.float64)[None])[0])
 
 
-def _dls(
-    T_goal: np.ndarray, q: np.ndarray, link: str, cfg: IKSettings, tip_to_base: float | None
-) -> IKSolution:
-    lam2 = cfg.damping**2
-    for _ in range(cfg.iterations):
-        T, axes, origins = _chain(q, link, tip_to_base)
-        e = _pose_error(T, T_goal)
-        if np.linalg.norm(e[:3]) < cfg.tolerance and np.linalg.norm(e[3:]) < cfg.tolerance:
-            break
-        J = _jacobian_of(T, axes, origins)
-        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
-        largest = float(np.abs(dq).max())
-        if largest > cfg.max_step:  # far from the goal the linearization misleads: short steps
-            dq *= cfg.max_step / largest
-        q = np.clip(q + dq, LOWER, UPPER)
-    else:  # out of iterations: the error of the last step's angles
-        e = _pose_error(_chain(q, link, tip_to_base)[0], T_goal)
-    return IKSolution(q, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])))
+_SKEW_ROW, _SKEW_COL = np.array([2, 0, 1]), np.array([1, 2, 0])
+
+
+def rotation_vector_many(R: np.ndarray) -> np.ndarray:
+    """:func:`rotation_vector` of (n, 3, 3) rotation matrices: (n, 3)."""
+    skew = 0.5 * (R[:, _SKEW_ROW, _SKEW_COL] - R[:, _SKEW_COL, _SKEW_ROW])
+    sin = np.sqrt((skew * skew).sum(axis=1))
+    angle = np.arctan2(sin, 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0))
+    out = skew * np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0)[:, None]
+    half = angle > PI - 1e-3
+    if half.any():
+        out[half] = Rotation.from_matrix(R[half]).as_rotvec()
+    return np.asarray(out)

@@ -427,41 +427,51 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         order = rank_order(
             gravity, c.ferrari_canny, c.robust_force_closure, cfg.metric, cfg.weights
         )
+        eligible = [int(i) for i in order if clear[i] and downward[i] and c.force_closure[i]]
         self._slots, self._slot_info = [], []
-        for i in order:
-            if not (clear[i] and downward[i] and c.force_closure[i]):
-                continue
-            if not self._feasible(sim, T_world[i]):
-                continue
+        for i in self._first_feasible(sim, T_world, eligible):
             self._slots.append(T_world[i])
             self._slot_info.append(
                 {
-                    "index": int(i),
+                    "index": i,
                     "gravity_resistance": float(gravity[i]),
                     "ferrari_canny": float(c.ferrari_canny[i]),
                     "robust_force_closure": float(c.robust_force_closure[i]),
                     "width": float(c.width[i]),
                     "T_world_tip": T_world[i],
-                    "features": candidate_features(
-                        c, gravity, int(i), T_world[i], self._T_believed
-                    ),
+                    "features": candidate_features(c, gravity, i, T_world[i], self._T_believed),
                 }
             )
-            if len(self._slots) == cfg.top_k:
-                break
 
-    def _feasible(self, sim: Any, T_world_tip: np.ndarray) -> bool:
-        """Whether the executor will try the grasp: its sequence passes the motion check
-        (under the believed object pose, as the attempt is aimed) and, as the attempt's first
-        step, the simulated arm's inverse kinematics reaches the pre-grasp."""
+    def _first_feasible(self, sim: Any, T_world: np.ndarray, eligible: list[int]) -> list[int]:
+        """The first ``top_k`` of ``eligible`` (candidate indices, best first) the executor will
+        try: their sequences pass the motion check (under the believed object pose, as the
+        attempt is aimed) and, as the attempt's first step, the simulated arm's inverse
+        kinematics reaches the pre-grasp.
+
+        The motion checks run for twice the open slots at a time (one batch, at about the cost
+        of one check); the pre-grasp reach is asked, in ranking order, of those that pass until
+        the slots are full: the same candidates as asking each in turn."""
         from hardware.sequence import grasp_sequence
 
-        if sim.pregrasp_reach(T_world_tip) > self.config.sim.ik_tolerance:  # the cheaper first
-            return False
-        if not sim.cfg.check_motion:
-            return True
-        seq = grasp_sequence(T_world_tip, sim.cfg.motion, place=sim.cfg.place)
-        return bool(sim.feasibility(seq, self._T_believed).ok)
+        need, tolerance = self.config.top_k, self.config.sim.ik_tolerance
+        kept: list[int] = []
+        start = 0
+        while len(kept) < need and start < len(eligible):
+            batch = eligible[start : start + 2 * (need - len(kept))]
+            start += len(batch)
+            if sim.cfg.check_motion:
+                seqs = [
+                    grasp_sequence(T_world[i], sim.cfg.motion, place=sim.cfg.place) for i in batch
+                ]
+                verdicts = sim.feasibility_many(seqs, self._T_believed)
+                batch = [i for i, v in zip(batch, verdicts, strict=True) if v.ok]
+            for i in batch:
+                if sim.pregrasp_reach(T_world[i]) <= tolerance:
+                    kept.append(i)
+                    if len(kept) == need:
+                        break
+        return kept
 
     def _observation(self) -> Any:
         cfg = self.config

@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from hardware.feasibility import Feasibility, check_sequence, object_box
+from hardware.feasibility import Feasibility, check_sequences, object_box
 from hardware.motion import LIMITS
 from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.errors import InputError
@@ -563,19 +563,38 @@ class GraspSimulator:
         from the safe pose, with this scene's table and the object's box at ``T_world_obj``
         (default: where it starts). The last :data:`IK_MEMO` answers are kept: the
         environment's offer and the attempt that follows check the same sequence once."""
+        return self.feasibility_many([seq], T_world_obj)[0]
+
+    def feasibility_many(
+        self, seqs: list[GraspSequence], T_world_obj: np.ndarray | None = None
+    ) -> list[Feasibility]:
+        """:meth:`feasibility` of many sequences; those not kept are checked together
+        (:func:`hardware.feasibility.check_sequences`, at about the cost of one)."""
         T_obj = self.T_world_obj0 if T_world_obj is None else np.asarray(T_world_obj, float)
-        key = b"".join(s.T_base_tip.tobytes() for s in seq.steps) + T_obj.tobytes()
-        if key not in self._feasible:
-            if len(self._feasible) >= IK_MEMO:
-                self._feasible.pop(next(iter(self._feasible)))
-            self._feasible[key] = check_sequence(
-                seq,
+        keys = [
+            b"".join(s.T_base_tip.tobytes() for s in seq.steps) + T_obj.tobytes() for seq in seqs
+        ]
+        new = {k: seq for k, seq in zip(keys, seqs, strict=True) if k not in self._feasible}
+        verdicts = (
+            check_sequences(
+                list(new.values()),
                 table_z=self.cfg.table_height,
                 sequence=self.cfg.motion,
                 safety=self.cfg.safety,
                 obj=object_box(T_obj, self.mesh.bounds),
             )
-        return self._feasible[key]
+            if new
+            else []
+        )
+        answers = {
+            **{k: self._feasible[k] for k in keys if k not in new},
+            **dict(zip(new, verdicts, strict=True)),
+        }
+        for k, verdict in zip(new, verdicts, strict=True):
+            if len(self._feasible) >= IK_MEMO:
+                self._feasible.pop(next(iter(self._feasible)))
+            self._feasible[k] = verdict
+        return [answers[k] for k in keys]
 
     def pregrasp_reach(self, T_grasp: np.ndarray) -> float:
         """The inverse-kinematics error of the grasp's pre-grasp pose from the neutral arm, m:

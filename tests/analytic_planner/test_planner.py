@@ -248,9 +248,9 @@ def test_the_robot_check_is_asked_once_per_grasp_across_rounds() -> None:
     pose is asked and counted once, and nothing is chosen."""
     asked: list[bytes] = []
 
-    def refuse(T: np.ndarray) -> str:
-        asked.append(np.asarray(T).tobytes())
-        return "reach"
+    def refuse(T: np.ndarray) -> list[str | None]:
+        asked.extend(t.tobytes() for t in T)
+        return ["reach"] * len(T)
 
     cfg = PlannerConfig(candidates=40, mc_samples=50, rescore_samples=0, refill_rounds=2)
     result = plan_grasps(
@@ -261,3 +261,34 @@ def test_the_robot_check_is_asked_once_per_grasp_across_rounds() -> None:
     )
     assert len(result.chosen.points) == 0 and result.sampled == 3 * 40
     assert len(asked) == len(set(asked)) == result.robot_rejected["reach"]
+
+
+def test_the_robot_check_asked_ahead_keeps_what_asking_in_turn_keeps() -> None:
+    """The ranking asks the robot check in batches ahead of where it is; the rule is still:
+    walk the ranking, skip duplicates of the kept and refused grasps, keep the first K. Against
+    that walk done here one grasp at a time, with a check that refuses about every other grasp
+    (by its tip position's last digits): the same grasps kept, only the refusals met counted."""
+    from analytic_planner.planner import rank_order
+
+    def every_other(T: np.ndarray) -> list[str | None]:
+        return ["reach" if round(float(t[:3, 3].sum()) * 1e5) % 2 else None for t in T]
+
+    cfg = PlannerConfig(candidates=60, mc_samples=50, rescore_samples=0, top_k=4, refill_rounds=0)
+    box = trimesh.creation.box((0.05, 0.03, 0.04))
+    result = plan_grasps(box, rng=np.random.default_rng(3), config=cfg, robot_check=every_other)
+    c = result.candidates
+    s = c.scores
+    order = rank_order(s.gravity_resistance, s.ferrari_canny, s.robust_force_closure, cfg.metric)
+    kept: list[int] = []
+    met = 0
+    for i in order[s.force_closure[order]]:
+        if any(_duplicate(c, int(i), j, cfg) for j in kept):
+            continue
+        if every_other(c.T_obj_tip[i : i + 1])[0] is not None:
+            met += 1
+            continue
+        kept.append(int(i))
+        if len(kept) == cfg.top_k:
+            break
+    np.testing.assert_array_equal(result.chosen.T_obj_tip, c.T_obj_tip[kept])
+    assert len(kept) == cfg.top_k and result.robot_rejected == {"reach": met} and met > 0

@@ -18,10 +18,13 @@ from hardware.feasibility import (
     Feasibility,
     RobotPlacement,
     check_grasp,
+    check_grasps,
+    check_sequences,
     default_placement,
     object_pose,
 )
-from hardware.motion import LIMITS, SafetyConfig
+from hardware.motion import LIMITS, ObjectBox, SafetyConfig
+from hardware.sequence import grasp_sequence
 from meshes.errors import InputError
 
 
@@ -47,20 +50,49 @@ def test_a_top_down_grasp_in_front_of_the_robot_is_feasible_lift_and_place() -> 
         assert verdict == Feasibility(True) and verdict.failure is None
 
 
-@pytest.mark.parametrize(
-    ("T", "limit"),
-    [
-        (top_down(1.3, 0.0, -0.1), "workspace"),  # beyond the 1 m box
-        (top_down(0.8, 0.55, -0.1), "reach"),  # inside the box, beyond the arm
-        (top_down(0.8, 0.4, -0.1), "joint limit"),
-        (top_down(0.65, 0.0, TABLE_Z + 0.001), "pads at table"),  # pads 1 mm above it
-        (level(TABLE_Z + 0.035), "arm at table"),  # the forearm of a low level approach
-    ],
-)
+#: A grasp refused for each of five limits, with the limit.
+REFUSED = [
+    (top_down(1.3, 0.0, -0.1), "workspace"),  # beyond the 1 m box
+    (top_down(0.8, 0.55, -0.1), "reach"),  # inside the box, beyond the arm
+    (top_down(0.8, 0.4, -0.1), "joint limit"),
+    (top_down(0.65, 0.0, TABLE_Z + 0.001), "pads at table"),  # pads 1 mm above it
+    (level(TABLE_Z + 0.035), "arm at table"),  # the forearm of a low level approach
+]
+
+
+@pytest.mark.parametrize(("T", "limit"), REFUSED)
 def test_each_refusal_names_its_limit_and_how_an_attempt_fails(T: np.ndarray, limit: str) -> None:
     verdict = check_grasp(T, table_z=TABLE_Z, place=False)
     assert not verdict.ok and verdict.limit == limit, verdict
     assert verdict.failure == LIMITS[limit] and verdict.detail
+
+
+def test_grasps_checked_together_get_the_answers_each_gets_alone() -> None:
+    """The batched check (the offer's and the planner's) against one grasp at a time: a grid of
+    top-down grasps over the workspace and one grasp per limit, lift and place, with a box in
+    the way of some: the same verdict and the same message for every grasp, every limit met."""
+    T_box = np.eye(4)
+    T_box[:3, 3] = (0.6, 0.15, 0.1)
+    box = ObjectBox(T_box, (-0.05, -0.05, -0.05), (0.05, 0.05, 0.05))
+    grid = [
+        top_down(x, y, z)
+        for x in (0.45, 0.65, 0.85)
+        for y in (-0.3, 0.0, 0.3)
+        for z in (TABLE_Z + 0.001, -0.1, 0.05)
+    ]
+    Ts = np.array(grid + [T for T, _ in REFUSED])
+    limits = set()
+    for place in (False, True):
+        together = check_grasps(Ts, table_z=TABLE_Z, place=place, obj=box)
+        alone = [check_grasp(T, table_z=TABLE_Z, place=place, obj=box) for T in Ts]
+        assert together == alone
+        limits |= {v.limit for v in together}
+    assert limits == {None, *LIMITS} - {"jump"}
+    # sequences of both shapes in one call: each planned with its own kind
+    mixed = [grasp_sequence(T, place=k % 2 == 0) for k, T in enumerate(Ts)]
+    answers = check_sequences(mixed, table_z=TABLE_Z, obj=box)
+    for k, T in enumerate(Ts):
+        assert answers[k] == check_grasp(T, table_z=TABLE_Z, place=k % 2 == 0, obj=box)
 
 
 def test_the_table_height_decides_at_the_edge() -> None:

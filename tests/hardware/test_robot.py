@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
+
+from meshes.errors import InputError
 
 from hardware.robot import (
     LOWER,
@@ -19,6 +22,7 @@ from hardware.robot import (
     jacobian,
     rotation_vector,
     solve_ik,
+    solve_ik_many,
 )
 
 joint_sets = st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7).map(
@@ -66,6 +70,33 @@ def test_an_out_of_reach_pose_is_reported_not_faked() -> None:
     sol = solve_ik(T, settings=IKSettings(iterations=100))
     assert sol.position_error > 0.5
     assert not sol.within(0.005, 0.05)
+
+
+@settings(max_examples=15, deadline=None)
+@given(targets=st.lists(joint_sets, min_size=2, max_size=6), far=st.integers(0, 5))
+def test_many_targets_solved_together_get_the_answers_each_gets_alone(
+    targets: list[np.ndarray], far: int
+) -> None:
+    """Rows converge after different numbers of iterations (one target 2 m out of reach never
+    does): each row of the batch is the answer its target and seed get alone."""
+    T = forward_kinematics_many(np.clip(np.array(targets), LOWER, UPPER), "right_gripper_tip")
+    T[far % len(T), 0, 3] += 2.0
+    seeds = np.roll(np.clip(np.array(targets), LOWER, UPPER), 1, axis=0)  # another row's angles
+    cfg = IKSettings(iterations=60)
+    many = solve_ik_many(T, seeds, settings=cfg)
+    for k in range(len(T)):
+        alone = solve_ik(T[k], seeds=[seeds[k]], settings=cfg)
+        np.testing.assert_allclose(many.q[k], alone.q, atol=1e-9)
+        assert many.position_error[k] == pytest.approx(alone.position_error, abs=1e-9)
+        assert many.angle_error[k] == pytest.approx(alone.angle_error, abs=1e-9)
+    assert not many.within(0.005, 0.05)[far % len(T)]
+
+
+def test_ik_of_mismatched_targets_and_seeds_is_refused() -> None:
+    with pytest.raises(InputError, match="3 targets but 2 seeds"):
+        solve_ik_many(np.repeat(np.eye(4)[None], 3, axis=0), np.zeros((2, 7)))
+    with pytest.raises(InputError, match=r"joint angles must be 7 values, got shape \(6,\)"):
+        forward_kinematics(np.zeros(6))
 
 
 @given(q=joint_sets, q2=joint_sets)

@@ -544,6 +544,38 @@ def test_no_offered_candidate_fails_as_unreachable_or_blocked() -> None:
     assert bad == [] and all(o.refused == "" for o in outcomes)
 
 
+def test_the_offer_is_the_first_top_k_each_checked_alone_would_pass() -> None:
+    """The offer's batched checks against asking each candidate in turn, alone: with the pads'
+    clearance raised to 2 cm, few of the first 60 candidates of this episode pass, scattered,
+    so the batches refill four times; the same first ``top_k`` indices."""
+    from hardware.motion import SafetyConfig
+    from hardware.sequence import grasp_sequence
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.sim import SimConfig
+
+    cfg = EnvConfig(objects="bundled", sim=SimConfig(safety=SafetyConfig(table_clearance=0.02)))
+    env = SawyerGraspEnv(cfg)
+    env.reset(seed=1)
+    sim, believed = env.simulator, env._T_believed  # type: ignore[attr-defined]
+    c = env._cands[env._current]  # type: ignore[attr-defined]
+    T_world = believed @ c.T_obj_tip
+    eligible = list(range(60))
+    expected = []
+    for i in eligible:
+        seq = grasp_sequence(T_world[i], sim.cfg.motion, place=sim.cfg.place)
+        reach = sim.pregrasp_reach(T_world[i])
+        if sim.feasibility(seq, believed).ok and reach <= cfg.sim.ik_tolerance:
+            expected.append(i)
+        if len(expected) == cfg.top_k:
+            break
+    refused = eligible.index(expected[-1]) + 1 - len(expected)
+    sim._feasible.clear()  # the batch plans anew instead of reading the answers kept above
+    got = env._first_feasible(sim, T_world, eligible)  # type: ignore[attr-defined]
+    env.close()
+    assert got == expected and len(got) == cfg.top_k and refused > 10
+
+
 def test_the_offer_drops_what_the_motion_check_refuses() -> None:
     """With the pads' clearance of the table raised from 2 mm to 7 cm, the check refuses the
     low grasps: the offer holds only candidates that pass it, and fewer."""

@@ -206,6 +206,13 @@ def test_a_hold_with_one_finger_out_of_contact_is_a_drop() -> None:
     assert out.min_height > sim.cfg.lift_threshold  # it was up all along: only the finger left
 
 
+def _shift(dx: float) -> np.ndarray:
+    """A (4, 4) array adding ``dx`` to a pose's x (m)."""
+    out = np.zeros((4, 4))
+    out[0, 3] = dx
+    return out
+
+
 def test_the_motion_check_of_a_sequence_is_answered_once() -> None:
     """The environment's offer and the attempt that follows ask about the same sequence: the
     second answer is the first (no second plan), and another object pose is asked anew."""
@@ -219,3 +226,8 @@ def test_the_motion_check_of_a_sequence_is_answered_once() -> None:
         moved = sim.T_world_obj0.copy()
         moved[0, 3] += 0.3
         assert sim.feasibility(seq, moved) is not first
+        # many at once: the kept answer is read, a new sequence (twice) is planned once
+        far = grasp_sequence(T + _shift(0.6), sim.cfg.motion, place=sim.cfg.place)
+        kept, new, again = sim.feasibility_many([seq, far, far])
+        assert kept is first and new is again and new.limit == "workspace"
+        assert sim.feasibility(far) is new
