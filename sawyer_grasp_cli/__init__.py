@@ -36,6 +36,7 @@ _COMMANDS = {
     "simulate": "sawyer_grasp_env.cli",
     "env": "sawyer_grasp_env.cli",
     "report": "sawyer_grasp_env.cli",
+    "calibrate": "sawyer_grasp_env.calibrate.cli",
     "perceive": "sawyer_grasp_env.perceive_cli",
     "evaluate": "agents.cli",
     "train": "agents.cli",

@@ -606,16 +606,20 @@ class GraspSimulator:
         """Where the robot believes the object is: its start pose with the configured
         calibration error (``pose_noise`` per table axis, ``yaw_noise``) drawn from ``rng``."""
         cfg = self.cfg
-        T = self.T_world_obj0.copy()
         if cfg.pose_noise == 0 and cfg.yaw_noise == 0:
-            return T
+            return self.T_world_obj0.copy()
         if rng is None:
             raise InputError("pose noise is on: pass rng=np.random.default_rng(seed)")
         dx, dy = rng.normal(0.0, cfg.pose_noise, 2) if cfg.pose_noise > 0 else (0.0, 0.0)
         dyaw = rng.normal(0.0, cfg.yaw_noise) if cfg.yaw_noise > 0 else 0.0
-        Rz = Rotation.from_rotvec([0, 0, dyaw]).as_matrix()
+        return self.object_pose_off_by(float(dx), float(dy), float(dyaw))
+
+    def object_pose_off_by(self, dx: float, dy: float, dyaw: float) -> np.ndarray:
+        """The object's start pose moved by a calibration error: ``dx``, ``dy`` along the
+        table (m) and ``dyaw`` about the vertical (rad, about the object's origin)."""
+        T = self.T_world_obj0
         out = T.copy()
-        out[:3, :3] = Rz @ T[:3, :3]
+        out[:3, :3] = Rotation.from_rotvec([0.0, 0.0, dyaw]).as_matrix() @ T[:3, :3]
         out[:3, 3] = T[:3, 3] + [dx, dy, 0.0]
         return out
 
