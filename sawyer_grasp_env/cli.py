@@ -86,6 +86,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "'Physics profiles' gives how often the two agree)"
         ),
     )
+    p.add_argument(
+        "--params",
+        help=(
+            "sim-params.yaml of 'sawyer-grasp calibrate': its fitted values replace the "
+            "defaults of --mu, --mass, --grip-force, --pose-noise and --yaw-noise (give one or "
+            "the other for a parameter) and of the pads' contact patch"
+        ),
+    )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of every random draw (0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
@@ -160,6 +168,10 @@ def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     )
     r.add_argument("--no-place", action="store_true", help="lift only")
     r.add_argument(
+        "--params",
+        help="sim-params.yaml of 'sawyer-grasp calibrate': simulate with the fitted physics",
+    )
+    r.add_argument(
         "--fresh", action="store_true", help="plan and simulate again, ignoring the cache"
     )
     r.set_defaults(func=_cmd_report)
@@ -179,6 +191,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         candidates=args.candidates,
         seed=args.seed,
         place=not args.no_place,
+        sim_params=args.params,
     )
     out = Path(args.out)
     check_inputs(config)  # a bad --grasp-data file before any folder is made
@@ -282,6 +295,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         contact=ContactPhysics(friction=args.mu),
         physics=physics_profile(args.profile),
     )
+    if args.params:
+        cfg = _with_params(cfg, args)
     if mismatch:
         warnings.warn(f"the mesh is not the one the plan was made for ({mismatch})", stacklevel=1)
         none = [AttemptOutcome(False, None, Failure.MESH_MISMATCH)] * args.trials
@@ -307,6 +322,36 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             written = write_frame_strips(sim, poses, widths, folder, loaded.name, args.seed)
             print(f"wrote {len(written)} frame strips to {folder}", file=sys.stderr)
     return 0
+
+
+#: simulate's flags a fitted parameter replaces, and their defaults.
+_FITTED_FLAGS = {
+    "friction": ("--mu", "mu", 0.5),
+    "object_mass": ("--mass", "mass", 0.25),
+    "grip_force": ("--grip-force", "grip_force", 20.0),
+    "pose_noise": ("--pose-noise", "pose_noise", 0.0),
+    "yaw_noise": ("--yaw-noise", "yaw_noise", 0.0),
+}
+
+
+def _with_params(cfg: Any, args: argparse.Namespace) -> Any:
+    """``cfg`` with the fit of ``--params`` applied; a flag given for a fitted parameter is
+    refused (which of the two was meant is not ours to guess)."""
+    from sawyer_grasp_env.calibrate.params import load_sim_params
+
+    fit = load_sim_params(args.params)
+    for name in fit.values:
+        if name in _FITTED_FLAGS:
+            flag, dest, default = _FITTED_FLAGS[name]
+            if getattr(args, dest) != default:
+                raise InputError(f"give {flag} or --params (which fits {name}), not both")
+    if fit.not_identified:
+        print(
+            f"--params: {', '.join(fit.not_identified)} not identified by the fit: "
+            "left at the defaults",
+            file=sys.stderr,
+        )
+    return fit.apply(cfg)
 
 
 def _plan_object_pose(args: argparse.Namespace) -> tuple[tuple[float, float], float]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -71,6 +72,9 @@ class EnvConfig:
         Physics and motion of the attempts (``place`` is taken from this config's ``place``);
         the fast physics profile by default (:data:`sawyer_grasp_env.sim.config.ENV_PROFILE`),
         ``SimConfig()`` for the reference.
+    sim_params : str or None
+        A ``sim-params.yaml`` of ``sawyer-grasp calibrate``: the environment runs with the
+        fitted physics (:meth:`calibrated`).
     """
 
     objects: str = "bundled"
@@ -98,6 +102,29 @@ class EnvConfig:
     render_size: tuple[int, int] = (320, 240)
     depth_size: int = 64
     sim: SimConfig = field(default_factory=lambda: SimConfig(physics=ENV_PROFILE))
+    sim_params: str | None = None
+
+    def calibrated(self) -> EnvConfig:
+        """This config with ``sim_params`` applied (itself without): the simulator's physics
+        at the fitted values; the believed-pose errors the fitted tag noise; and the
+        randomization of friction, mass and grip force centred on the fit, each over its
+        fitted 95% interval. A parameter the fit could not identify keeps this config's
+        value and range."""
+        if self.sim_params is None:
+            return self
+        from sawyer_grasp_env.calibrate.params import load_sim_params
+
+        fit = load_sim_params(self.sim_params)
+        v = fit.values
+        return dataclasses.replace(
+            self,
+            sim=fit.apply(self.sim),
+            pose_noise=v.get("pose_noise", self.pose_noise),
+            yaw_noise=v.get("yaw_noise", self.yaw_noise),
+            friction_range=fit.range("friction") or self.friction_range,
+            mass_range=fit.range("object_mass") or self.mass_range,
+            grip_force_range=fit.range("grip_force") or self.grip_force_range,
+        )
 
     def __post_init__(self) -> None:
         if self.action_mode not in ("select_residual", "select", "residual"):

@@ -94,7 +94,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         import dataclasses
 
         base = config or EnvConfig()
-        self.config = dataclasses.replace(base, **overrides) if overrides else base
+        self.config = (dataclasses.replace(base, **overrides) if overrides else base).calibrated()
         if render_mode not in (None, "rgb_array", "human"):
             raise InputError(f"render_mode must be None, rgb_array or human, got {render_mode!r}")
         self.render_mode = render_mode

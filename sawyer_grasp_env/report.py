@@ -55,6 +55,9 @@ class ReportConfig:
         Contact pairs sampled per plan.
     grasp_data : tuple of (str, str)
         (object, course grasp file) pairs to score and simulate beside the plans.
+    sim_params : str or None
+        A ``sim-params.yaml`` of ``sawyer-grasp calibrate``: simulate with the fitted physics
+        (its tag noise replaces ``pose_noise`` and ``yaw_noise_deg``).
     """
 
     objects: tuple[str, ...] = ("pawn", "nozzle")
@@ -66,10 +69,12 @@ class ReportConfig:
     place: bool = True
     candidates: int = 1000
     grasp_data: tuple[tuple[str, str], ...] = ()
+    sim_params: str | None = None
 
     def key(self, *parts: object) -> str:
-        """A cache key over these settings and ``parts``."""
-        text = json.dumps([asdict(self), [str(p) for p in parts]], sort_keys=True, default=str)
+        """A cache key over these settings (the content of ``sim_params``) and ``parts``."""
+        fit = None if self.sim_params is None else Path(self.sim_params).read_bytes().hex()
+        text = json.dumps([asdict(self), fit, [str(p) for p in parts]], sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -118,6 +123,10 @@ def check_inputs(config: ReportConfig) -> None:
     for obj, path in config.grasp_data:
         meshes.load(obj)
         load_grasp_data(path)
+    if config.sim_params is not None:
+        from sawyer_grasp_env.calibrate.params import load_sim_params
+
+        load_sim_params(config.sim_params)
 
 
 def run_report(config: ReportConfig, out: Path, fresh: bool = False, say: Any = None) -> Report:
@@ -252,6 +261,10 @@ def _simulate(
         gripper=spec,
         sequence=SequenceConfig(pregrasp_offset=offset),
     )
+    if config.sim_params is not None:
+        from sawyer_grasp_env.calibrate.params import load_sim_params
+
+        cfg = load_sim_params(config.sim_params).apply(cfg)
     from analytic_planner.progress import progress_bar
 
     with GraspSimulator(loaded.mesh, cfg) as sim:
