@@ -247,3 +247,33 @@ def test_the_dry_run_table() -> None:
         lines[1]
         == f"{'pregrasp':<10} {'move':<6} {'  0.500   0.125   0.062':<24} {1:>9} {'2.50':>6}"
     )
+
+
+def test_a_batch_names_each_refusals_kind_and_plans_the_rest() -> None:
+    """Grasp sequences of one shape planned together: the out-of-box, out-of-reach, at-limit
+    and too-low grasps come back as their UnsafeMotion with its kind; the good one as its
+    plan, the same as alone."""
+    from hardware.motion import plan_motions
+    from hardware.sequence import SequenceConfig, grasp_sequence
+
+    def down(x: float, y: float, z: float) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        T[:3, 3] = (x, y, z)
+        return T
+
+    table = -0.15
+    poses = [down(1.3, 0, -0.1), down(0.8, 0.55, -0.1), down(0.8, 0.4, -0.1),
+             down(0.65, 0, table + 0.001), down(0.65, 0, -0.1)]  # fmt: skip
+    seqs = [grasp_sequence(T, place=False) for T in poses]
+    start = np.asarray(SequenceConfig().safe_pose)
+    answers = plan_motions(seqs, start, SafetyConfig(table_z=table))
+    kinds = [a.kind if isinstance(a, UnsafeMotion) else None for a in answers]
+    assert kinds == ["workspace", "reach", "joint limit", "pads at table", None]
+    alone = plan_motion(seqs[-1], start, SafetyConfig(table_z=table))
+    good = answers[-1]
+    assert isinstance(good, list) and len(good) == len(alone)
+    for a, b in zip(good, alone, strict=True):
+        np.testing.assert_array_equal(a.waypoints, b.waypoints)
+    with pytest.raises(ValueError, match="kind must be one of reach, joint limit, workspace"):
+        UnsafeMotion("no", "stuck")
