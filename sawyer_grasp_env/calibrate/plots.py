@@ -52,7 +52,13 @@ def draw_calibration(result: Any, config: Any, path: str | Path) -> None:
         style = "-" if prof.identified else ":"
         b.plot(u, drop, style, label=prof.name + ("" if prof.identified else " (not identified)"))
     b.axhline(HALF_CHI2_95, color="0.5", lw=1, ls="--")
-    b.text(0.01, HALF_CHI2_95 + 0.1, "95%", color="0.4", fontsize=8)
+    b.text(
+        0.01,
+        HALF_CHI2_95 + 0.1,
+        "95% (each interval adds its surrogate noise)",
+        color="0.4",
+        fontsize=8,
+    )
     b.set(
         xlabel="parameter, scaled to its bounds (0 = lower, 1 = upper)",
         ylabel="log-likelihood below the best",
