@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 import time
 from collections.abc import Callable
@@ -86,6 +87,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     d.add_argument("--seed", type=nonnegative_int, default=0, help="seed (0)")
     d.add_argument("--place", action="store_true", help="success needs an upright placement")
     profile_arg(d)
+    d.add_argument(
+        "--params",
+        help="sim-params.yaml of 'sawyer-grasp calibrate': simulate with the fitted physics",
+    )
     d.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     backend_args(d)
     d.set_defaults(func=_cmd_dataset)
@@ -140,6 +145,12 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         "profile": args.profile,
         "row_version": ROW_VERSION,
     }
+    if args.params:  # recorded by content: a resumed run must simulate the same physics
+        from sawyer_grasp_env.calibrate.params import load_sim_params
+
+        load_sim_params(args.params)
+        digest = hashlib.sha256(Path(args.params).read_bytes()).hexdigest()
+        settings["sim_params_sha256"] = digest
     job: Callable[..., Any]
     if args.episodes:
         settings["episodes"] = args.episodes
@@ -153,7 +164,7 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         job, tasks = scene_rows, [(args.objects, i, settings["trials"]) for i in range(len(files))]
     store = ShardStore(Path(args.out), settings, row_schema())
     todo = [k for k in range(len(tasks)) if not store.done(k)]
-    rest = (args.grasps_per_object, args.seed, args.place, args.profile)
+    rest = (args.grasps_per_object, args.seed, args.place, args.profile, args.params)
     pending = [(*tasks[k], *rest) for k in todo]
     start, rows, written = time.perf_counter(), 0, 0
     try:

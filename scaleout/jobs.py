@@ -116,13 +116,14 @@ def scene_rows(
     seed: int,
     place: bool,
     profile: str = ENV_PROFILE.name,
+    sim_params: str | None = None,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
     scenes: list[tuple[int, int, int | None]] = [
         (t, scene_seed(seed, index, t), index) for t in range(trials)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile)
+    return scenes_rows(objects, scenes, top_k, place, profile, sim_params)
 
 
 def episode_rows(
@@ -133,6 +134,7 @@ def episode_rows(
     seed: int,
     place: bool,
     profile: str = ENV_PROFILE.name,
+    sim_params: str | None = None,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -140,7 +142,7 @@ def episode_rows(
     scenes: list[tuple[int, int, int | None]] = [
         (i, seed + i, None) for i in range(first, first + count)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile)
+    return scenes_rows(objects, scenes, top_k, place, profile, sim_params)
 
 
 def scenes_rows(
@@ -149,6 +151,7 @@ def scenes_rows(
     top_k: int,
     place: bool,
     profile: str = ENV_PROFILE.name,
+    sim_params: str | None = None,
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -159,6 +162,9 @@ def scenes_rows(
     profile : {"fast", "reference"}
         The physics profile (:func:`sawyer_grasp_env.sim.config.physics_profile`; the
         environment's by default).
+    sim_params : str or None
+        A ``sim-params.yaml`` of ``sawyer-grasp calibrate``: the fitted physics
+        (:meth:`sawyer_grasp_env.config.EnvConfig.calibrated`).
 
     Returns
     -------
@@ -178,6 +184,7 @@ def scenes_rows(
         place=place,
         eager_check_limit=0,
         sim=SimConfig(physics=physics_profile(profile)),
+        sim_params=sim_params,
     )
     env = SawyerGraspEnv(cfg)
     cols: dict[str, list[Any]] = {name: [] for name in row_schema().names}

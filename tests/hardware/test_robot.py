@@ -8,8 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from meshes.errors import InputError
-
 from hardware.robot import (
     LOWER,
     NEUTRAL,
@@ -24,6 +22,7 @@ from hardware.robot import (
     solve_ik,
     solve_ik_many,
 )
+from meshes.errors import InputError
 
 joint_sets = st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7).map(
     lambda u: np.asarray(NEUTRAL) + 0.6 * np.asarray(u)

@@ -127,6 +127,32 @@ def test_the_physics_profile_is_part_of_the_settings(
     assert "other settings" in stderr and "Traceback" not in stderr
 
 
+def test_fitted_physics_are_part_of_the_settings(
+    tmp_path: Path, reference: list[tuple[object, ...]]
+) -> None:
+    """--params runs the scenes with a calibration's physics: with a fitted friction of 0.04
+    (2 x 0.04 x 20 N of friction against the 2.5 N weight) the same scenes and offers lift
+    nothing; the fit's sha256 is in the manifest, and a run without it is refused there."""
+    import json
+
+    from sawyer_grasp_env.calibrate.params import SimParams, save_sim_params
+
+    fit = tmp_path / "sim-params.yaml"
+    save_sim_params(SimParams({"friction": 0.04}, {"friction": (0.03, 0.05)}), fit)
+    out = tmp_path / "ds"
+    _run(out, "--workers", "1", "--params", str(fit))
+    assert len(json.loads((out / "manifest.json").read_text())["sim_params_sha256"]) == 64
+    names = row_schema().names
+    scene = [names.index(n) for n in ("object", "trial", "slot", "candidate")]
+    rows = _rows(out)
+    assert [[r[i] for i in scene] for r in rows] == [[r[i] for i in scene] for r in reference]
+    lifted = names.index("lifted")
+    assert not any(r[lifted] for r in rows) and any(r[lifted] for r in reference)
+    proc = _cli(out, "--workers", "1")
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "other settings" in stderr
+
+
 def _children(pid: int) -> list[int]:
     """Processes whose parent is ``pid`` (from /proc)."""
     out = []

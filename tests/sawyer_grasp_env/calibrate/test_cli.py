@@ -143,3 +143,20 @@ def test_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str
         assert len(err) == 1 and said in err[0], (extra, err)
     assert not Path(out).exists()
     assert math.isfinite(real.trials.sum())
+
+
+def test_a_log_whose_plan_mesh_has_changed_is_refused(tmp_path: Path) -> None:
+    """The plan was made for a mesh file that has since changed: one clear error."""
+    import trimesh
+
+    from meshes.errors import InputError
+    from sawyer_grasp_env.calibrate.inputs import from_log
+
+    mesh_file = tmp_path / "box.obj"
+    trimesh.creation.box((0.05, 0.05, 0.05)).export(mesh_file)
+    plan = tmp_path / "box.json"
+    assert main(["plan", "--mesh", str(mesh_file), "--top", "1", *QUICK, "--out", str(plan)]) == 0
+    log = _log(tmp_path / "t.jsonl", plan, [AttemptOutcome(True, None, None)])
+    trimesh.creation.box((0.05, 0.05, 0.06)).export(mesh_file)  # the mesh is not the plan's now
+    with pytest.raises(InputError, match="is not the one it was made for"):
+        from_log(str(log), place=False)
