@@ -246,3 +246,18 @@ def default_placement(mesh: object) -> RobotPlacement:
     bounds = np.asarray(mesh.bounds, dtype=np.float64)  # type: ignore[attr-defined]
     T = object_pose(*OBJECT_POSE, float(bounds[0, 2]), TABLE_Z)
     return RobotPlacement(T, bounds)
+
+
+def plan_object_pose(settings: dict[str, object]) -> tuple[tuple[float, float], float]:
+    """Where a plan's robot check had the object (its settings' ``robot`` block, written by
+    :meth:`RobotPlacement.settings`): base frame (x, y) in m and yaw in rad; the default
+    :data:`OBJECT_POSE` for a plan made without the check.
+
+    >>> plan_object_pose({})
+    ((0.65, 0.0), 0.0)
+    """
+    robot = settings.get("robot")
+    if not isinstance(robot, dict) or "T_base_obj" not in robot:
+        return (OBJECT_POSE[0], OBJECT_POSE[1]), OBJECT_POSE[2]
+    T = np.asarray(robot["T_base_obj"], dtype=np.float64)
+    return (float(T[0, 3]), float(T[1, 3])), float(math.atan2(T[1, 0], T[0, 0]))

@@ -357,15 +357,10 @@ def _with_params(cfg: Any, args: argparse.Namespace) -> Any:
 def _plan_object_pose(args: argparse.Namespace) -> tuple[tuple[float, float], float]:
     """Where the object stands: where a plan's robot check had it (``plan --object-pose``),
     else the simulator's default workspace pose."""
-    from hardware.feasibility import OBJECT_POSE
+    from hardware.feasibility import plan_object_pose
 
-    robot = None
-    if args.plan:
-        robot = json.loads(Path(args.plan).read_text()).get("robot")
-    if not isinstance(robot, dict) or "T_base_obj" not in robot:
-        return (OBJECT_POSE[0], OBJECT_POSE[1]), OBJECT_POSE[2]
-    T = np.asarray(robot["T_base_obj"], dtype=float)
-    return (float(T[0, 3]), float(T[1, 3])), float(math.atan2(T[1, 0], T[0, 0]))
+    settings = json.loads(Path(args.plan).read_text()) if args.plan else {}
+    return plan_object_pose(settings if isinstance(settings, dict) else {})
 
 
 def _plan_camera(args: argparse.Namespace) -> dict[str, Any] | None:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from hardware.feasibility import OBJECT_POSE
 from meshes.errors import InputError
 from sawyer_grasp_env.calibrate.params import ParameterSpace, SimParams
 
@@ -43,6 +44,10 @@ class CalibrationObject:
         Real successes and judged trials of each grasp.
     slot : int
         The gripper's finger slot the grasps were tried with.
+    object_xy : (2,) float
+        Where the object stood in the trials, robot base frame, m.
+    object_yaw : float
+        Its yaw there, rad.
     """
 
     source: str
@@ -53,6 +58,8 @@ class CalibrationObject:
     successes: np.ndarray
     trials: np.ndarray
     slot: int = 3
+    object_xy: tuple[float, float] = (OBJECT_POSE[0], OBJECT_POSE[1])
+    object_yaw: float = OBJECT_POSE[2]
 
 
 @dataclass(frozen=True)
@@ -73,9 +80,9 @@ class SimSettings:
     place: bool = False
     pregrasp_offset: float = 0.1
 
-    def config(self, values: dict[str, float], slot: int = 3) -> Any:
-        """The :class:`sawyer_grasp_env.sim.SimConfig` at parameter ``values``, with the
-        gripper in finger ``slot``."""
+    def config(self, values: dict[str, float], obj: CalibrationObject) -> Any:
+        """The :class:`sawyer_grasp_env.sim.SimConfig` at parameter ``values`` for ``obj``'s
+        trials (its finger slot, where it stood)."""
         from analytic_planner.gripper import GripperSpec
         from hardware.sequence import SequenceConfig
         from sawyer_grasp_env.sim.config import SimConfig, physics_profile
@@ -83,7 +90,9 @@ class SimSettings:
         base = SimConfig(
             physics=physics_profile(self.profile),
             place=self.place,
-            gripper=GripperSpec(slot=slot),
+            gripper=GripperSpec(slot=obj.slot),
+            object_xy=obj.object_xy,
+            object_yaw=obj.object_yaw,
             sequence=SequenceConfig(pregrasp_offset=self.pregrasp_offset),
         )
         return SimParams(values).apply(base)
@@ -114,7 +123,7 @@ def simulate_point(
     from sawyer_grasp_env.sim import GraspSimulator
 
     loaded = meshes.load(obj.source, scale=obj.scale)
-    cfg = settings.config(values, obj.slot)
+    cfg = settings.config(values, obj)
     out = np.zeros(draws.shape[:2], dtype=bool)
     with GraspSimulator(loaded.mesh, cfg, visuals=False) as sim:
         for g, (T_obj_tip, width) in enumerate(zip(obj.tips, obj.widths, strict=True)):

@@ -45,10 +45,12 @@ def from_grasp_data(item: str, scale: float = 1.0, slot: int = 3) -> Calibration
 def from_log(item: str, place: bool) -> CalibrationObject:
     """``LOG.jsonl`` or ``LOG.jsonl:PLAN.json``: a replay's trial log, with its plan (by
     default the one its header names). The plan must be the log's (sha256), its mesh the
-    plan's; trials cut short by the robot, the link or the operator are not outcomes. With
+    plan's; the object stands where the plan's robot check had it; trials cut short by the
+    robot, the link or the operator are not outcomes. With
     ``place``, a trial's outcome is its place (upright), judged trials only."""
     from analytic_planner.gripper import GripperSpec
     from analytic_planner.plan_file import load_plan, load_plan_mesh
+    from hardware.feasibility import plan_object_pose
     from hardware.outcome import INTERRUPTIONS
     from hardware.trial_log import read_log
 
@@ -84,4 +86,5 @@ def from_log(item: str, place: bool) -> CalibrationObject:
         np.array([sum(wins[g]) for g in grasps]),
         np.array([len(wins[g]) for g in grasps]),
         GripperSpec.from_settings(plan.settings.get("gripper", {})).slot,
+        *plan_object_pose(plan.settings),
     )

@@ -91,9 +91,10 @@ def test_the_calibration_noise_is_fitted_back_inside_its_interval(tmp_path: Path
     assert lo <= 0.008 <= hi and lo > 0.003, (lo, hi)
 
 
-def _plan(tmp_path: Path) -> Path:
+def _plan(tmp_path: Path, *extra: str) -> Path:
     plan = tmp_path / "cube.json"
-    assert main(["plan", "--object", "cube", "--top", "2", *QUICK, "--out", str(plan)]) == 0
+    args = ["plan", "--object", "cube", "--top", "2", *QUICK, *extra, "--out", str(plan)]
+    assert main(args) == 0
     return plan
 
 
@@ -108,13 +109,15 @@ def _log(path: Path, plan: Path, outcomes: list[AttemptOutcome]) -> Path:
 def test_a_trial_log_is_read_with_its_plan(tmp_path: Path) -> None:
     from sawyer_grasp_env.calibrate.inputs import from_log
 
-    plan = _plan(tmp_path)
+    plan = _plan(tmp_path, "--object-pose", "0.6", "0.1", "30")
     lifted, dropped = AttemptOutcome(True, None, None), AttemptOutcome(False, None, Failure.DROPPED)
     aborted = AttemptOutcome(False, None, Failure.ABORTED)  # cut short: not an outcome
     log = _log(tmp_path / "t.jsonl", plan, [lifted, dropped, lifted, aborted, dropped, lifted])
     obj = from_log(str(log), place=False)
     assert obj.successes.tolist() == [2, 1] and obj.trials.tolist() == [3, 2]
     assert obj.name == "cube" and obj.tips.shape == (2, 4, 4) and obj.slot == 3
+    assert obj.object_xy == pytest.approx((0.6, 0.1))  # where the trials had it
+    assert obj.object_yaw == pytest.approx(math.radians(30))
 
 
 def test_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
