@@ -27,9 +27,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "the outcomes of real grasp trials, by maximum likelihood through a surrogate of "
             "the simulated success probabilities (each real grasp simulated at many parameter "
             "settings with common random numbers, coarse then fine). Writes sim-params.yaml "
-            "(fitted values, 95%% profile-likelihood intervals, the parameters the data cannot "
+            "(fitted values, 95% profile-likelihood intervals, the parameters the data cannot "
             "identify, leave-one-grasp-out and leave-one-object-out cross-validation) and a "
-            "picture beside it. Use the fit with simulate --params, report --params, or "
+            "picture beside it. Use the fit with simulate --params, report --params, dataset "
+            "--params, or "
             "gym.make('SawyerGrasp-v0', sim_params=PATH)."
         ),
     )
