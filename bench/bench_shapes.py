@@ -59,6 +59,16 @@ def lift_rate(mesh: object, cands: object) -> float:
         return len(poses) / (time.perf_counter() - start)
 
 
+def print_scan(name: str, seconds: float, p95: float, rate_ratio: float) -> None:
+    """The scan's targets beside its figures."""
+    print(
+        f"{name}: shape {seconds:.1f} s (target 60 s; 267 s before), fit p95 {1e3 * p95:.2f} mm "
+        f"(tolerance 1 mm), lift attempts at {rate_ratio:.2f}x the bundled pawn's rate "
+        "(target: at least 0.5x)",
+        flush=True,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--every", type=int, default=30, help="every N-th training object")
@@ -72,6 +82,8 @@ def main() -> None:
     print("| object | recipe | fit median / p95 mm | parts | shape s | candidates s | lift/s |")
     print("|---|---|---|---:|---:|---:|---:|")
     totals = []
+    rates: dict[str, float] = {}
+    scan: tuple[str, float, float] | None = None
     for name, mesh in objects(args.every):
         start = time.perf_counter()
         shape = collision_shape(mesh, cache_dir(), DecompositionConfig(), announce=lambda _: None)  # type: ignore[arg-type]
@@ -92,6 +104,11 @@ def main() -> None:
         )
         if name.startswith("random_urdfs"):
             totals.append(t_shape + t_cands)
+        else:
+            rates[name] = rate
+            scan = (name, t_shape, f.p95) if name != "pawn" else scan
+    if scan is not None:
+        print_scan(*scan, rates[scan[0]] / rates["pawn"])
     if totals:
         median = statistics.median(totals)
         print(

@@ -42,7 +42,8 @@ class CollisionShape:
     path : Path
         OBJ with one ``o`` object per convex part (to look at, or load as one compound).
     method : str
-        What made it: ``"hull"``, ``"coacd threshold=..."`` or ``"vhacd resolution=..."``.
+        What made it: ``"hull"``, ``"coacd threshold=..."`` (``"... remesh=N"`` for a dense mesh)
+        or ``"vhacd resolution=..."``.
     fit : CompoundFit
     seconds : float
         Time the decomposition and its measurements took.
@@ -77,8 +78,22 @@ def mesh_digest(mesh: trimesh.Trimesh) -> str:
 _RECIPE_VERSION = 3
 
 
+def is_dense(mesh: trimesh.Trimesh, cfg: DecompositionConfig) -> bool:
+    """Whether ``mesh`` gets CoACD's finer re-meshing (see ``DecompositionConfig.dense_faces``)."""
+    return len(mesh.faces) > cfg.dense_faces
+
+
 def _cache_key(mesh: trimesh.Trimesh, cfg: DecompositionConfig) -> str:
-    settings = json.dumps({"v": _RECIPE_VERSION, **asdict(cfg)}, sort_keys=True)
+    """The settings that build this mesh's compound, with the mesh's digest, hashed.
+
+    The re-meshing of dense meshes enters only the keys of dense meshes: the others are built
+    exactly as before it existed, and keep their cache entries.
+    """
+    recipe = asdict(cfg)
+    dense = {name: recipe.pop(name) for name in ("dense_faces", "dense_resolution")}
+    if is_dense(mesh, cfg):
+        recipe["coacd_preprocess_resolution"] = dense["dense_resolution"]
+    settings = json.dumps({"v": _RECIPE_VERSION, **recipe}, sort_keys=True)
     return hashlib.sha256((mesh_digest(mesh) + settings).encode()).hexdigest()[:16]
 
 
@@ -173,8 +188,9 @@ def _ladder(
             _to_stderr("note: coacd is not installed; using V-HACD (pip install coacd)")
             method = "vhacd"
     if method == "coacd":
+        remesh = f" remesh={cfg.dense_resolution}" if is_dense(mesh, cfg) else ""
         return [
-            (f"coacd threshold={t:g}", partial(_run_coacd, mesh, t, cfg))
+            (f"coacd threshold={t:g}{remesh}", partial(_run_coacd, mesh, t, cfg))
             for t in cfg.coacd_thresholds
         ]
     if client is None:
@@ -191,6 +207,7 @@ def _run_coacd(
     import coacd
 
     coacd.set_log_level("error")
+    remesh = {"preprocess_mode": "on", "preprocess_resolution": cfg.dense_resolution}
     result = coacd.run_coacd(
         coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
         threshold=threshold,
@@ -198,6 +215,7 @@ def _run_coacd(
         mcts_max_depth=cfg.coacd_mcts_depth,
         mcts_nodes=cfg.coacd_mcts_nodes,
         seed=0,
+        **(remesh if is_dense(mesh, cfg) else {}),
     )
     return part_hulls(result)
 

@@ -83,6 +83,19 @@ class DecompositionConfig:
     coacd_mcts_iterations, coacd_mcts_depth, coacd_mcts_nodes : int
         CoACD's tree search for its cuts (its defaults are 150, 3 and 20). Smaller is faster
         and can cost parts; the fit is measured either way.
+    dense_faces : int
+        A mesh with more faces than this (a scan: the course's scanned pawn, a user's own
+        scan) is re-meshed by CoACD's manifold pre-processing at ``dense_resolution`` voxels
+        across instead of CoACD's default 50. Such a mesh carries detail finer than the
+        default's voxels (its extent / 50, 3 mm on the pawn), and their re-meshing error then
+        dominates the fit and sends the ladder through every threshold: on the scan-like pawn
+        of ``bench/bench_shapes.py`` (237,608 faces) the default resolution ends the ladder at
+        threshold 0.02 with 25 parts, p95 1.08 mm, in 47 s of CoACD; resolution 80 meets the
+        1 mm tolerance at the first threshold with 9 parts, p95 0.79 mm, in 19 s. Meshes at
+        or under this count (every random_urdfs object, 142-774 faces; the bundled objects)
+        are built as before, with the same cache entries.
+    dense_resolution : int
+        CoACD's pre-processing resolution for dense meshes.
     max_part_vertices : int
         Each convex part is simplified to at most this many of its vertices
         (:func:`meshes.hull.simplify_hull`): contact cost grows with them, and parts this small
@@ -106,6 +119,8 @@ class DecompositionConfig:
     coacd_mcts_iterations: int = 60
     coacd_mcts_depth: int = 2
     coacd_mcts_nodes: int = 12
+    dense_faces: int = 50_000
+    dense_resolution: int = 80
     max_part_vertices: int = 64
     part_tolerance: float = 0.0002
     vhacd_resolutions: tuple[int, ...] = (400_000, 4_000_000)
@@ -120,7 +135,8 @@ class DecompositionConfig:
             raise InputError(f"tolerance must be > 0 m, got {self.tolerance!r}")
         if not self.coacd_thresholds or not self.vhacd_resolutions:
             raise InputError("the refinement ladders must not be empty")
-        for name in ("coacd_mcts_iterations", "coacd_mcts_depth", "coacd_mcts_nodes"):
+        names = ("coacd_mcts_iterations", "coacd_mcts_depth", "coacd_mcts_nodes")
+        for name in (*names, "dense_faces", "dense_resolution"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise InputError(f"{name} must be a whole number >= 1, got {getattr(self, name)!r}")
         if int(self.max_part_vertices) != self.max_part_vertices or self.max_part_vertices < 8:
