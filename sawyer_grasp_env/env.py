@@ -240,7 +240,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         """The candidates of this episode, best first, as offered in the observation's slots:
         ``index`` (into the object's cached candidates), the three scores (gravity resistance
         for this episode's resting pose, N), ``width`` (m), ``T_world_tip`` ((4, 4), under the
-        believed object pose) and ``features`` (the slot's numbers).
+        believed object pose), ``T_obj_tip`` ((4, 4), the candidate in the object frame) and
+        ``features`` (the slot's numbers).
         """
         return [dict(info) for info in self._slot_info]
 
@@ -439,6 +440,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                     "robust_force_closure": float(c.robust_force_closure[i]),
                     "width": float(c.width[i]),
                     "T_world_tip": T_world[i],
+                    "T_obj_tip": c.T_obj_tip[i],
                     "features": candidate_features(c, gravity, i, T_world[i], self._T_believed),
                 }
             )

@@ -17,7 +17,7 @@ import numpy as np
 from sawyer_grasp_env.sim.config import ENV_PROFILE
 
 #: Bump when a row's meaning changes (stored in the dataset manifest).
-ROW_VERSION = 1
+ROW_VERSION = 2
 #: Episodes per shard of a dataset made with ``--episodes``.
 EPISODES_PER_SHARD = 10
 
@@ -92,6 +92,7 @@ def row_schema() -> Any:
             ("candidate", pa.int32()),
             ("T_world_tip", mat),
             ("T_world_obj", mat),
+            ("T_obj_tip", mat),
             ("gravity_resistance", pa.float64()),
             ("ferrari_canny", pa.float64()),
             ("robust_force_closure", pa.float64()),
@@ -218,6 +219,7 @@ def _scene_columns(env: Any, info: dict[str, Any], trial: int, seed: int) -> dic
             "candidate": offered["index"],
             "T_world_tip": offered["T_world_tip"].ravel().tolist(),
             "T_world_obj": env.true_object_pose.ravel().tolist(),
+            "T_obj_tip": offered["T_obj_tip"].ravel().tolist(),
             "features": offered["features"].tolist(),
             "extents": mesh.extents.tolist(),
             "lifted": bool(outcome.lifted),

@@ -83,16 +83,21 @@ class ShardStore:
         """Write task ``index``'s rows (column name -> values), ``note`` in the metadata."""
         pa = _pyarrow()
         table = pa.table({n: columns.get(n, []) for n in self.schema.names}, schema=self.schema)
-        table = table.replace_schema_metadata({"note": note})
-        fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=".shard-", suffix=".tmp")
-        os.close(fd)
-        try:
-            pa.parquet.write_table(table, tmp)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, self.path(index))
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_shard(table.replace_schema_metadata({"note": note}), self.path(index))
+
+
+def write_shard(table: Any, path: Path) -> None:
+    """Write a pyarrow ``table`` to the Parquet file ``path``: to a temporary name, renamed."""
+    pa = _pyarrow()
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".shard-", suffix=".tmp")
+    os.close(fd)
+    try:
+        pa.parquet.write_table(table, tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def read_dataset(folder: Path) -> Any:

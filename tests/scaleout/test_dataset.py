@@ -61,6 +61,29 @@ def test_rows_one_per_scene_and_offered_grasp(reference: list[tuple[object, ...]
     assert seeds == {scene_seed(3, i, t) for i in range(3) for t in range(2)}
 
 
+def test_each_row_carries_its_candidate_in_the_object_frame(
+    reference: list[tuple[object, ...]],
+) -> None:
+    """T_world_tip = T_believed @ T_obj_tip, with one believed object pose per scene, off the
+    true pose by no more than a calibration error (the env's noise: millimetres, degrees)."""
+    import numpy as np
+
+    names = row_schema().names
+    col = {n: [r[names.index(n)] for r in reference] for n in names}
+    T_tip = np.asarray(col["T_world_tip"]).reshape(-1, 4, 4)
+    T_obj_tip = np.asarray(col["T_obj_tip"]).reshape(-1, 4, 4)
+    T_true = np.asarray(col["T_world_obj"]).reshape(-1, 4, 4)
+    believed = T_tip @ np.linalg.inv(T_obj_tip)
+    scenes = list(zip(col["object"], col["trial"], strict=True))
+    for scene in set(scenes):
+        mine = [i for i, s in enumerate(scenes) if s == scene]
+        assert np.allclose(believed[mine], believed[mine[0]], atol=1e-9)
+    R = believed[:, :3, :3]
+    assert np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-9)
+    assert np.abs(believed[:, :3, 3] - T_true[:, :3, 3]).max() < 0.03
+    assert np.abs(believed[:, :3, 3] - T_true[:, :3, 3]).max() > 0  # the error is there
+
+
 def test_two_local_workers_give_the_same_rows(
     tmp_path: Path, reference: list[tuple[object, ...]]
 ) -> None:
