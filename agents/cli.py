@@ -107,6 +107,13 @@ def _register_predictor(sub: argparse._SubParsersAction[argparse.ArgumentParser]
     p.add_argument("--eval-data", help="held-out dataset folder (made with --episodes)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed (0)")
     p.add_argument("--epochs", type=positive_int, help="training steps at most (1500)")
+    p.add_argument(
+        "--geometry",
+        action="store_true",
+        help="also learn from what the pads meet (analytic_planner.pad_geometry: pad cover, "
+        "pressed patch, tilt, relief, height, gravity's lever, width profile); needs datasets "
+        "of row version 2",
+    )
     p.add_argument("--png", help="reliability diagram to write")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=_cmd_predictor)
@@ -182,8 +189,8 @@ def _cmd_predictor(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_writable({"--out": out, "--png": args.png})
-    data = read_grasps([Path(d) for d in args.data])
-    held_out = read_grasps([Path(args.eval_data)]) if args.eval_data else None
+    data = read_grasps([Path(d) for d in args.data], geometry=args.geometry)
+    held_out = read_grasps([Path(args.eval_data)], args.geometry) if args.eval_data else None
     config = FitConfig(seed=args.seed)
     if args.epochs:
         config = dataclasses.replace(config, epochs=args.epochs)

@@ -115,7 +115,7 @@ def _first_success(env: Any, rng: np.random.Generator, draws: int) -> Any:
 def predictor_policy(path: str) -> Policy:
     """The offered candidate the success model rates highest (``path``: a model file or
     ``shipped``), no residual."""
-    from analytic_planner.learned import load_model, model_inputs
+    from analytic_planner.learned import load_model
 
     model = load_model(path)
 
@@ -123,13 +123,30 @@ def predictor_policy(path: str) -> Policy:
         offered = env.offered
         if not offered:
             return action_for(env, 0)
-        features = np.array([o["features"] for o in offered])
-        p = model.predict(model_inputs(features, env.simulator.mesh.extents))
+        p = model.predict(offer_inputs(model, env))
         fc = np.array([o["ferrari_canny"] for o in offered])
         rfc = np.array([o["robust_force_closure"] for o in offered])
         return action_for(env, int(learned_order(p, fc, rfc)[0]))
 
     return act
+
+
+def offer_inputs(model: Any, env: Any) -> np.ndarray:
+    """(k, f) float: the success model's inputs for the env's ``k`` offered candidates (with
+    what the pads meet under the believed object pose when the model uses geometry)."""
+    from analytic_planner.learned import model_inputs
+
+    offered, mesh = env.offered, env.simulator.mesh
+    features = np.array([o["features"] for o in offered])
+    geometry = None
+    if model.uses_geometry:
+        from analytic_planner.pad_geometry import pad_geometry
+
+        T_obj_tip = np.array([o["T_obj_tip"] for o in offered])
+        T_world_tip = np.array([o["T_world_tip"] for o in offered])
+        R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
+        geometry = pad_geometry(mesh, T_obj_tip, R_believed, env.config.sim.gripper)
+    return model_inputs(features, mesh.extents, geometry)
 
 
 def model_policy(path: str) -> Policy:

@@ -18,7 +18,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from analytic_planner.learned import MODEL_FEATURES, SuccessModel, model_inputs
+from analytic_planner.learned import (
+    GEOMETRY_MODEL_FEATURES,
+    MODEL_FEATURES,
+    SuccessModel,
+    model_inputs,
+)
 from analytic_planner.stats import roc_auc
 from meshes.errors import InputError
 
@@ -28,8 +33,8 @@ class GraspTable(NamedTuple):
 
     Attributes
     ----------
-    X : (n, 20) float
-        Model inputs (:data:`analytic_planner.learned.MODEL_FEATURES`).
+    X : (n, f) float
+        Model inputs, laid out as ``names``.
     y : (n,) bool
         Simulated success.
     objects : (n,) str
@@ -43,6 +48,9 @@ class GraspTable(NamedTuple):
     empty_scenes : int
         Scenes of the dataset where no candidate was offered (no rows): a failure for every
         policy, as in the env (choosing an empty slot fails).
+    names : tuple of str
+        The columns of ``X``: :data:`analytic_planner.learned.MODEL_FEATURES`, or
+        :data:`~analytic_planner.learned.GEOMETRY_MODEL_FEATURES` with what the pads meet.
     """
 
     X: np.ndarray
@@ -52,10 +60,26 @@ class GraspTable(NamedTuple):
     slots: np.ndarray
     scores: dict[str, np.ndarray]
     empty_scenes: int = 0
+    names: tuple[str, ...] = MODEL_FEATURES
+
+    def take(self, rows: np.ndarray) -> GraspTable:
+        """The table of ``rows`` (a boolean mask or indices; no scene left empty counted)."""
+        scores = {k: v[rows] for k, v in self.scores.items()}
+        return GraspTable(
+            self.X[rows],
+            self.y[rows],
+            self.objects[rows],
+            self.scenes[rows],
+            self.slots[rows],
+            scores,
+            0,
+            self.names,
+        )
 
 
-def read_grasps(folders: list[Path]) -> GraspTable:
-    """The rows of one or more dataset folders (scene ids kept distinct across folders)."""
+def read_grasps(folders: list[Path], geometry: bool = False) -> GraspTable:
+    """The rows of one or more dataset folders (scene ids kept distinct across folders); with
+    ``geometry``, each row's inputs end with what the pads meet (:func:`row_geometry`)."""
     from scaleout.shards import read_dataset
 
     parts = []
@@ -69,13 +93,19 @@ def read_grasps(folders: list[Path]) -> GraspTable:
         X = model_inputs(
             np.asarray(t["features"].to_pylist(), dtype=float),
             np.asarray(t["extents"].to_pylist(), dtype=float),
+            row_geometry(folder, t) if geometry else None,
         )
         names = ("gravity_resistance", "ferrari_canny", "robust_force_closure")
         scores = {n: np.asarray(t[n].to_numpy(), dtype=float) for n in names}
         objects = np.array(t["mesh_hash"].to_pylist())  # one object, whichever folder
         slots = np.asarray(t["slot"].to_numpy(), dtype=np.int64)
         empty = _empty_scenes(folder, obj, trial)
-        parts.append(GraspTable(X, t["success"].to_numpy(), objects, scene, slots, scores, empty))
+        y = t["success"].to_numpy()
+        layout = GEOMETRY_MODEL_FEATURES if geometry else MODEL_FEATURES
+        part = GraspTable(X, y, objects, scene, slots, scores, empty, layout)
+        if geometry:  # the rows of a changed mesh have no geometry
+            part = part.take(np.isfinite(X).all(axis=1))._replace(empty_scenes=empty)
+        parts.append(part)
     return GraspTable(
         np.concatenate([p.X for p in parts]),
         np.concatenate([p.y for p in parts]).astype(bool),
@@ -84,7 +114,60 @@ def read_grasps(folders: list[Path]) -> GraspTable:
         np.concatenate([p.slots for p in parts]),
         {n: np.concatenate([p.scores[n] for p in parts]) for n in parts[0].scores},
         sum(p.empty_scenes for p in parts),
+        parts[0].names,
     )
+
+
+def row_geometry(folder: Path, table: Any) -> np.ndarray:
+    """(n, 15) float: what the pads meet for each row of a dataset (row version 2), under the
+    object pose the row's grasp was aimed with (``T_world_tip @ inv(T_obj_tip)``).
+
+    The rows of an object whose mesh file now loads as another mesh than the rows name (its
+    ``mesh_hash``) get NaN, with one warning: their candidates are not on this mesh.
+
+    Raises
+    ------
+    InputError
+        The rows do not carry ``T_obj_tip`` (row version 1).
+    """
+    import json
+    import warnings
+
+    from analytic_planner.pad_geometry import pad_geometry
+    from sawyer_grasp_env.candidates import load_object_mesh, object_files
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.sim.collision_shape import mesh_digest
+
+    if "T_obj_tip" not in table.schema.names:
+        raise InputError(
+            f"{folder}: the rows do not carry T_obj_tip (row version 1): make the dataset "
+            "again, or upgrade it with scaleout.upgrade.add_tip_poses"
+        )
+    files = object_files(json.loads((Path(folder) / "manifest.json").read_text())["objects"])
+    n = table.num_rows
+    objects = np.asarray(table["object_index"].to_numpy(), dtype=np.int64)
+    hashes = np.array(table["mesh_hash"].to_pylist())
+    T_obj_tip = np.asarray(table["T_obj_tip"].to_pylist(), dtype=float).reshape(n, 4, 4)
+    T_world_tip = np.asarray(table["T_world_tip"].to_pylist(), dtype=float).reshape(n, 4, 4)
+    R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
+    gripper = EnvConfig().sim.gripper
+    out, changed = np.zeros((n, 15)), []
+    for o in np.unique(objects):
+        rows = np.flatnonzero(objects == o)
+        mesh = load_object_mesh(files[o])
+        if mesh_digest(mesh) != hashes[rows[0]]:
+            out[rows] = np.nan
+            changed.append(files[o].name)
+            continue
+        out[rows] = pad_geometry(mesh, T_obj_tip[rows], R_believed[rows], gripper)
+    if changed:
+        warnings.warn(
+            f"{folder}: {len(changed)} object(s) load as another mesh than their rows were made "
+            f"with ({', '.join(changed[:5])}); their rows are left out of the geometry model",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return out
 
 
 def _empty_scenes(folder: Path, objects: np.ndarray, trials: np.ndarray) -> int:
@@ -172,7 +255,7 @@ def fit_model(data: GraspTable, config: FitConfig, record: dict[str, Any]) -> Su
     std = np.where(std > 1e-8, std, 1.0)
     x = torch.tensor((data.X - mean) / std, dtype=torch.float32)
     y = torch.tensor(data.y, dtype=torch.float32)
-    net = _network(len(MODEL_FEATURES), config.hidden)
+    net = _network(len(data.names), config.hidden)
     best = _train(net, x, y, torch.tensor(held), config)
     net.load_state_dict(best)
     with torch.no_grad():
@@ -185,7 +268,7 @@ def fit_model(data: GraspTable, config: FitConfig, record: dict[str, Any]) -> Su
         mean,
         std,
         temperature,
-        feature_names=MODEL_FEATURES,
+        feature_names=data.names,
     )
     p = model.predict(data.X[held])
     facts = {

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.policies import action_for
+from agents.policies import action_for, offer_inputs
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ def collect(
     objects: str, action_mode: str, model_path: str, episodes: int, seed: int
 ) -> Demonstrations:
     """Reset ``episodes`` seeded episodes (seed ``seed + i``) and record the model's choice."""
-    from analytic_planner.learned import load_model, model_inputs
+    from analytic_planner.learned import load_model
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
 
@@ -64,8 +64,7 @@ def collect(
             offered = env.offered
             if not offered:
                 continue
-            features = np.array([o["features"] for o in offered])
-            p = model.predict(model_inputs(features, env.simulator.mesh.extents))
+            p = model.predict(offer_inputs(model, env))
             k = int(np.argmax(p))
             rows["obs"].append(obs)
             rows["masks"].append(env.action_masks())

@@ -4,7 +4,8 @@ The model is a small multilayer perceptron trained elsewhere (:mod:`agents.predi
 torch) on simulated outcomes; this module only evaluates it, so ``sawyer-grasp plan --metric
 learned`` needs neither torch nor the simulator. A model file (``.npz``, no pickles) holds the
 layer weights, the input standardization, a calibration temperature and a JSON record with the
-feature layout (:data:`MODEL_FEATURES`, versioned): a model is refused on features of another
+feature layout (:data:`MODEL_FEATURES`, or :data:`GEOMETRY_MODEL_FEATURES` with what the pads
+meet, :mod:`analytic_planner.pad_geometry`; versioned): a model is refused on features of another
 layout.
 """
 
@@ -20,10 +21,15 @@ from typing import Any
 import numpy as np
 
 from analytic_planner.features import FEATURE_NAMES
+from analytic_planner.pad_geometry import GEOMETRY_NAMES
 from meshes.errors import InputError
 
 #: The model's inputs: a candidate's features, then the object's extents (decimetres).
 MODEL_FEATURES: tuple[str, ...] = (*FEATURE_NAMES, "extent_x", "extent_y", "extent_z")
+#: The inputs of a model with geometry: those, then :data:`GEOMETRY_NAMES`.
+GEOMETRY_MODEL_FEATURES: tuple[str, ...] = (*MODEL_FEATURES, *GEOMETRY_NAMES)
+#: The layouts a model may have.
+LAYOUTS: tuple[tuple[str, ...], ...] = (MODEL_FEATURES, GEOMETRY_MODEL_FEATURES)
 #: Bump when a feature's meaning changes, so old models are refused.
 FEATURES_VERSION = 1
 #: The shipped model (trained by the command in its JSON record, ``training.command``).
@@ -57,6 +63,11 @@ class SuccessModel:
     features_version: int = FEATURES_VERSION
     record: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def uses_geometry(self) -> bool:
+        """Whether the inputs end with the geometry features (:data:`GEOMETRY_NAMES`)."""
+        return self.feature_names == GEOMETRY_MODEL_FEATURES
+
     def logits(self, features: np.ndarray) -> np.ndarray:
         """(n,) float: the uncalibrated log-odds of (n, f) features."""
         x = np.asarray(features, dtype=np.float64)
@@ -78,15 +89,20 @@ class SuccessModel:
         return np.asarray(1.0 / (1.0 + np.exp(-z)))
 
 
-def model_inputs(features: np.ndarray, extents: np.ndarray) -> np.ndarray:
-    """(n, 20) float: candidate features (n, 17) beside the object's extents (3,) or (n, 3), m.
+def model_inputs(
+    features: np.ndarray, extents: np.ndarray, geometry: np.ndarray | None = None
+) -> np.ndarray:
+    """(n, 20) float: candidate features (n, 17) beside the object's extents (3,) or (n, 3), m;
+    (n, 35) with the geometry features (n, 15) of :func:`analytic_planner.pad_geometry.pad_geometry`
+    after them.
 
     >>> model_inputs(np.zeros((2, 17)), np.array([0.1, 0.05, 0.02]))[:, 17:].tolist()
     [[1.0, 0.5, 0.2], [1.0, 0.5, 0.2]]
     """
     f = np.asarray(features, dtype=np.float64)
     e = np.broadcast_to(np.asarray(extents, dtype=np.float64) * 10.0, (len(f), 3))
-    return np.concatenate([f, e], axis=1)
+    parts = [f, e] if geometry is None else [f, e, np.asarray(geometry, dtype=np.float64)]
+    return np.concatenate(parts, axis=1)
 
 
 def save_model(model: SuccessModel, path: Path) -> None:
@@ -141,11 +157,11 @@ def load_model(path: Path | str) -> SuccessModel:
     except (OSError, KeyError, ValueError) as err:
         raise InputError(f"{path}: not a success-model file ({err})") from None
     names, version = tuple(meta["feature_names"]), int(meta["features_version"])
-    if names != MODEL_FEATURES or version != FEATURES_VERSION:
+    if names not in LAYOUTS or version != FEATURES_VERSION:
         raise InputError(
             f"{path}: the model was trained on features v{version} ({len(names)}: "
             f"{', '.join(names[:4])}, ...), this version computes v{FEATURES_VERSION} "
-            f"({len(MODEL_FEATURES)}): retrain it on a new dataset"
+            f"({' or '.join(str(len(n)) for n in LAYOUTS)}): retrain it on a new dataset"
         )
     return SuccessModel(
         weights, biases, mean, std, float(meta["temperature"]), names, version, meta["record"]

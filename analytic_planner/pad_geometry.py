@@ -102,8 +102,9 @@ def pad_geometry(
         The object, metres, object frame (its centre of mass is the mesh's, uniform density).
     T_obj_tip : (n, 4, 4) float
         Tip poses in the object frame.
-    R_world_obj : (3, 3) float
-        The object's orientation in the world (its resting pose: up is world +z).
+    R_world_obj : (3, 3) or (n, 3, 3) float
+        The object's orientation in the world (its resting pose: up is world +z), for all
+        grasps or for each.
     gripper : GripperSpec, optional
         The pads' size and reach, and the widest opening.
     probe : PadProbe, optional
@@ -152,6 +153,8 @@ def pad_geometry(
     spec, cfg = gripper or GripperSpec(), probe or PadProbe()
     T = _poses(T_obj_tip)
     R = np.asarray(R_world_obj, dtype=np.float64)
+    if R.shape not in ((3, 3), (len(T), 3, 3)):
+        raise InputError(f"R_world_obj must be (3, 3) or ({len(T)}, 3, 3), got shape {R.shape}")
     pads = [_pad_scan(mesh, T, side, spec, cfg) for side in (1.0, -1.0)]
     pad = {k: np.stack([p[k] for p in pads], axis=1) for k in pads[0]}
     body = _body(mesh, T, R, cfg)
@@ -252,11 +255,11 @@ def _body(
 ) -> list[FloatArray]:
     """Height above the lowest point, gravity's lever about the closing line, and the centre of
     mass's distance from it, per grasp, in ``length_scale``."""
-    up = R_world_obj.T @ np.array([0.0, 0.0, 1.0])  # world up in the object frame
+    up = np.broadcast_to(R_world_obj, (len(T), 3, 3))[:, 2, :]  # world up, object frame
     p, y = T[:, :3, 3], T[:, :3, 1]
-    height = p @ up - float((np.asarray(mesh.vertices) @ up).min())
+    height = np.einsum("ij,ij->i", p, up) - (up @ np.asarray(mesh.vertices).T).min(axis=1)
     r = np.asarray(mesh.center_mass) - p
-    lever = np.abs(np.einsum("ij,ij->i", y, np.cross(r, -up)))
+    lever = np.abs(np.einsum("ij,ij->i", y, np.cross(r, -up)))  # |y . (r x g)|, g = -up
     offset = np.linalg.norm(r - np.einsum("ij,ij->i", r, y)[:, None] * y, axis=1)
     return [height / cfg.length_scale, lever / cfg.length_scale, offset / cfg.length_scale]
 

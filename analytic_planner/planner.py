@@ -257,7 +257,9 @@ def plan_grasps(
         if not rounds:
             continue
         candidates = _joined(rounds)
-        learned = learned_success(mesh, candidates, cfg, gcfg) if cfg.metric == "learned" else None
+        learned = (
+            learned_success(mesh, candidates, cfg, gcfg, spec) if cfg.metric == "learned" else None
+        )
         order = select(candidates, cfg, learned, check)
         if len(order) == cfg.top_k:
             break
@@ -590,10 +592,15 @@ def _percentile(values: FloatArray) -> FloatArray:
 
 
 def learned_success(
-    mesh: trimesh.Trimesh, candidates: Candidates, cfg: PlannerConfig, gcfg: GraspConfig
+    mesh: trimesh.Trimesh,
+    candidates: Candidates,
+    cfg: PlannerConfig,
+    gcfg: GraspConfig,
+    spec: GripperSpec,
 ) -> FloatArray:
     """(n,) float: the success model's P(success) of each candidate, the object upright as in
-    its mesh frame (the world of the features is the object frame)."""
+    its mesh frame (the world of the features is the object frame; a model with geometry also
+    sees what ``spec``'s pads meet)."""
     from analytic_planner.features import MODEL_MASS, grasp_features
     from analytic_planner.learned import load_model, model_inputs
 
@@ -615,7 +622,12 @@ def learned_success(
         for i in range(len(J))
     ]
     features = np.asarray(rows).reshape(len(J), -1)
-    return model.predict(model_inputs(features, mesh.extents))
+    geometry = None
+    if model.uses_geometry:
+        from analytic_planner.pad_geometry import pad_geometry
+
+        geometry = pad_geometry(mesh, candidates.T_obj_tip, np.eye(3), spec)
+    return model.predict(model_inputs(features, mesh.extents, geometry))
 
 
 def select(

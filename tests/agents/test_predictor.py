@@ -248,3 +248,75 @@ def test_a_probability_on_a_bin_edge_goes_to_the_bin_above() -> None:
     rows = reliability(np.array([0.25, 0.5, 0.74]), np.array([1, 0, 1]), bins=4)
     assert [r["count"] for r in rows] == [1, 2]
     assert rows[0]["predicted"] == 0.25 and rows[1]["observed"] == 0.5
+
+
+def _geometry_model(model: object, column: str, weight: float) -> object:
+    """A one-layer model of the geometry layout that rates only ``column``."""
+    from analytic_planner.learned import GEOMETRY_MODEL_FEATURES
+
+    f = len(GEOMETRY_MODEL_FEATURES)
+    w = np.zeros((f, 1))
+    w[GEOMETRY_MODEL_FEATURES.index(column), 0] = weight
+    return replace(
+        model,  # type: ignore[type-var]
+        weights=[w],
+        biases=[np.zeros(1)],
+        mean=np.zeros(f),
+        std=np.ones(f),
+        temperature=1.0,
+        feature_names=GEOMETRY_MODEL_FEATURES,
+    )
+
+
+def test_plan_gives_a_geometry_model_what_the_pads_meet(
+    model_and_data: tuple, tmp_path: Path
+) -> None:
+    """A model rating only the pads' lesser cover: each planned grasp's P(success) is the
+    sigmoid of its cover, measured again here on the plan's poses (the object upright)."""
+    import json
+
+    import meshes
+    from analytic_planner.gripper import GripperSpec
+    from analytic_planner.pad_geometry import GEOMETRY_NAMES, pad_geometry
+    from sawyer_grasp_cli import main
+
+    model, _ = model_and_data
+    save_model(_geometry_model(model, "pad_cover_min", 4.0), tmp_path / "g.npz")
+    assert load_model(tmp_path / "g.npz").uses_geometry
+    args = ["plan", "--object", "pawn", "--candidates", "200", "--top", "3", "--seed", "0"]
+    out = tmp_path / "p.json"
+    assert (
+        main([*args, "--metric", "learned", "--model", str(tmp_path / "g.npz"), "--out", str(out)])
+        == 0
+    )
+    plan = json.loads(out.read_text())
+    T = np.array([g["T_obj_tip"] for g in plan["grasps"]])
+    cover = pad_geometry(meshes.load("pawn").mesh, T, np.eye(3), GripperSpec())[
+        :, GEOMETRY_NAMES.index("pad_cover_min")
+    ]
+    expected = 1 / (1 + np.exp(-4.0 * cover))
+    assert plan["learned"]["success"] == pytest.approx(expected.tolist(), abs=1e-9)
+
+
+@pytest.mark.slow
+def test_the_env_offer_gives_a_geometry_model_the_believed_pose(model_and_data: tuple) -> None:
+    """The geometry of each offered candidate under the pose the attempt is aimed with (the
+    believed one: the policy cannot see the true one)."""
+    from agents.policies import offer_inputs
+    from analytic_planner.pad_geometry import pad_geometry
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+
+    model, _ = model_and_data
+    geo = _geometry_model(model, "height", 1.0)
+    env = SawyerGraspEnv(EnvConfig(objects="bundled"))
+    try:
+        env.reset(seed=4)
+        X = offer_inputs(geo, env)
+        T_obj_tip = np.array([o["T_obj_tip"] for o in env.offered])
+        believed = pad_geometry(env.simulator.mesh, T_obj_tip, env._T_believed[:3, :3])
+        base = offer_inputs(model, env)
+    finally:
+        env.close()
+    assert X.shape == (len(T_obj_tip), 35) and np.array_equal(X[:, :20], base)
+    assert np.allclose(X[:, 20:], believed, atol=1e-9)

@@ -137,3 +137,21 @@ def test_bad_poses_are_refused() -> None:
         pad_geometry(cube, np.eye(4), np.eye(3))
     with pytest.raises(InputError, match="at least 2 x 2 rays"):
         PadProbe(across=1)
+
+
+def test_each_grasp_may_have_its_own_resting_pose() -> None:
+    """(n, 3, 3) orientations give each grasp the features of its own, one at a time."""
+    rng = np.random.default_rng(5)
+    from scipy.spatial.transform import Rotation
+
+    mesh = trimesh.creation.box((0.05, 0.04, 0.03))
+    T = np.stack(
+        [tip((0, 0, 0.005 * k), np.array([0, 1, 0]), np.array([0, 0, -1])) for k in range(3)]
+    )
+    R = Rotation.random(3, random_state=rng).as_matrix()
+    together = pad_geometry(mesh, T, R)
+    alone = np.concatenate([pad_geometry(mesh, T[k : k + 1], R[k]) for k in range(3)])
+    assert np.allclose(together, alone)
+    assert not np.allclose(together[:, 9], pad_geometry(mesh, T, np.eye(3))[:, 9])
+    with pytest.raises(InputError, match=r"R_world_obj must be \(3, 3\) or \(3, 3, 3\)"):
+        pad_geometry(mesh, T, R[:2])

@@ -44,10 +44,52 @@ def _rows(folder: Path) -> list[tuple[object, ...]]:
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory: pytest.TempPathFactory) -> list[tuple[object, ...]]:
+def reference_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("ref") / "ds"
     _run(out, "--workers", "1")
-    return _rows(out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(reference_folder: Path) -> list[tuple[object, ...]]:
+    return _rows(reference_folder)
+
+
+def test_the_geometry_of_the_rows_is_the_pads_on_the_believed_pose(
+    reference_folder: Path, tmp_path: Path
+) -> None:
+    """``read_grasps(geometry=True)``: each row's inputs end with pad_geometry of its candidate
+    under the object pose its grasp was aimed with; rows without T_obj_tip are refused."""
+    import shutil
+
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    from agents.predictor import read_grasps
+    from analytic_planner.learned import GEOMETRY_MODEL_FEATURES, MODEL_FEATURES
+    from analytic_planner.pad_geometry import pad_geometry
+    from meshes.errors import InputError
+    from sawyer_grasp_env.candidates import load_object_mesh, object_files
+
+    data = read_grasps([reference_folder], geometry=True)
+    plain = read_grasps([reference_folder])
+    assert data.names == GEOMETRY_MODEL_FEATURES and plain.names == MODEL_FEATURES
+    assert np.array_equal(data.X[:, : len(MODEL_FEATURES)], plain.X)
+    table = read_dataset(reference_folder)
+    n = table.num_rows
+    T_obj_tip = np.asarray(table["T_obj_tip"].to_pylist()).reshape(n, 4, 4)
+    T_world_tip = np.asarray(table["T_world_tip"].to_pylist()).reshape(n, 4, 4)
+    files = object_files("bundled")
+    for k, o in enumerate(table["object_index"].to_pylist()):
+        R = (T_world_tip[k] @ np.linalg.inv(T_obj_tip[k]))[:3, :3]
+        g = pad_geometry(load_object_mesh(files[o]), T_obj_tip[k : k + 1], R)[0]
+        assert np.allclose(data.X[k, len(MODEL_FEATURES) :], g, atol=1e-9)
+    old = tmp_path / "v1"
+    shutil.copytree(reference_folder, old)
+    for shard in old.glob("shard-*.parquet"):
+        pq.write_table(pq.read_table(shard).drop_columns(["T_obj_tip"]), shard)
+    with pytest.raises(InputError, match=r"do not carry T_obj_tip \(row version 1\)"):
+        read_grasps([old], geometry=True)
 
 
 def test_rows_one_per_scene_and_offered_grasp(reference: list[tuple[object, ...]]) -> None:
