@@ -89,8 +89,11 @@ def _metric_auc(data: GraspTable, metric: str) -> float | None:
 
 def learned(data: GraspTable, model: SuccessModel, name: str = "predictor") -> OfflineResult:
     """Top-1 by the model's P(success)."""
-    p = model.predict(data.X)
+    return by_probability(data, model.predict(data.X), name)
 
+
+def by_probability(data: GraspTable, p: np.ndarray, name: str) -> OfflineResult:
+    """Top-1 by ``p`` (n,), a P(success) per row (ties as the planner breaks them)."""
     s = data.scores
 
     def order(rows: np.ndarray) -> np.ndarray:

@@ -1,0 +1,91 @@
+"""The learned success model cross-validated by object, without and with what the pads meet.
+
+The objects of a dataset folder (row version 2) are split into ``--folds`` seeded folds; for
+each fold, a model is trained (``agents.predictor.fit_model``, its default configuration, its
+own held-out fifth for early stopping and calibration) on the others' rows and predicts the
+fold's. Over the out-of-fold predictions: per-candidate AUC and Brier score, and the top-1
+success per scene (the candidate of highest P(success) among those offered together) beside
+each analytic metric's top-1 and the oracle's, with 95% Wilson intervals. ``base`` is the
+shipped layout (the 17 observation features and the object's extents), ``geometry`` adds the
+15 of :mod:`analytic_planner.pad_geometry`.
+
+Run: ``python bench/bench_success_model.py DATASET [--folds 5] [--seed 0]`` (``make bench`` does
+not run it: it needs a dataset and takes about five minutes on 20,000 rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def folds_of(objects: np.ndarray, folds: int, seed: int) -> np.ndarray:
+    """(n,) int: each row's fold, whole objects per fold, seeded."""
+    names = np.unique(objects)
+    order = np.random.default_rng(seed).permutation(names)
+    fold = dict(zip(order, np.arange(len(names)) % folds, strict=True))
+    return np.array([fold[o] for o in objects])
+
+
+def out_of_fold(data: object, folds: np.ndarray, seed: int) -> np.ndarray:
+    """(n,) float: each row's P(success) from the model trained without its fold."""
+    from agents.predictor import FitConfig, fit_model
+
+    p = np.zeros(len(folds))
+    for k in np.unique(folds):
+        mine = folds == k
+        model = fit_model(data.take(~mine), FitConfig(seed=seed), {})  # type: ignore[attr-defined]
+        p[mine] = model.predict(data.X[mine])  # type: ignore[attr-defined]
+    return p
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("data", type=Path, help="dataset folder (row version 2)")
+    parser.add_argument("--folds", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    from agents import offline
+    from agents.predictor import brier, read_grasps
+    from analytic_planner.learned import MODEL_FEATURES
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        full = read_grasps([args.data], geometry=True)
+    for w in caught:
+        print(f"note: {w.message}")
+    base = full._replace(X=full.X[:, : len(MODEL_FEATURES)], names=MODEL_FEATURES)
+    folds = folds_of(full.objects, args.folds, args.seed)
+    print(
+        f"{len(full.y)} candidates of {len(np.unique(full.objects))} objects, "
+        f"{len(np.unique(full.scenes))} scenes, success {full.y.mean():.3f}; {args.folds} folds"
+    )
+    rows = []
+    for name, data in (("base", base), ("geometry", full)):
+        start = time.perf_counter()
+        p = out_of_fold(data, folds, args.seed)
+        result = offline.by_probability(full, p, f"success model, {name}")
+        rows.append((result, brier(p, full.y), time.perf_counter() - start))
+    print("| policy | top-1 success (95% CI) | AUC | Brier | train s |")
+    print("|---|---|---:|---:|---:|")
+    results = offline.compare(full, {})
+    for r in [*results[:-1], *(row[0] for row in rows), results[-1]]:
+        extra = next(((b, s) for res, b, s in rows if res is r), None)
+        lo, hi = r.ci95
+        auc = "-" if r.auc is None else f"{r.auc:.3f}"
+        tail = "- | -" if extra is None else f"{extra[0]:.4f} | {extra[1]:.0f}"
+        print(f"| {r.policy} | {r.rate:.3f} ({lo:.3f}-{hi:.3f}) | {auc} | {tail} |")
+    diff = rows[1][0].success.astype(int) - rows[0][0].success.astype(int)
+    se = diff.std(ddof=1) / np.sqrt(len(diff))
+    print(f"geometry - base, top-1: {diff.mean():+.4f} (paired, +-{1.96 * se:.4f}, 95%)")
+
+
+if __name__ == "__main__":
+    main()
