@@ -123,7 +123,8 @@ def row_geometry(folder: Path, table: Any) -> np.ndarray:
     object pose the row's grasp was aimed with (``T_world_tip @ inv(T_obj_tip)``).
 
     The rows of an object whose mesh file now loads as another mesh than the rows name (its
-    ``mesh_hash``) get NaN, with one warning: their candidates are not on this mesh.
+    ``mesh_hash``) get NaN, with one warning: their candidates are not on this mesh; so do rows
+    whose ``T_obj_tip`` is NaN (not known to :func:`scaleout.upgrade.add_tip_poses`).
 
     Raises
     ------
@@ -151,14 +152,14 @@ def row_geometry(folder: Path, table: Any) -> np.ndarray:
     T_world_tip = np.asarray(table["T_world_tip"].to_pylist(), dtype=float).reshape(n, 4, 4)
     R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
     gripper = EnvConfig().sim.gripper
-    out, changed = np.zeros((n, 15)), []
+    out, changed = np.full((n, 15), np.nan), []
     for o in np.unique(objects):
         rows = np.flatnonzero(objects == o)
         mesh = load_object_mesh(files[o])
         if mesh_digest(mesh) != hashes[rows[0]]:
-            out[rows] = np.nan
             changed.append(files[o].name)
             continue
+        rows = rows[np.isfinite(T_obj_tip[rows]).all(axis=(1, 2))]  # NaN: pose not known
         out[rows] = pad_geometry(mesh, T_obj_tip[rows], R_believed[rows], gripper)
     if changed:
         warnings.warn(

@@ -28,7 +28,7 @@ UPGRADED_VERSION = 2
 POSE_TOLERANCE = 1e-6
 
 
-def add_tip_poses(folder: Path, poses_of: Callable[[int], np.ndarray]) -> int:
+def add_tip_poses(folder: Path, poses_of: Callable[[int], np.ndarray | None]) -> int:
     """Upgrade the version-1 dataset in ``folder`` in place; the number of shards rewritten.
 
     Parameters
@@ -37,7 +37,8 @@ def add_tip_poses(folder: Path, poses_of: Callable[[int], np.ndarray]) -> int:
         A dataset folder whose manifest says ``row_version`` 1.
     poses_of : callable
         ``poses_of(object_index)`` -> (k, 4, 4) float: that object's candidates' tip poses in
-        the object frame, as the code that made the dataset cached them.
+        the object frame, as the code that made the dataset cached them; or None where they
+        are not known (an object whose mesh now loads differently): its rows get NaN.
 
     Raises
     ------
@@ -69,7 +70,7 @@ def add_tip_poses(folder: Path, poses_of: Callable[[int], np.ndarray]) -> int:
     return rewritten
 
 
-def _tip_poses(table: Any, poses_of: Callable[[int], np.ndarray], name: str) -> np.ndarray:
+def _tip_poses(table: Any, poses_of: Callable[[int], np.ndarray | None], name: str) -> np.ndarray:
     """(n, 4, 4) float: each row's candidate pose, checked against its scene's other rows."""
     n = table.num_rows
     objects = np.asarray(table["object_index"].to_numpy(), dtype=np.int64)
@@ -79,15 +80,21 @@ def _tip_poses(table: Any, poses_of: Callable[[int], np.ndarray], name: str) -> 
     out = np.zeros((n, 4, 4))
     for o in np.unique(objects):
         rows = np.flatnonzero(objects == o)
-        cands = np.asarray(poses_of(int(o)), dtype=float)
+        given = poses_of(int(o))
+        if given is None:
+            out[rows] = np.nan
+            continue
+        cands = np.asarray(given, dtype=float)
         if index[rows].max() >= len(cands):
             raise InputError(
                 f"{name}: object {o}'s rows name candidate {index[rows].max()}, the poses given "
                 f"have {len(cands)}: not the candidates the dataset was made with"
             )
         out[rows] = cands[index[rows]]
-    believed = T_world_tip @ np.linalg.inv(out)
-    for key in set(zip(objects.tolist(), trials.tolist(), strict=True)):
+    known = np.isfinite(out).all(axis=(1, 2))
+    believed = np.full_like(out, np.nan)
+    believed[known] = T_world_tip[known] @ np.linalg.inv(out[known])
+    for key in set(zip(objects[known].tolist(), trials[known].tolist(), strict=True)):
         rows = np.flatnonzero((objects == key[0]) & (trials == key[1]))
         if np.abs(believed[rows] - believed[rows[0]]).max() > POSE_TOLERANCE:
             raise InputError(

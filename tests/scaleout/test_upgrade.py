@@ -89,3 +89,15 @@ def test_candidates_of_another_code_are_refused_and_the_manifest_kept(tmp_path: 
     with pytest.raises(InputError, match="name candidate 5, the poses given have 3"):
         add_tip_poses(tmp_path, lambda o: candidates[o][:3])
     assert json.loads((tmp_path / "manifest.json").read_text())["row_version"] == 1
+
+
+def test_an_object_whose_candidates_are_not_known_gets_nan_poses(tmp_path: Path) -> None:
+    rng = np.random.default_rng(2)
+    candidates = {0: _poses(rng, 6), 1: _poses(rng, 6)}
+    expected = _v1_dataset(tmp_path, candidates, rng)
+    assert add_tip_poses(tmp_path, lambda o: candidates[0] if o == 0 else None) == 2
+    table = read_dataset(tmp_path)
+    T = np.asarray(table["T_obj_tip"].to_pylist(), dtype=float).reshape(-1, 4, 4)
+    objects = np.asarray(table["object_index"].to_pylist())
+    assert np.isnan(T[objects == 1]).all() and np.isfinite(T[objects == 0]).all()
+    assert len(expected) == len(T)
