@@ -169,10 +169,13 @@ def test_the_predictor_policy_runs_an_episode(model_and_data: tuple, tmp_path: P
 
 
 def test_the_shipped_model_loads_with_its_record() -> None:
+    from analytic_planner.learned import LAYOUTS
+
     model = load_model("shipped")
     assert model.record["command"].startswith("sawyer-grasp predictor")
     assert 0.5 < model.record["heldout_auc"] <= 1.0
-    p = model.predict(np.zeros((2, len(MODEL_FEATURES))))
+    assert model.feature_names in LAYOUTS
+    p = model.predict(np.zeros((2, len(model.feature_names))))
     assert p.shape == (2,) and np.all((p > 0) & (p < 1))
 
 
@@ -301,7 +304,8 @@ def test_plan_gives_a_geometry_model_what_the_pads_meet(
 @pytest.mark.slow
 def test_the_env_offer_gives_a_geometry_model_the_believed_pose(model_and_data: tuple) -> None:
     """The geometry of each offered candidate under the pose the attempt is aimed with (the
-    believed one: the policy cannot see the true one)."""
+    believed one: the policy cannot see the true one; the geometry features depend only on
+    which way is up, which the env's yaw and x-y calibration error leave as it is)."""
     from agents.policies import offer_inputs
     from analytic_planner.pad_geometry import pad_geometry
     from sawyer_grasp_env.config import EnvConfig
@@ -311,12 +315,14 @@ def test_the_env_offer_gives_a_geometry_model_the_believed_pose(model_and_data: 
     geo = _geometry_model(model, "height", 1.0)
     env = SawyerGraspEnv(EnvConfig(objects="bundled"))
     try:
-        env.reset(seed=4)
+        env.reset(seed=6)  # the nozzle on its side
         X = offer_inputs(geo, env)
         T_obj_tip = np.array([o["T_obj_tip"] for o in env.offered])
         believed = pad_geometry(env.simulator.mesh, T_obj_tip, env._T_believed[:3, :3])
+        upright = pad_geometry(env.simulator.mesh, T_obj_tip, np.eye(3))
         base = offer_inputs(model, env)
     finally:
         env.close()
     assert X.shape == (len(T_obj_tip), 35) and np.array_equal(X[:, :20], base)
     assert np.allclose(X[:, 20:], believed, atol=1e-9)
+    assert not np.allclose(X[:, 20:], upright, atol=1e-3)  # the resting pose matters
