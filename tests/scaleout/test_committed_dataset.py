@@ -1,0 +1,75 @@
+"""The committed dataset of random_urdfs:train (``datasets/``) and its seeded sample for tests
+(``tests/data/dataset-sample``): its summary adds up, its rows are consistent, and the meshes
+they were made on still load as the same meshes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scaleout.shards import read_dataset
+
+ROOT = Path(__file__).resolve().parents[2]
+FULL = ROOT / "datasets" / "random_urdfs-train"
+SAMPLE = ROOT / "tests" / "data" / "dataset-sample"
+
+
+def test_the_summary_is_the_shards() -> None:
+    table = read_dataset(FULL)
+    summary = json.loads((FULL / "summary.json").read_text())
+    success = np.asarray(table["success"].to_numpy(), dtype=bool)
+    assert summary["rows"] == table.num_rows
+    assert summary["success_rate"] == pytest.approx(success.mean())
+    assert summary["objects_with_rows"] == len(set(table["object"].to_pylist()))
+    failures = table["failure"].to_pylist()
+    assert summary["failures"] == {k: failures.count(k) for k in set(failures) if k is not None}
+    manifest = json.loads((FULL / "manifest.json").read_text())
+    assert summary["shards"] == summary["tasks"] == manifest["objects_count"]
+
+
+def test_the_sample_is_shards_of_the_full_dataset() -> None:
+    assert json.loads((SAMPLE / "manifest.json").read_text()) == json.loads(
+        (FULL / "manifest.json").read_text()
+    )
+    shards = sorted(SAMPLE.glob("shard-*.parquet"))
+    assert len(shards) >= 5
+    for shard in shards:
+        assert shard.read_bytes() == (FULL / shard.name).read_bytes()
+
+
+def test_the_sample_rows_are_consistent_and_their_meshes_load_the_same() -> None:
+    """One rigid believed object pose per scene, within a calibration error of the true pose,
+    and every object's mesh file loads to the mesh its rows were made on."""
+    from sawyer_grasp_env.candidates import load_object_mesh, object_files
+    from sawyer_grasp_env.sim.collision_shape import mesh_digest
+
+    table = read_dataset(SAMPLE)
+    n = table.num_rows
+    T_tip = np.asarray(table["T_world_tip"].to_pylist()).reshape(n, 4, 4)
+    T_obj_tip = np.asarray(table["T_obj_tip"].to_pylist()).reshape(n, 4, 4)
+    T_true = np.asarray(table["T_world_obj"].to_pylist()).reshape(n, 4, 4)
+    believed = T_tip @ np.linalg.inv(T_obj_tip)
+    objects = table["object_index"].to_pylist()
+    scenes = list(zip(objects, table["trial"].to_pylist(), strict=True))
+    for scene in set(scenes):
+        mine = [i for i, s in enumerate(scenes) if s == scene]
+        assert np.allclose(believed[mine], believed[mine[0]], atol=1e-9)
+    assert np.abs(believed[:, :3, 3] - T_true[:, :3, 3]).max() < 0.03
+    files = object_files("random_urdfs:train")
+    hashes = table["mesh_hash"].to_pylist()
+    for o in sorted(set(objects)):
+        assert mesh_digest(load_object_mesh(files[o])) == hashes[objects.index(o)]
+
+
+def test_a_model_with_geometry_trains_on_the_sample() -> None:
+    from agents.predictor import FitConfig, fit_model, read_grasps
+    from analytic_planner.learned import GEOMETRY_MODEL_FEATURES
+
+    data = read_grasps([SAMPLE], geometry=True)
+    assert data.names == GEOMETRY_MODEL_FEATURES and np.isfinite(data.X).all()
+    model = fit_model(data, FitConfig(hidden=(8,), epochs=50, seed=0), {})
+    p = model.predict(data.X)
+    assert p.shape == data.y.shape and np.all((p > 0) & (p < 1))
