@@ -53,9 +53,9 @@ demo: $(STAMP)
 	@echo "== the pawn's robust-FC plan again in the environment's fast physics profile (README: 'Physics profiles')"
 	@$(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/pawn-robust_force_closure.json --trials 3 \
 	  --pose-noise 0.005 --yaw-noise 2 --profile fast
-	@echo "== SawyerGrasp-v0: the baselines a learned policy has to beat (same 20 seeded episodes)"
+	@echo "== SawyerGrasp-v0: the baselines a learned policy has to beat, and the shipped success model (same 20 seeded episodes)"
 	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy random \
-	  --policy analytic:robust_force_closure --policy oracle
+	  --policy analytic:robust_force_closure --policy predictor:shipped --policy oracle
 	@echo "== replaying the pawn's robust-FC plan on the Sawyer: a dry run (every motion checked)"
 	@$(VENV)/bin/sawyer-grasp replay $(OUT)/pawn-robust_force_closure.json | grep "^grasp"
 	@$(MAKE) --no-print-directory rehearsal OUT=$(OUT)
