@@ -123,7 +123,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from agents.evaluate import evaluate, table
     from agents.policies import policy_named
     from analytic_planner.progress import progress_bar
-    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+    from sawyer_grasp_env.sim.process import c_stdout_to_stderr
     from scaleout.backends import Backend
 
     c_stdout_to_stderr()
@@ -154,7 +154,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         require_rl,
         train,
     )
-    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+    from sawyer_grasp_env.sim.process import c_stdout_to_stderr
 
     require_rl()  # before any folder is made
     c_stdout_to_stderr()

@@ -32,7 +32,7 @@ from meshes.convex_fit import CompoundFit, compound_fit
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.collision_shape import _run_vhacd, collision_shape
 from sawyer_grasp_env.sim.config import ContactPhysics, DecompositionConfig
-from sawyer_grasp_env.sim.scene import quiet_stdout
+from sawyer_grasp_env.sim.process import quiet_stdout
 
 FORCE = 20.0
 

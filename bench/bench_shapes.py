@@ -77,7 +77,7 @@ def main() -> None:
     from sawyer_grasp_env.candidates import object_candidates
     from sawyer_grasp_env.sim.collision_shape import collision_shape
     from sawyer_grasp_env.sim.config import DecompositionConfig
-    from sawyer_grasp_env.sim.scene import cache_dir
+    from sawyer_grasp_env.sim.process import cache_dir
 
     print("| object | recipe | fit median / p95 mm | parts | shape s | candidates s | lift/s |")
     print("|---|---|---|---:|---:|---:|---:|")

@@ -32,7 +32,7 @@ from analytic_planner.progress import stage_bar
 from analytic_planner.scoring import score_grasps
 from meshes.errors import InputError
 from meshes.mass import center_of_mass
-from sawyer_grasp_env.sim.scene import cache_dir
+from sawyer_grasp_env.sim.process import cache_dir
 
 FIELDS = (
     "points",

@@ -180,7 +180,7 @@ def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser])
 def _cmd_report(args: argparse.Namespace) -> int:
     from sawyer_grasp_env.report import check_inputs, config_from_args, run_report
     from sawyer_grasp_env.report_pages import write_report
-    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+    from sawyer_grasp_env.sim.process import c_stdout_to_stderr
 
     c_stdout_to_stderr()
     config = config_from_args(
@@ -263,7 +263,7 @@ def _load_grasps(args: argparse.Namespace) -> _Grasps:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+    from sawyer_grasp_env.sim.process import c_stdout_to_stderr
 
     c_stdout_to_stderr()
     if args.frames_collision and not args.frames:
@@ -384,7 +384,7 @@ def _cmd_env(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import sawyer_grasp_env  # noqa: F401  (registration)
-    from sawyer_grasp_env.sim.scene import c_stdout_to_stderr
+    from sawyer_grasp_env.sim.process import c_stdout_to_stderr
 
     c_stdout_to_stderr()
 

@@ -340,7 +340,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         built and roughly how long it takes. Nothing when both are cached."""
         from sawyer_grasp_env.candidates import candidates_cached
         from sawyer_grasp_env.sim.collision_shape import is_cached
-        from sawyer_grasp_env.sim.scene import cache_dir
+        from sawyer_grasp_env.sim.process import cache_dir
 
         work = []
         if not is_cached(mesh, cache_dir(), self.config.sim.decomposition):

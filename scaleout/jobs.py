@@ -44,7 +44,7 @@ def warm_object(objects: str, index: int, pairs: int) -> dict[str, Any]:
     from sawyer_grasp_env.candidates import load_object_mesh, object_candidates, object_files
     from sawyer_grasp_env.sim.collision_shape import collision_shape
     from sawyer_grasp_env.sim.config import SimConfig
-    from sawyer_grasp_env.sim.scene import cache_dir
+    from sawyer_grasp_env.sim.process import cache_dir
 
     path = object_files(objects)[index]
     start = time.perf_counter()

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import sys
 import tempfile
 import time
@@ -31,6 +30,7 @@ from meshes.convex_fit import CompoundFit, compound_fit
 from meshes.errors import InputError
 from meshes.hull import simplify_hull
 from sawyer_grasp_env.sim.config import DecompositionConfig
+from sawyer_grasp_env.sim.process import atomic_write_text, quiet_stdout
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ def collision_shape(
     _write_parts(path, parts)
     for i, part in enumerate(parts):
         _write_parts(path.with_name(f"{path.stem}-part{i:03d}.obj"), [part])
-    _write_text(meta, json.dumps(_meta_dict(shape), indent=2))
+    atomic_write_text(meta, json.dumps(_meta_dict(shape), indent=2))
     (announce or _to_stderr)(f"collision shape built: {shape.describe()}")
     return shape
 
@@ -239,7 +239,6 @@ def part_hulls(parts: list[tuple[np.ndarray, np.ndarray]]) -> list[trimesh.Trime
 def _run_vhacd(
     mesh: trimesh.Trimesh, client: Any, resolution: int, concavity: float
 ) -> list[trimesh.Trimesh]:
-    from sawyer_grasp_env.sim.scene import quiet_stdout
 
     with tempfile.TemporaryDirectory() as tmp:
         src, out = Path(tmp) / "source.obj", Path(tmp) / "parts.obj"
@@ -277,14 +276,7 @@ def _write_parts(path: Path, parts: list[trimesh.Trimesh]) -> None:
         lines.extend(f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in part.vertices)
         lines.extend(f"f {a + offset} {b + offset} {c + offset}" for a, b, c in part.faces)
         offset += len(part.vertices)
-    _write_text(path, "\n".join(lines) + "\n")
-
-
-def _write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def _meta_dict(shape: CollisionShape) -> dict[str, object]:

@@ -71,7 +71,7 @@ class GraspSimulator:
         gui: bool = False,
         visuals: bool = True,
     ) -> None:
-        from sawyer_grasp_env.sim.scene import quiet_stdout, silence_stdout_at_exit
+        from sawyer_grasp_env.sim.process import quiet_stdout, silence_stdout_at_exit
 
         require_solid(mesh)  # before connecting: a refused mesh leaves no client behind
         silence_stdout_at_exit()
@@ -699,7 +699,7 @@ class GraspSimulator:
 
     def close(self) -> None:
         """Disconnect the physics client and return its freed memory to the system."""
-        from sawyer_grasp_env.sim.scene import quiet_stdout, release_freed_memory
+        from sawyer_grasp_env.sim.process import quiet_stdout, release_freed_memory
 
         with quiet_stdout(stderr=True):  # disconnecting prints PyBullet's build time again
             self.client.disconnect()

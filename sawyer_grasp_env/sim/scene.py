@@ -2,17 +2,8 @@
 
 from __future__ import annotations
 
-import atexit
-import contextlib
-import ctypes
-import ctypes.util
-import functools
 import hashlib
-import os
-import sys
-import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +16,7 @@ from meshes.mass import mass_frame
 from sawyer_grasp_env.robot.urdf import NEUTRAL, GripperGeometry, sawyer_urdf
 from sawyer_grasp_env.sim.collision_shape import collision_shape, mesh_digest, read_parts
 from sawyer_grasp_env.sim.config import SimConfig
+from sawyer_grasp_env.sim.process import atomic_write_text, cache_dir
 
 #: Largest convex part (vertices) for which the separating-axis contact test is switched on.
 SAT_MAX_VERTICES = 64
@@ -32,122 +24,12 @@ ARM_JOINTS = tuple(f"right_j{i}" for i in range(7))
 FINGER_JOINTS = ("right_gripper_l_finger_joint", "right_gripper_r_finger_joint")
 
 
-def cache_dir() -> Path:
-    """Where generated URDFs and convex decompositions are kept (``SAWYER_GRASP_CACHE``)."""
-    root = os.environ.get("SAWYER_GRASP_CACHE") or Path.home() / ".cache" / "sawyer-grasp"
-    path = Path(root)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def _atomic_write(path: Path, data: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
-
-
-def release_freed_memory() -> None:
-    """Hand the C heap's freed pages back to the operating system (glibc ``malloc_trim``).
-
-    A closed PyBullet client frees its memory, but glibc keeps the freed pages; a worker that
-    opens and closes clients for hundreds of different objects then grows by fragmentation
-    alone (measured: ~170 MB to ~290 MB over 400 objects, back to ~185 MB after a trim). A
-    no-op where the C library has no ``malloc_trim`` (macOS, musl).
-    """
-    trim = _malloc_trim()
-    if trim is not None:
-        trim(0)
-
-
-@functools.cache
-def _malloc_trim() -> Any:
-    """glibc's ``malloc_trim``, or None (looked up once: ``find_library`` runs ldconfig)."""
-    name = ctypes.util.find_library("c")
-    try:
-        return ctypes.CDLL(name).malloc_trim if name else None
-    except (OSError, AttributeError):
-        return None
-
-
-@contextlib.contextmanager
-def quiet_stdout(stderr: bool = False) -> Iterator[None]:
-    """Silence output written to file descriptor 1 (by C code too) inside the block, and with
-    ``stderr`` descriptor 2 as well (PyBullet prints its build time there on import; Python's
-    own errors in the block are exceptions, raised after the streams are restored)."""
-    fds = (1, 2) if stderr else (1,)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = [os.dup(fd) for fd in fds]
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        for fd in fds:
-            os.dup2(devnull, fd)
-        yield
-    finally:
-        _flush_c_stdio()
-        for fd, keep in zip(fds, saved, strict=True):
-            os.dup2(keep, fd)
-            os.close(keep)
-        os.close(devnull)
-
-
-def _flush_c_stdio() -> None:
-    """Flush C stdio buffers, so text printed by C code inside the block is dropped with it."""
-    try:
-        import ctypes
-
-        ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # no libc symbols (not Linux/macOS): nothing to flush
-        pass
-
-
-def c_stdout_to_stderr() -> None:
-    """From now on, text that C code writes to file descriptor 1 goes to stderr, while Python's
-    ``sys.stdout`` keeps writing to the real standard output.
-
-    PyBullet prints its build time from C at unpredictable moments (import, connect, exit); a
-    command whose standard output is machine-read (``--json``) calls this first. It does nothing
-    when ``sys.stdout`` is not file descriptor 1 (already redirected, or captured by a test).
-    """
-    try:
-        if sys.stdout.fileno() != 1:
-            return
-    except (AttributeError, OSError, ValueError):
-        return
-    sys.stdout.flush()
-    real_stdout = os.dup(1)
-    os.dup2(2, 1)
-    sys.stdout = os.fdopen(real_stdout, "w", buffering=1)
-
-
-_SILENCED = False
-
-
-def silence_stdout_at_exit() -> None:
-    """PyBullet prints its build time again while the process exits, after Python is done; send
-    file descriptor 1 to /dev/null by then so that machine-read output (``--json``) stays clean."""
-    global _SILENCED
-    if _SILENCED:
-        return
-    _SILENCED = True
-
-    def _silence() -> None:
-        with contextlib.suppress(OSError, ValueError):  # a closed pipe (| head) is no error
-            sys.stdout.flush()
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        _flush_c_stdio()
-
-    atexit.register(_silence)
-
-
 def robot_urdf_path(gripper: GripperGeometry) -> Path:
     """The generated robot URDF for this gripper, written once per distinct text."""
     text = sawyer_urdf(gripper)
     path = cache_dir() / f"sawyer-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.exists():
-        _atomic_write(path, text)
+        atomic_write_text(path, text)
     return path
 
 
@@ -291,7 +173,7 @@ def object_model(
     shape = collision_shape(mesh, cache_dir(), cfg.decomposition, c)
     visual = cache_dir() / f"visual-{mesh_digest(mesh)}.obj"
     if not visual.exists():
-        _atomic_write(visual, trimesh.exchange.obj.export_obj(mesh))
+        atomic_write_text(visual, trimesh.exchange.obj.export_obj(mesh))
     frame = mass_frame(mesh, 1.0)
     T_body_obj = np.linalg.inv(frame.T_obj_principal)
     looks = shape.part_paths if cfg.show_collision else [visual]
@@ -300,7 +182,7 @@ def object_model(
     text = object_urdf(shape.part_paths, looks, T_body_obj, frame.inertia)
     path = cache_dir() / f"object-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.exists():
-        _atomic_write(path, text)
+        atomic_write_text(path, text)
     largest = max(len(part.vertices) for part in read_parts(shape.path))
     return ObjectModel(path, frame.T_obj_principal, frame.inertia, largest)
 
