@@ -147,13 +147,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     import sys
 
-    from agents.train import (
-        TrainConfig,
-        check_hyperparameters,
-        parse_overrides,
-        require_rl,
-        train,
-    )
+    from agents.algorithms import require_rl
+    from agents.train import TrainConfig, check_hyperparameters, parse_overrides, train
     from sawyer_grasp_env.sim.process import c_stdout_to_stderr
 
     require_rl()  # before any folder is made

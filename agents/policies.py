@@ -151,7 +151,7 @@ def offer_inputs(model: Any, env: Any) -> np.ndarray:
 
 def model_policy(path: str) -> Policy:
     """A trained model's deterministic action (masked for MaskablePPO)."""
-    from agents.train import load_model
+    from agents.algorithms import load_model
 
     model = load_model(path)
 

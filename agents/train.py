@@ -18,14 +18,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.algorithms import ACTION_SPACES, algorithm, require_rl
 from meshes.errors import InputError
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
-ACTION_SPACES = {
-    "ppo": ("select_residual", "select", "residual"),
-    "sac": ("select_residual", "residual"),
-    "maskable_ppo": ("select",),
-}
 
 
 @dataclass(frozen=True)
@@ -130,7 +126,7 @@ def check_hyperparameters(config: TrainConfig) -> dict[str, Any]:
     import inspect
 
     hp = hyperparameters(config)
-    known = set(inspect.signature(_algorithm(config.algo).__init__).parameters)
+    known = set(inspect.signature(algorithm(config.algo).__init__).parameters)
     known |= {"n_timesteps", "n_envs", "policy"}
     unknown = sorted(set(config.overrides) - known)
     if unknown:
@@ -175,42 +171,6 @@ def _vec_env(
     return SubprocVecEnv(builders, start_method="forkserver")
 
 
-def require_rl() -> None:
-    """One clear line when stable-baselines3 (the ``rl`` extra) is not installed.
-
-    Raises
-    ------
-    InputError
-        Naming the extra and the CPU-torch step.
-    """
-    import importlib.util
-
-    wanted = ("stable_baselines3", "sb3_contrib")
-    missing = [m for m in wanted if importlib.util.find_spec(m) is None]
-    if missing:
-        raise InputError(
-            f"training and trained policies need {' and '.join(missing)}: pip install "
-            "'sawyer-grasp[rl]' (install torch's CPU build first to avoid a CUDA download: "
-            "README, 'Install')"
-        )
-
-
-def _algorithm(algo: str) -> Any:
-    require_rl()
-    try:
-        if algo == "maskable_ppo":
-            from sb3_contrib import MaskablePPO
-
-            return MaskablePPO
-        from stable_baselines3 import PPO, SAC
-    except ImportError:
-        raise InputError(
-            "training and trained policies need stable-baselines3 and sb3-contrib: pip install "
-            "'sawyer-grasp[rl]' (install torch's CPU build first to avoid a CUDA download)"
-        ) from None
-    return {"ppo": PPO, "sac": SAC}[algo]
-
-
 def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     """Train and save; returns the final model's path (``out/model.zip``)."""
     require_rl()
@@ -238,7 +198,7 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
         ),
     ]
     policy = hp.pop("policy")
-    model = _algorithm(config.algo)(
+    model = algorithm(config.algo)(
         policy, env, seed=config.seed, tensorboard_log=str(out / "tb"), verbose=0, **hp
     )
     facts: dict[str, Any] = {}
@@ -299,25 +259,6 @@ def _write_run_record(
         revision = "unknown"
     record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision, **facts}
     (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
-
-
-def load_model(path: str | Path) -> Any:
-    """A trained model from its run folder's ``model.zip`` (the algorithm from ``config.json``
-    beside it, else tried in turn)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"model file not found: {path}")
-    record = path.parent / "config.json"
-    algos = list(ACTION_SPACES)
-    if record.is_file():
-        algos = [json.loads(record.read_text())["config"]["algo"]]
-    for algo in algos:
-        cls = _algorithm(algo)  # a missing stable-baselines3 is said as such, not as a bad file
-        try:
-            return cls.load(path, device="cpu")
-        except (ValueError, KeyError, RuntimeError):
-            continue
-    raise InputError(f"{path}: not a model of {', '.join(algos)}")
 
 
 if __name__ == "__main__":

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.algorithms import load_model
 from agents.evaluate import evaluate
-from agents.train import TrainConfig, hyperparameters, load_model, train
+from agents.train import TrainConfig, hyperparameters, train
 
 TINY = {"objects": "bundled", "eval_objects": "bundled", "eval_episodes": 2, "n_envs": 1}
 

@@ -24,7 +24,7 @@ def _widest_first(path: Path) -> str:
 
 @pytest.mark.parametrize(("algo", "mode"), [("maskable_ppo", "select"), ("ppo", "select_residual")])
 def test_cloning_reproduces_the_models_choice(tmp_path: Path, algo: str, mode: str) -> None:
-    from agents.train import _algorithm
+    from agents.algorithms import algorithm as _algorithm
     from agents.warm_start import agreement, clone, collect
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
