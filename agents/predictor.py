@@ -119,8 +119,9 @@ def read_grasps(folders: list[Path], geometry: bool = False) -> GraspTable:
 
 
 def row_geometry(folder: Path, table: Any) -> np.ndarray:
-    """(n, 15) float: what the pads meet for each row of a dataset (row version 2), under the
-    object pose the row's grasp was aimed with (``T_world_tip @ inv(T_obj_tip)``).
+    """(n, 15) float: what the pads meet (``GEOMETRY_NAMES``) for each row of a dataset (row
+    version 2), under the object pose the row's grasp was aimed with
+    (``T_world_tip @ inv(T_obj_tip)``).
 
     The rows of an object whose mesh file now loads as another mesh than the rows name (its
     ``mesh_hash``) get NaN, with one warning: their candidates are not on this mesh; so do rows
@@ -134,7 +135,7 @@ def row_geometry(folder: Path, table: Any) -> np.ndarray:
     import json
     import warnings
 
-    from analytic_planner.pad_geometry import pad_geometry
+    from analytic_planner.pad_geometry import GEOMETRY_NAMES, pad_geometry
     from sawyer_grasp_env.candidates import load_object_mesh, object_files
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.sim.collision_shape import mesh_digest
@@ -152,7 +153,7 @@ def row_geometry(folder: Path, table: Any) -> np.ndarray:
     T_world_tip = np.asarray(table["T_world_tip"].to_pylist(), dtype=float).reshape(n, 4, 4)
     R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
     gripper = EnvConfig().sim.gripper
-    out, changed = np.full((n, 15), np.nan), []
+    out, changed = np.full((n, len(GEOMETRY_NAMES)), np.nan), []
     for o in np.unique(objects):
         rows = np.flatnonzero(objects == o)
         mesh = load_object_mesh(files[o])
