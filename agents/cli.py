@@ -32,7 +32,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "model.zip from 'sawyer-grasp train', and oracle (tries every offered candidate in "
             "simulation and takes one that succeeds: the upper bound of selection), and "
             "oracle:residual (as oracle, also trying each candidate with a few random small "
-            "pose residuals: how much residuals could add). Give "
+            "pose residuals: how much residuals could add), and corrected:METRIC (as "
+            "analytic:METRIC, aimed where the wrist camera sees the object; needs --pose-cue "
+            "camera). Give "
             "several --policy to compare them on the same episodes; --backend spreads the "
             "episodes over workers with the same results."
         ),
@@ -45,6 +47,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the first episode (0)")
     e.add_argument("--place", action="store_true", help="success needs placing upright too")
     e.add_argument("--json", action="store_true", help="print one JSON object per policy")
+    e.add_argument(
+        "--pose-cue",
+        choices=("none", "camera"),
+        default="none",
+        help=(
+            "camera: the env also looks at the object with the wrist camera, for policies that "
+            "read it (a model trained with it gets it anyway)"
+        ),
+    )
     _backend_args(e)
     e.set_defaults(func=_cmd_evaluate)
     t = sub.add_parser(
@@ -82,6 +93,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     t.add_argument(
         "--bc-episodes", type=positive_int, default=400, help="episodes to clone from (400)"
+    )
+    t.add_argument(
+        "--pose-cue",
+        choices=("none", "camera"),
+        default="none",
+        help="camera: the observation shows the wrist camera's view of the calibration error",
     )
     t.add_argument("--out", required=True, help="run folder")
     t.set_defaults(func=_cmd_train)
@@ -130,11 +147,21 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for name in args.policy:
         policy_named(name)  # refuse a bad name before any episode runs
     backend = Backend(args.backend, args.workers, args.address)
+    env = {"pose_cue": "camera"} if args.pose_cue == "camera" else {}
     results = []
     for name in args.policy:
         with progress_bar(args.episodes, name) as advance:
             results.append(
-                evaluate(name, args.objects, args.episodes, args.seed, args.place, advance, backend)
+                evaluate(
+                    name,
+                    args.objects,
+                    args.episodes,
+                    args.seed,
+                    args.place,
+                    advance,
+                    backend,
+                    **env,
+                )
             )
     if args.json:
         out = [r.to_json() for r in results]
@@ -166,6 +193,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         overrides=parse_overrides(args.hp),
         warm_start=args.warm_start,
         bc_episodes=args.bc_episodes,
+        pose_cue=args.pose_cue,
     )
     check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())

@@ -144,9 +144,8 @@ def episode_outcomes(
 
     act: Policy = policy_named(policy)
     overrides = dict(env_overrides)
-    mode = model_action_mode(policy)
-    if mode is not None:  # a trained model acts in the action mode it was trained in
-        overrides.setdefault("action_mode", mode)
+    for key, value in model_env(policy).items():  # a trained model acts in its own env
+        overrides.setdefault(key, value)
     env = SawyerGraspEnv(EnvConfig(objects=objects, place=place, **overrides))
     out = []
     try:
@@ -165,8 +164,10 @@ def episode_outcomes(
     return out
 
 
-def model_action_mode(policy: str) -> str | None:
-    """The action mode a model policy was trained in (from its run's ``config.json``)."""
+def model_env(policy: str) -> dict[str, str]:
+    """The env settings a model policy was trained with, from its run's ``config.json``:
+    ``action_mode`` and ``pose_cue`` (``{}`` for a policy that is not a model; a run
+    recorded before the pose cue existed had none)."""
     import json
     from pathlib import Path
 
@@ -175,8 +176,9 @@ def model_action_mode(policy: str) -> str | None:
     path = PRETRAINED if policy == "pretrained" else Path(policy)
     record = path.parent / "config.json"
     if (not policy.endswith(".zip") and policy != "pretrained") or not record.is_file():
-        return None
-    return str(json.loads(record.read_text())["config"]["action_mode"])
+        return {}
+    config = json.loads(record.read_text())["config"]
+    return {"action_mode": str(config["action_mode"]), "pose_cue": config.get("pose_cue", "none")}
 
 
 #: Object sets up to this size get a row per object in :func:`table` (larger: in ``--json``).

@@ -6,6 +6,10 @@
   (:func:`analytic_planner.planner.rank_order`), no residual.
 - ``predictor:PATH``: the offered candidate of highest P(success) by a learned success model
   (:mod:`analytic_planner.learned`; ``predictor:shipped`` is the shipped one), no residual.
+- ``corrected:METRIC``: as ``analytic:METRIC``, with the residual that aims the tip where the
+  wrist camera sees the object (:attr:`SawyerGraspEnv.camera_residuals`, clipped to the action's
+  range): the pose cue followed in full, by hand (needs ``pose_cue="camera"`` and a residual
+  action mode). What a residual policy that learned to read the cue should at least match.
 - ``oracle``: tries every offered candidate in simulation from the episode's state
   (:meth:`SawyerGraspEnv.simulate_candidate`) and takes the first that succeeds: the upper bound
   of selection.
@@ -70,17 +74,40 @@ def analytic_policy(metric: str) -> Policy:
         )
 
     def act(env: Any, obs: Any, rng: np.random.Generator) -> Any:
-        offered = env.offered
-        if not offered:
+        return action_for(env, _best_by(env, metric))
+
+    return act
+
+
+def _best_by(env: Any, metric: str) -> int:
+    """The offered candidate ranked first by ``metric`` (0 when none is offered)."""
+    offered = env.offered
+    if not offered:
+        return 0
+    order = rank_order(
+        np.array([o["gravity_resistance"] for o in offered]),
+        np.array([o["ferrari_canny"] for o in offered]),
+        np.array([o["robust_force_closure"] for o in offered]),
+        metric,
+        env.config.weights,
+    )
+    return int(order[0])
+
+
+def corrected_policy(metric: str) -> Policy:
+    """The best offered candidate by ``metric``, aimed where the camera sees the object."""
+    analytic_policy(metric)  # the metric's check
+
+    def act(env: Any, obs: Any, rng: np.random.Generator) -> Any:
+        if env.config.action_mode == "select" or env.config.pose_cue != "camera":
+            raise InputError(
+                "corrected:METRIC needs the env's pose cue (--pose-cue camera) and a residual "
+                "action mode (select_residual or residual)"
+            )
+        k = 0 if env.config.action_mode == "residual" else _best_by(env, metric)
+        if not env.offered:
             return action_for(env, 0)
-        order = rank_order(
-            np.array([o["gravity_resistance"] for o in offered]),
-            np.array([o["ferrari_canny"] for o in offered]),
-            np.array([o["robust_force_closure"] for o in offered]),
-            metric,
-            env.config.weights,
-        )
-        return action_for(env, int(order[0]))
+        return action_for(env, k, np.clip(env.camera_residuals[k], -1.0, 1.0))
 
     return act
 
@@ -168,7 +195,8 @@ PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "model.zip"
 
 
 def policy_named(name: str) -> Policy:
-    """``random``, ``oracle``, ``oracle:residual``, ``analytic:METRIC``, ``predictor:PATH``,
+    """``random``, ``oracle``, ``oracle:residual``, ``analytic:METRIC``, ``corrected:METRIC``,
+    ``predictor:PATH``,
     ``pretrained`` or a model file (.zip).
 
     Raises
@@ -184,6 +212,8 @@ def policy_named(name: str) -> Policy:
         return residual_oracle_policy
     if name.startswith("analytic:"):
         return analytic_policy(name.split(":", 1)[1])
+    if name.startswith("corrected:"):
+        return corrected_policy(name.split(":", 1)[1])
     if name.startswith("predictor:"):
         return predictor_policy(name.split(":", 1)[1])
     if name == "pretrained":
@@ -193,6 +223,7 @@ def policy_named(name: str) -> Policy:
     if name.endswith(".zip"):
         return model_policy(name)
     raise InputError(
-        f"unknown policy {name!r}; expected random, oracle, oracle:residual, analytic:METRIC "
+        f"unknown policy {name!r}; expected random, oracle, oracle:residual, analytic:METRIC, "
+        "corrected:METRIC "
         f"({', '.join(METRICS)}), predictor:PATH|shipped, pretrained or a model file (.zip)"
     )

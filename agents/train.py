@@ -49,6 +49,9 @@ class TrainConfig:
         A success model (file or ``shipped``) to behaviour-clone before RL
         (:mod:`agents.warm_start`), on ``bc_episodes`` seeded training episodes.
     bc_episodes : int
+    pose_cue : {"none", "camera"}
+        The env's pose cue (:class:`sawyer_grasp_env.config.EnvConfig`): ``"camera"`` lets a
+        residual see the calibration error.
     """
 
     algo: str = "ppo"
@@ -64,8 +67,11 @@ class TrainConfig:
     overrides: dict[str, Any] = field(default_factory=dict)
     warm_start: str | None = None
     bc_episodes: int = 400
+    pose_cue: str = "none"
 
     def __post_init__(self) -> None:
+        if self.pose_cue not in ("none", "camera"):
+            raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
         if self.algo not in ACTION_SPACES:
             raise InputError(f"algo must be one of {', '.join(ACTION_SPACES)}, got {self.algo!r}")
         if self.action_mode not in ACTION_SPACES[self.algo]:
@@ -145,27 +151,32 @@ def check_hyperparameters(config: TrainConfig) -> dict[str, Any]:
     return hp
 
 
-def _make_env(objects: str, action_mode: str, rank: int, seed: int) -> Any:
+def _make_env(objects: str, config: TrainConfig) -> Any:
     def build() -> Any:
         from stable_baselines3.common.monitor import Monitor
 
         from sawyer_grasp_env.config import EnvConfig
         from sawyer_grasp_env.env import SawyerGraspEnv
 
-        env = SawyerGraspEnv(EnvConfig(objects=objects, action_mode=action_mode))  # type: ignore[arg-type]
+        env = SawyerGraspEnv(
+            EnvConfig(
+                objects=objects,
+                action_mode=config.action_mode,  # type: ignore[arg-type]
+                pose_cue=config.pose_cue,  # type: ignore[arg-type]
+            )
+        )
         return Monitor(env, info_keywords=("is_success",))  # SB3 seeds worker i with seed + i
 
     return build
 
 
-def _vec_env(
-    objects: str, action_mode: str, n: int, seed: int, subprocess: bool | None = None
-) -> Any:
-    """``n`` environments, in worker processes (``subprocess``, default: when ``n > 1``) or in
-    this one. The evaluation env takes the training env's kind, as SB3's EvalCallback wants."""
+def _vec_env(objects: str, config: TrainConfig, n: int, subprocess: bool | None = None) -> Any:
+    """``n`` environments of ``objects`` as ``config`` sets them, in worker processes
+    (``subprocess``, default: when ``n > 1``) or in this one. The evaluation env takes the
+    training env's kind, as SB3's EvalCallback wants."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    builders = [_make_env(objects, action_mode, i, seed) for i in range(n)]
+    builders = [_make_env(objects, config) for _ in range(n)]
     if not (n > 1 if subprocess is None else subprocess):
         return DummyVecEnv(builders)
     return SubprocVecEnv(builders, start_method="forkserver")
@@ -181,10 +192,9 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     n_envs, steps = int(hp.pop("n_envs")), int(hp.pop("n_timesteps"))
     out.mkdir(parents=True, exist_ok=True)
     set_random_seed(config.seed)
-    env = _vec_env(config.objects, config.action_mode, n_envs, config.seed)
-    eval_env = _vec_env(
-        config.eval_objects, config.action_mode, 1, config.seed + 10_000, subprocess=n_envs > 1
-    )
+    env = _vec_env(config.objects, config, n_envs)
+    eval_env = _vec_env(config.eval_objects, config, 1, subprocess=n_envs > 1)
+    eval_env.seed(config.seed + 10_000)  # held-out episodes of their own, the same every run
     callbacks = [
         CheckpointCallback(max(1, config.checkpoint_freq // n_envs), str(out / "checkpoints")),
         EvalCallback(

@@ -7,10 +7,12 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from meshes.errors import InputError
+from sawyer_grasp_env.pose_cue import CueConfig
 from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
 
 ActionMode = Literal["select_residual", "select", "residual"]
 ObsMode = Literal["state", "depth"]
+PoseCue = Literal["none", "camera"]
 RankMetric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
 
 
@@ -35,6 +37,12 @@ class EnvConfig:
     action_mode : {"select_residual", "select", "residual"}
     obs_mode : {"state", "depth"}
         ``"depth"`` adds a ``depth_size``-square overhead depth image (Dict observation).
+    pose_cue : {"none", "camera"}
+        ``"camera"``: the observation also carries the wrist camera's view of the calibration
+        error, per slot the residual that aims its tip where the camera sees the object
+        (:mod:`sawyer_grasp_env.pose_cue`), looked at once per episode.
+    cue : CueConfig
+        The camera and the fit's trust threshold of ``pose_cue="camera"``.
     max_attempts : int
         Attempts per episode; the object is re-settled between them.
     place : bool
@@ -83,6 +91,8 @@ class EnvConfig:
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     action_mode: ActionMode = "select_residual"
     obs_mode: ObsMode = "state"
+    pose_cue: PoseCue = "none"
+    cue: CueConfig = field(default_factory=CueConfig)
     max_attempts: int = 1
     place: bool = False
     residual_translation: float = 0.02
@@ -133,6 +143,8 @@ class EnvConfig:
             )
         if self.obs_mode not in ("state", "depth"):
             raise InputError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+        if self.pose_cue not in ("none", "camera"):
+            raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
         if len(self.weights) != 3 or not all(0 <= w < float("inf") for w in self.weights):
             raise InputError(f"weights must be 3 finite numbers >= 0, got {self.weights!r}")
         if sum(self.weights) <= 0:

@@ -28,7 +28,10 @@ slot index   meaning
 ===========  =====================================================================================
 
 then: object extents (3, decimetres), believed object position relative to the workspace centre
-(3, decimetres), cos and sin of the believed yaw.
+(3, decimetres), cos and sin of the believed yaw. With ``pose_cue="camera"``, then ``top_k``
+times 6 numbers (per slot, the tip-frame residual, in action units, that aims it where the wrist
+camera sees the object; 0 for an empty slot or an untrusted fit) and 2 (the fit is trusted, its
+RMSE in mm): :mod:`sawyer_grasp_env.pose_cue`.
 
 Action (``action_mode``): ``"select_residual"``: Box(-1, 1, (K + 6,)); argmax of the first K
 picks the candidate, the last 6 are a tip-frame offset (translation times
@@ -69,6 +72,7 @@ from sawyer_grasp_env.candidates import (
     object_files,
 )
 from sawyer_grasp_env.config import EnvConfig
+from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE, CameraEstimate
 
 SLOT = len(FEATURE_NAMES)
 OBJECT_FEATURES = 8
@@ -100,7 +104,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self.render_mode = render_mode
         self._files = object_files(self.config.objects)
         k = self.config.top_k
-        state = spaces.Box(-10.0, 10.0, (k * SLOT + OBJECT_FEATURES,), np.float32)
+        state = spaces.Box(-10.0, 10.0, (self._state_size(),), np.float32)
         if self.config.obs_mode == "depth":
             d = self.config.depth_size
             self.observation_space: spaces.Space[Any] = spaces.Dict(
@@ -123,6 +127,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._pose = 0  # stable-pose index of the current episode
         self._slots: list[np.ndarray] = []
         self._slot_info: list[dict[str, Any]] = []
+        self._seen = CameraEstimate(None, math.nan, "no episode yet")
         #: objects of the set the gripper cannot grasp at all, by index, with the reason
         self.excluded: dict[int, str] = {}
         if len(self._files) <= self.config.eager_check_limit:
@@ -165,6 +170,11 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._attempts = 0
         self._ended = False
         self._select_candidates()
+        if cfg.pose_cue == "camera":
+            from sawyer_grasp_env.pose_cue import camera_estimate
+
+            # a child generator: the camera's draws leave the episode's stream as without it
+            self._seen = camera_estimate(sim, self._T_believed, cfg.cue, rng.spawn(1)[0])
         return self._observation(), {
             "object": self._files[idx].stem,
             "object_index": idx,
@@ -244,6 +254,26 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         ``features`` (the slot's numbers).
         """
         return [dict(info) for info in self._slot_info]
+
+    @property
+    def camera_residuals(self) -> np.ndarray:
+        """(n, 6) float: per offered candidate, the residual (action units, unclipped) that aims
+        it where the wrist camera sees the object (``pose_cue="camera"``); zeros when the
+        camera's fit is not trusted."""
+        from sawyer_grasp_env.pose_cue import tip_offsets
+
+        if self.config.pose_cue != "camera":
+            raise InputError("camera_residuals needs EnvConfig(pose_cue='camera')")
+        if self._seen.T_world_obj is None or not self._slot_info:
+            return np.zeros((len(self._slot_info), SLOT_CUE))
+        cfg = self.config
+        return tip_offsets(
+            self._T_believed,
+            self._seen.T_world_obj,
+            np.array([o["T_obj_tip"] for o in self._slot_info]),
+            cfg.residual_translation,
+            cfg.residual_rotation,
+        )
 
     @property
     def true_object_pose(self) -> np.ndarray:
@@ -399,7 +429,11 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             sim_cfg = dataclasses.replace(self.config.sim, place=self.config.place)
             # "human" opens the PyBullet window where there is a display to open it on
             gui = self.render_mode == "human" and bool(os.environ.get("DISPLAY"))
-            cameras = self.render_mode is not None or self.config.obs_mode == "depth"
+            cameras = (
+                self.render_mode is not None
+                or self.config.obs_mode == "depth"
+                or self.config.pose_cue == "camera"
+            )
             self._sims[idx] = GraspSimulator(mesh, sim_cfg, gui=gui, visuals=cameras)
         return self._sims[idx]
 
@@ -475,9 +509,23 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                         break
         return kept
 
+    def _state_size(self) -> int:
+        k, cue = self.config.top_k, self.config.pose_cue == "camera"
+        return k * SLOT + OBJECT_FEATURES + (k * SLOT_CUE + OBJECT_CUE if cue else 0)
+
+    def _cue_numbers(self) -> np.ndarray:
+        """The observation's pose-cue block (see the module docstring)."""
+        cfg = self.config
+        block = np.zeros(cfg.top_k * SLOT_CUE + OBJECT_CUE)
+        offsets = np.clip(self.camera_residuals, -cfg.cue.clip, cfg.cue.clip)
+        block[: offsets.size] = offsets.ravel()
+        rmse = self._seen.rmse
+        block[-2:] = (float(self._seen.valid), 1000 * rmse if math.isfinite(rmse) else 0.0)
+        return block
+
     def _observation(self) -> Any:
         cfg = self.config
-        obs = np.zeros(cfg.top_k * SLOT + OBJECT_FEATURES, dtype=np.float32)
+        obs = np.zeros(self._state_size(), dtype=np.float32)
         for k, info in enumerate(self._slot_info):
             obs[k * SLOT : (k + 1) * SLOT] = info["features"]
         assert self._current is not None
@@ -490,7 +538,9 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         tail = np.concatenate(
             [mesh.extents * 10, (T[:3, 3] - centre) * 10, [math.cos(yaw), math.sin(yaw)]]
         )
-        obs[cfg.top_k * SLOT :] = tail
+        obs[cfg.top_k * SLOT : cfg.top_k * SLOT + OBJECT_FEATURES] = tail
+        if cfg.pose_cue == "camera":
+            obs[cfg.top_k * SLOT + OBJECT_FEATURES :] = self._cue_numbers()
         obs = np.clip(obs, -10.0, 10.0)
         if cfg.obs_mode == "depth":
             d = cfg.depth_size

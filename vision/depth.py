@@ -50,6 +50,14 @@ class Intrinsics:
         ``rs-enumerate-devices -c`` typically reports for that mode (a 75 x 64 degree view)."""
         return cls()
 
+    @classmethod
+    def d435_424(cls) -> Intrinsics:
+        """A D435's 424 x 240 depth mode (the 848 x 480 view binned by two): fx = fy of about
+        223 px, from the datasheet's 87 degree horizontal field of view. A quarter of the
+        640 x 480 image's pixels (what a per-episode check needs), at 2.2 mm per pixel at 0.5 m.
+        """
+        return cls(width=424, height=240, fx=223.0, fy=223.0, cx=211.5, cy=119.5)
+
 
 def backproject(depth: np.ndarray, K: Intrinsics, T_world_cam: np.ndarray) -> np.ndarray:
     """World points of a depth image's valid pixels.

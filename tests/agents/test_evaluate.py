@@ -59,9 +59,9 @@ def test_parallel_evaluations_are_the_same_episodes(runs: dict[str, list[bool]])
 
 @pytest.mark.slow
 def test_the_shipped_policy_runs_an_episode() -> None:
-    from agents.evaluate import model_action_mode
+    from agents.evaluate import model_env
 
-    assert model_action_mode("pretrained") == "select_residual"
+    assert model_env("pretrained") == {"action_mode": "select_residual", "pose_cue": "none"}
     result = evaluate("pretrained", "bundled", 1, seed=0)
     assert len(result.success) == 1
 

@@ -226,3 +226,52 @@ def test_speckle_nearer_the_centre_does_not_win_over_the_object() -> None:
     seen = _fit(depth, T_cam)
     assert seen.objects_in_view == 1 and not seen.notes
     np.testing.assert_allclose(seen.box.T_world_box[:2, 3], (0.65, 0.12), atol=2e-3)
+
+
+def test_refinement_from_a_tag_guess_recovers_the_pose() -> None:
+    """A pawn rendered where it rests; the guess off by 7 mm and 2.5 degrees (a tag's error):
+    the refined pose is within a millimetre and half a degree, and it keeps the resting pose."""
+    import meshes
+    from sawyer_grasp_env.candidates import object_candidates
+    from vision.register import refine_on_table
+
+    mesh = meshes.load(meshes.bundled_path("pawn")).mesh
+    stable = object_candidates(mesh)
+    k = int(np.argmax(stable.stable_probs))
+    T = np.eye(4)
+    T[:3, :3] = _rz(0.4)
+    T[:3, 3] = (0.66, -0.02, TABLE_Z)
+    T = T @ stable.stable_poses[k]
+    guess = T.copy()
+    guess[:3, :3] = _rz(np.radians(2.5)) @ T[:3, :3]
+    guess[:3, 3] += (0.005, -0.005, 0.0)
+    seen = mesh.copy()
+    seen.apply_transform(T)
+    depth = render([seen], overhead())
+    result = perceive(depth, K, overhead(), np.random.default_rng(0), centre=CENTRE, box=False)
+    reg = refine_on_table(
+        result.points, mesh, result.plane, guess, overhead()[:3, 3], np.random.default_rng(1)
+    )
+    assert reg.stable_pose is None
+    assert np.linalg.norm(reg.T_world_obj[:3, 3] - T[:3, 3]) < 1e-3
+    # the pawn is nearly a solid of revolution: its yaw is told by the points off its axis, so
+    # compare the surface where it is, not the angle: the model's points at the two poses
+    p = mesh.vertices
+    moved = np.linalg.norm(
+        (p @ reg.T_world_obj[:3, :3].T + reg.T_world_obj[:3, 3]) - (p @ T[:3, :3].T + T[:3, 3]),
+        axis=1,
+    )
+    guessed = np.linalg.norm(
+        (p @ guess[:3, :3].T + guess[:3, 3]) - (p @ T[:3, :3].T + T[:3, 3]), axis=1
+    )
+    assert np.median(moved) < 1.5e-3 < np.median(guessed)
+    assert reg.rmse < 2.5e-3  # about the spacing of the 4000 model points on the pawn
+
+
+def test_refinement_needs_points() -> None:
+    from vision.register import refine_on_table
+
+    plane = Plane(np.array([0, 0, 1.0]), TABLE_Z, np.ones(0, bool))
+    rng = np.random.default_rng(0)
+    with pytest.raises(InputError, match="too few"):
+        refine_on_table(np.zeros((3, 3)), trimesh.creation.box(), plane, np.eye(4), np.ones(3), rng)
