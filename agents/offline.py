@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.predictor import GraspTable
 from analytic_planner.learned import SuccessModel
-from analytic_planner.planner import METRICS, learned_order, rank_order
+from analytic_planner.ranking import METRICS, REGISTRY, learned_order, rank_scores
 from analytic_planner.stats import roc_auc, wilson
 
 
@@ -66,12 +66,7 @@ def analytic(data: GraspTable, metric: str) -> OfflineResult:
     s = data.scores
 
     def order(rows: np.ndarray) -> np.ndarray:
-        return rank_order(
-            s["gravity_resistance"][rows],
-            s["ferrari_canny"][rows],
-            s["robust_force_closure"][rows],
-            metric,
-        )
+        return rank_scores({k: v[rows] for k, v in s.items()}, metric)
 
     return OfflineResult(f"analytic:{metric}", choose(data, order), _metric_auc(data, metric))
 
@@ -80,11 +75,8 @@ def _metric_auc(data: GraspTable, metric: str) -> float | None:
     s = data.scores
     if metric == "combined":
         return None
-    if metric == "gravity":  # smaller J is better; J = inf cannot hold the weight at all
-        key = -np.where(np.isfinite(s["gravity_resistance"]), s["gravity_resistance"], 1e9)
-    else:
-        key = s[metric]
-    return roc_auc(key, data.y)
+    info = REGISTRY[metric]  # larger is better for the AUC; J = inf cannot hold the weight
+    return roc_auc(-info.key(s[info.score]), data.y)
 
 
 def learned(data: GraspTable, model: SuccessModel, name: str = "predictor") -> OfflineResult:

@@ -3,7 +3,7 @@
 - ``random``: a uniformly random action (from the action space, seeded).
 - ``analytic:METRIC``: the best offered candidate by METRIC (gravity, ferrari_canny,
   robust_force_closure, combined), ranked by the planner's own function
-  (:func:`analytic_planner.planner.rank_order`), no residual.
+  (:func:`analytic_planner.ranking.rank_order`), no residual.
 - ``predictor:PATH``: the offered candidate of highest P(success) by a learned success model
   (:mod:`analytic_planner.learned`; ``predictor:shipped`` is the shipped one), no residual.
 - ``corrected:METRIC``: as ``analytic:METRIC``, with the residual that aims the tip where the
@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from analytic_planner.planner import METRICS, learned_order, rank_order
+from analytic_planner.ranking import METRICS, REGISTRY, learned_order, rank_scores
 from meshes.errors import InputError
 
 Policy = Callable[[Any, Any, np.random.Generator], Any]
@@ -84,14 +84,8 @@ def _best_by(env: Any, metric: str) -> int:
     offered = env.offered
     if not offered:
         return 0
-    order = rank_order(
-        np.array([o["gravity_resistance"] for o in offered]),
-        np.array([o["ferrari_canny"] for o in offered]),
-        np.array([o["robust_force_closure"] for o in offered]),
-        metric,
-        env.config.weights,
-    )
-    return int(order[0])
+    scores = {m.score: np.array([o[m.score] for o in offered]) for m in REGISTRY.values()}
+    return int(rank_scores(scores, metric, env.config.weights)[0])
 
 
 def corrected_policy(metric: str) -> Policy:

@@ -20,6 +20,7 @@ from analytic_planner.cli_args import (
     positive_int,
 )
 from analytic_planner.planner import with_center_of_mass
+from analytic_planner.ranking import PLAN_METRICS
 from analytic_planner.tables import plan_rows, score_rows, score_table
 from meshes.errors import InputError
 
@@ -169,7 +170,7 @@ def _add_plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     add_mesh_args(plan, camera=True)
     plan.add_argument(
         "--metric",
-        choices=("gravity", "ferrari_canny", "robust_force_closure", "combined", "learned"),
+        choices=PLAN_METRICS,
         default="ferrari_canny",
         help=(
             "ranking metric (ferrari_canny); combined = mean percentile rank of all three; "

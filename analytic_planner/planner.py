@@ -22,6 +22,13 @@ from analytic_planner.config import PREGRASP_OFFSET, GraspConfig
 from analytic_planner.gripper import GripperSpec, collision_parts, padded
 from analytic_planner.plan_file import SCORE_KEYS, Plan, PlannedGrasp, config_dict
 from analytic_planner.poses import tip_poses_from_contacts
+from analytic_planner.ranking import (
+    PLAN_METRICS,
+    PlanMetric,
+    learned_order,
+    rank_order,
+    ranking_key,
+)
 from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
 from analytic_planner.scoring import Scores, score_grasps
 from meshes.errors import InputError
@@ -30,10 +37,7 @@ if TYPE_CHECKING:
     from hardware.feasibility import RobotPlacement
     from meshes import LoadedMesh
 
-Metric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined", "learned"]
-METRICS: tuple[str, ...] = ("gravity", "ferrari_canny", "robust_force_closure", "combined")
-#: What ``plan`` ranks by: the analytic metrics, or a learned success model's P(success).
-PLAN_METRICS: tuple[str, ...] = (*METRICS, "learned")
+Metric = PlanMetric
 #: A robot check: the limit each of the grasps' object-frame tip poses (n, 4, 4) breaks, or None.
 RobotCheck = Callable[[FloatArray], list[str | None]]
 
@@ -532,65 +536,6 @@ def ranking_values(scores: Scores, cfg: PlannerConfig) -> FloatArray:
     )
 
 
-def ranking_key(
-    gravity: FloatArray,
-    ferrari_canny: FloatArray,
-    robust_force_closure: FloatArray,
-    metric: str,
-    weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
-) -> FloatArray:
-    """Sort key per grasp, smaller is better: gravity resistance (N; infinite last), minus
-    Ferrari-Canny, minus robust force closure, or for ``"combined"`` minus the ``weights``-mean
-    of the three percentile ranks. The one ranking of the planner and the environment."""
-    grav = np.where(np.isfinite(gravity), gravity, np.inf)
-    if metric == "gravity":
-        return np.asarray(grav, dtype=float)
-    if metric == "ferrari_canny":
-        return np.asarray(-np.asarray(ferrari_canny, dtype=float))
-    if metric == "robust_force_closure":
-        return np.asarray(-np.asarray(robust_force_closure, dtype=float))
-    if metric != "combined":
-        raise InputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
-    ranks = [
-        _percentile(-grav),
-        _percentile(np.asarray(ferrari_canny, dtype=float)),
-        _percentile(np.asarray(robust_force_closure, dtype=float)),
-    ]
-    w = np.asarray(weights, dtype=float)
-    return np.asarray(-(w @ np.stack(ranks)) / w.sum())
-
-
-def rank_order(
-    gravity: FloatArray,
-    ferrari_canny: FloatArray,
-    robust_force_closure: FloatArray,
-    metric: str,
-    weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
-) -> np.ndarray:
-    """Indices best first by :func:`ranking_key`; values equal to 6 significant digits are ties,
-    broken by robust force closure, then Ferrari-Canny."""
-    key = _quantize(ranking_key(gravity, ferrari_canny, robust_force_closure, metric, weights))
-    return np.lexsort((-np.asarray(ferrari_canny), -np.asarray(robust_force_closure), key))
-
-
-def learned_order(
-    success: FloatArray, ferrari_canny: FloatArray, robust_force_closure: FloatArray
-) -> np.ndarray:
-    """Indices best first by a success model's P(``success``), ties (6 significant digits)
-    broken as :func:`rank_order` breaks them: the one learned ranking of the planner, the
-    predictor policy and the offline evaluation."""
-    key = _quantize(-np.asarray(success, dtype=float))
-    return np.lexsort((-np.asarray(ferrari_canny), -np.asarray(robust_force_closure), key))
-
-
-def _percentile(values: FloatArray) -> FloatArray:
-    """Rank of each value among all, in [0, 1] (ties share the mean rank); higher is better."""
-    from scipy.stats import rankdata
-
-    finite = np.where(np.isfinite(values), values, -np.inf)
-    return np.asarray((rankdata(finite) - 1) / max(len(values) - 1, 1))
-
-
 def learned_success(
     mesh: trimesh.Trimesh,
     candidates: Candidates,
@@ -691,16 +636,6 @@ def _ahead(
             if len(out) == want:
                 break
     return np.asarray(out, dtype=np.int64)
-
-
-def _quantize(key: FloatArray, digits: int = 6) -> FloatArray:
-    finite = np.isfinite(key)
-    if not finite.any():
-        return key
-    scale = float(np.max(np.abs(key[finite]))) or 1.0
-    out = key.copy()
-    out[finite] = np.round(key[finite] / scale, digits)
-    return out
 
 
 def _duplicate(c: Candidates, i: int, j: int, cfg: PlannerConfig) -> bool:

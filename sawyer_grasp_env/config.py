@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
+from analytic_planner.ranking import RankMetric
 from meshes.errors import InputError
 from sawyer_grasp_env.pose_cue import CueConfig
 from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
@@ -13,7 +14,6 @@ from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
 ActionMode = Literal["select_residual", "select", "residual"]
 ObsMode = Literal["state", "depth"]
 PoseCue = Literal["none", "camera"]
-RankMetric = Literal["gravity", "ferrari_canny", "robust_force_closure", "combined"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class EnvConfig:
         Candidates offered per episode (K).
     metric : str
         Ranking of the candidates: the planner's ranking (``--metric``), through the same
-        function (:func:`analytic_planner.planner.rank_order`).
+        function (:func:`analytic_planner.ranking.rank_order`).
     weights : (3,) float
         Weights of gravity, Ferrari-Canny and robust force closure for ``"combined"``.
     action_mode : {"select_residual", "select", "residual"}
@@ -143,6 +143,10 @@ class EnvConfig:
             )
         if self.obs_mode not in ("state", "depth"):
             raise InputError(f"obs_mode must be state or depth, got {self.obs_mode!r}")
+        from analytic_planner.ranking import METRICS
+
+        if self.metric not in METRICS:
+            raise InputError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
         if self.pose_cue not in ("none", "camera"):
             raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
         if len(self.weights) != 3 or not all(0 <= w < float("inf") for w in self.weights):

@@ -62,7 +62,7 @@ from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from analytic_planner.features import FEATURE_NAMES, grasp_features
-from analytic_planner.planner import rank_order
+from analytic_planner.ranking import rank_order
 from hardware.outcome import AttemptOutcome, Failure
 from meshes.errors import InputError
 from sawyer_grasp_env.candidates import (

@@ -22,16 +22,14 @@ from typing import Any
 import numpy as np
 
 from analytic_planner.progress import counted
+from analytic_planner.ranking import REGISTRY
 from analytic_planner.stats import roc_auc, spearman
 from meshes.errors import InputError
 
-METRICS = ("gravity", "ferrari_canny", "robust_force_closure")
+#: The metrics the report plans by (:data:`analytic_planner.ranking.REGISTRY`).
+METRICS = tuple(REGISTRY)
 #: score key of each ranking metric, and whether higher is better
-SCORE_OF = {
-    "gravity": ("gravity_resistance", False),
-    "ferrari_canny": ("ferrari_canny", True),
-    "robust_force_closure": ("robust_force_closure", True),
-}
+SCORE_OF = {m.name: (m.score, m.higher_is_better) for m in REGISTRY.values()}
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import pytest
 from agents import offline
 from agents.predictor import GraspTable
 from analytic_planner.learned import MODEL_FEATURES, SuccessModel
-from analytic_planner.planner import METRICS
+from analytic_planner.ranking import METRICS
 from analytic_planner.stats import wilson
 
 

@@ -268,7 +268,7 @@ def test_the_robot_check_asked_ahead_keeps_what_asking_in_turn_keeps() -> None:
     walk the ranking, skip duplicates of the kept and refused grasps, keep the first K. Against
     that walk done here one grasp at a time, with a check that refuses about every other grasp
     (by its tip position's last digits): the same grasps kept, only the refusals met counted."""
-    from analytic_planner.planner import rank_order
+    from analytic_planner.ranking import rank_order
 
     def every_other(T: np.ndarray) -> list[str | None]:
         return ["reach" if round(float(t[:3, 3].sum()) * 1e5) % 2 else None for t in T]

@@ -332,7 +332,7 @@ def test_the_env_offers_candidates_in_the_planners_order(
     """The offered slots are the object's candidates in the planner's ranking (the same
     function, weights included), the unusable ones skipped; combined with weights 0 0 1 is the
     robust-force-closure order."""
-    from analytic_planner.planner import rank_order
+    from analytic_planner.ranking import rank_order
 
     env = _make(metric=metric, weights=weights).unwrapped
     for seed in (0, 1):
