@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 
@@ -106,3 +107,20 @@ class AttemptOutcome:
     contact_error: float = float("nan")
     extra: dict[str, float] = field(default_factory=dict)
     refused: str = ""
+
+
+def place_success_rate(placed: Sequence[bool | None], placing: bool) -> float | None:
+    """The place success rate of a set of trials: the share of *all* of them that ended with
+    the object placed upright (a trial that never reached placing, having dropped or missed
+    the object, counts as not placed), or None when the trials had no place phase. The one
+    definition of the simulator's trial summaries and the robot's trial logs, so that the two
+    compare.
+
+    >>> place_success_rate([True, None, False, True], placing=True)
+    0.5
+    >>> place_success_rate([None, None], placing=False) is None
+    True
+    """
+    if not placing or not placed:
+        return None
+    return sum(p is True for p in placed) / len(placed)

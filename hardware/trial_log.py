@@ -136,13 +136,19 @@ def _check_trial(record: dict[str, Any], where: str) -> None:
 
 
 def summarize(log: TrialLog) -> list[dict[str, Any]]:
-    """Per grasp: trials, lift and place success, failures by kind (and the plan's metric scores
-    when the header has them)."""
+    """Per grasp: trials, lift and place success (of all trials, as the simulator counts it:
+    :func:`hardware.outcome.place_success_rate`), failures by kind (and the plan's metric
+    scores when the header has them)."""
+    from hardware.outcome import place_success_rate
+
     scores = log.header.get("scores", {})
+    placing = log.header.get("settings", {}).get("place")
     rows = []
     for g in sorted({int(t["grasp"]) for t in log.trials}):
         mine = [t for t in log.trials if int(t["grasp"]) == g]
-        placed = [t["placed_upright"] for t in mine if t.get("placed_upright") is not None]
+        placed = [t.get("placed_upright") for t in mine]
+        # a log without the replay's settings: placing when some trial reached it
+        phase = bool(placing) if placing is not None else any(p is not None for p in placed)
         failures: dict[str, int] = {}
         for t in mine:
             if t.get("failure"):
@@ -152,7 +158,7 @@ def summarize(log: TrialLog) -> list[dict[str, Any]]:
                 "grasp": g,
                 "trials": len(mine),
                 "lift_success_rate": float(np.mean([bool(t["lifted"]) for t in mine])),
-                "place_success_rate": float(np.mean(placed)) if placed else None,
+                "place_success_rate": place_success_rate(placed, phase),
                 "failures": failures,
                 "scores": scores.get(str(g), {}),
             }

@@ -56,8 +56,9 @@ def test_grasp_and_trial_zero_and_known_failures_are_fine(tmp_path: Path) -> Non
 
 
 def test_the_summary_per_grasp(tmp_path: Path) -> None:
-    """Grasp 0: 3 trials, 2 lifted, placed upright once of the two placed, one drop. Grasp 1: one
-    toppled lift. The header's scores are given per grasp."""
+    """Grasp 0: 3 trials, 2 lifted, placed upright once, one drop (not placed: a third of all
+    trials placed, as the simulator counts). Grasp 1: one toppled lift. The header's scores
+    are given per grasp."""
     header = {**HEADER, "scores": {"0": {"robust_force_closure": 0.9}}}
     path = _log(
         tmp_path,
@@ -73,7 +74,7 @@ def test_the_summary_per_grasp(tmp_path: Path) -> None:
             "grasp": 0,
             "trials": 3,
             "lift_success_rate": pytest.approx(2 / 3),
-            "place_success_rate": 0.5,
+            "place_success_rate": pytest.approx(1 / 3),
             "failures": {"toppled": 1, "dropped": 1},
             "scores": {"robust_force_closure": 0.9},
         },
@@ -117,3 +118,26 @@ def test_the_course_export_by_hand(tmp_path: Path) -> None:
         to_course_npz(read_log(only_other), plan, tmp_path / "none.npz")
     assert str(refused.value) == "the log has no judged trials of this plan's grasps"
     assert not (tmp_path / "none.npz").exists()
+
+
+def test_the_log_and_the_simulator_count_place_success_alike(tmp_path: Path) -> None:
+    """The same outcomes, summarized as simulated trials and as a robot's trial log: the same
+    lift and place success rates (one definition, of all trials)."""
+    from hardware.outcome import AttemptOutcome, Failure
+    from hardware.trial_log import TrialWriter
+    from sawyer_grasp_env.sim.trials import GraspTrials
+
+    outcomes = [
+        AttemptOutcome(True, True, None),
+        AttemptOutcome(True, False, Failure.TOPPLED),
+        AttemptOutcome(False, None, Failure.DROPPED),
+        AttemptOutcome(False, None, Failure.MISSED),
+    ]
+    path = tmp_path / "t.jsonl"
+    writer = TrialWriter(path, {"plan_sha256": "x", "settings": {"place": True}})
+    for i, o in enumerate(outcomes):
+        writer.record(0, i, o)
+    logged = summarize(read_log(path))[0]
+    simulated = GraspTrials(0, outcomes, placing=True).summary()
+    assert logged["place_success_rate"] == simulated["place_success_rate"] == 0.25
+    assert logged["lift_success_rate"] == simulated["lift_success_rate"] == 0.5
