@@ -206,13 +206,14 @@ def _scene_columns(env: Any, info: dict[str, Any], trial: int, seed: int) -> dic
     from sawyer_grasp_env.sim.collision_shape import mesh_digest
 
     mesh = env.simulator.mesh
+    digest = mesh_digest(mesh)  # once per scene, not per slot
     cols: dict[str, list[Any]] = {}
     for slot, offered in enumerate(env.offered):
         outcome = env.simulate_candidate(slot)
         values = {
             "object": info["object"],
             "object_index": info["object_index"],
-            "mesh_hash": mesh_digest(mesh),
+            "mesh_hash": digest,
             "trial": trial,
             "seed": seed,
             "slot": slot,

@@ -1,8 +1,9 @@
 """Executing one planned grasp on the simulated Sawyer: approach, close, lift, hold, (place).
 
 Every :class:`GraspSimulator` owns its own PyBullet client (DIRECT unless a GUI is asked for). The
-scene is built and settled once; each attempt restores that saved state, so attempts are
-independent and cheap.
+scene is built and settled once; each attempt starts from that settled state (the robot sent
+home with its fingers open, the object body recreated at its settled pose: see
+``_reset_world``), so attempts are independent and cheap.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from hardware.robot import JOINT_NAMES
 from meshes.mass import mass_frame
 from sawyer_grasp_env.robot.urdf import NEUTRAL, GripperGeometry, sawyer_urdf
 from sawyer_grasp_env.sim.collision_shape import collision_shape, mesh_digest, read_parts
@@ -20,7 +21,6 @@ from sawyer_grasp_env.sim.process import atomic_write_text, cache_dir
 
 #: Largest convex part (vertices) for which the separating-axis contact test is switched on.
 SAT_MAX_VERTICES = 64
-ARM_JOINTS = tuple(f"right_j{i}" for i in range(7))
 FINGER_JOINTS = ("right_gripper_l_finger_joint", "right_gripper_r_finger_joint")
 
 
@@ -82,7 +82,7 @@ def build_scene(
     )
     names = {c.getJointInfo(robot, i)[1].decode(): i for i in range(c.getNumJoints(robot))}
     links = {c.getJointInfo(robot, i)[12].decode(): i for i in range(c.getNumJoints(robot))}
-    arm = [names[n] for n in ARM_JOINTS]
+    arm = [names[n] for n in JOINT_NAMES]
     fingers = [names[n] for n in FINGER_JOINTS]
     lower = np.array([c.getJointInfo(robot, j)[8] for j in arm])
     upper = np.array([c.getJointInfo(robot, j)[9] for j in arm])
