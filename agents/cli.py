@@ -88,7 +88,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="MODEL",
         help=(
             "behaviour-clone a success model's choices (a 'sawyer-grasp predictor' file, or "
-            "'shipped') before RL"
+            "'shipped'), or corrected:METRIC's camera-corrected residual (with --pose-cue "
+            "camera), before RL"
         ),
     )
     t.add_argument(

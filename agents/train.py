@@ -46,8 +46,9 @@ class TrainConfig:
     overrides : dict
         Hyperparameters replacing the file's.
     warm_start : str or None
-        A success model (file or ``shipped``) to behaviour-clone before RL
-        (:mod:`agents.warm_start`), on ``bc_episodes`` seeded training episodes.
+        A success model (file or ``shipped``), or ``corrected:METRIC`` (with the camera's pose
+        cue), to behaviour-clone before RL (:mod:`agents.warm_start`), on ``bc_episodes``
+        seeded training episodes.
     bc_episodes : int
     pose_cue : {"none", "camera"}
         The env's pose cue (:class:`sawyer_grasp_env.config.EnvConfig`): ``"camera"`` lets a
@@ -72,6 +73,12 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.pose_cue not in ("none", "camera"):
             raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
+        corrected = (self.warm_start or "").startswith("corrected:")
+        if corrected and (self.pose_cue != "camera" or self.action_mode == "select"):
+            raise InputError(
+                "--warm-start corrected:METRIC clones a residual from the camera's pose cue: it "
+                "needs --pose-cue camera and a residual action mode"
+            )
         if self.algo not in ACTION_SPACES:
             raise InputError(f"algo must be one of {', '.join(ACTION_SPACES)}, got {self.algo!r}")
         if self.action_mode not in ACTION_SPACES[self.algo]:
@@ -231,7 +238,7 @@ def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
     run record."""
     import time
 
-    from agents.warm_start import clone, collect
+    from agents.warm_start import clone, collect, residual_error
 
     assert config.warm_start is not None
     start = time.perf_counter()
@@ -242,6 +249,7 @@ def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
         config.warm_start,
         config.bc_episodes,
         config.seed + 20_000,
+        config.pose_cue,
     )
     agreement = clone(model, demos)
     return {
@@ -249,6 +257,7 @@ def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
             "model": config.warm_start,
             "demonstrations": len(demos.choice),
             "agreement": agreement,
+            "residual_error": residual_error(model, demos),
             "seconds": time.perf_counter() - start,
         }
     }

@@ -1,4 +1,5 @@
-"""Warm-starting an SB3 policy from the learned success model (behaviour cloning).
+"""Warm-starting an SB3 policy from the learned success model, or from the camera-corrected
+analytic choice (behaviour cloning).
 
 Learning which candidate to pick from one reward per episode is slow; the success model
 already ranks the offered candidates. Before RL, the policy is fitted to the model's choice on
@@ -11,10 +12,15 @@ Discrete actions (``select``): cross-entropy of the policy's (masked) logits aga
 choice. Box actions (``select_residual``): the Gaussian's mean regressed to the action
 ``action_for(env, k)`` (one-hot over the slots, zero residual); its spread is left as it is,
 so exploration survives.
+
+A ``corrected:METRIC`` teacher (:func:`agents.policies.corrected_policy`, in an env with the
+camera's pose cue) demonstrates the residual instead: the policy's mean is regressed to the
+cue-following residual, and the value head is left to RL (the teacher has no P(success)).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,7 +43,7 @@ class Demonstrations:
     actions : (n, a) float32
         ``action_for`` of the choice in the env's action mode.
     value : (n,) float
-        The chosen candidate's P(success).
+        The chosen candidate's P(success) (NaN: the teacher has none).
     """
 
     obs: np.ndarray
@@ -48,32 +54,68 @@ class Demonstrations:
 
 
 def collect(
-    objects: str, action_mode: str, model_path: str, episodes: int, seed: int
+    objects: str,
+    action_mode: str,
+    teacher: str,
+    episodes: int,
+    seed: int,
+    pose_cue: str = "none",
 ) -> Demonstrations:
-    """Reset ``episodes`` seeded episodes (seed ``seed + i``) and record the model's choice."""
-    from analytic_planner.learned import load_model
+    """Reset ``episodes`` seeded episodes (seed ``seed + i``) and record the teacher's action:
+    a success model's choice (``teacher`` a model file or ``shipped``), or ``corrected:METRIC``'s
+    candidate and residual."""
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
 
-    model = load_model(model_path)
-    env = SawyerGraspEnv(EnvConfig(objects=objects, action_mode=action_mode))  # type: ignore[arg-type]
+    act = _teacher(teacher)
+    env = SawyerGraspEnv(
+        EnvConfig(objects=objects, action_mode=action_mode, pose_cue=pose_cue)  # type: ignore[arg-type]
+    )
     rows: dict[str, list[Any]] = {k: [] for k in ("obs", "masks", "choice", "actions", "value")}
     try:
         for i in range(episodes):
             obs, _ = env.reset(seed=seed + i)
-            offered = env.offered
-            if not offered:
+            if not env.offered:
                 continue
-            p = model.predict(offer_inputs(model, env))
-            k = int(np.argmax(p))
+            k, action, value = act(env, obs)
             rows["obs"].append(obs)
             rows["masks"].append(env.action_masks())
             rows["choice"].append(k)
-            rows["actions"].append(np.atleast_1d(np.asarray(action_for(env, k), dtype=np.float32)))
-            rows["value"].append(float(p[k]))
+            rows["actions"].append(np.atleast_1d(np.asarray(action, dtype=np.float32)))
+            rows["value"].append(value)
     finally:
         env.close()
     return Demonstrations(*(np.asarray(rows[k]) for k in rows))
+
+
+Teacher = Callable[[Any, Any], tuple[int, Any, float]]
+
+
+def _teacher(name: str) -> Teacher:
+    """``(env, obs) -> (slot, action, value)`` of the named teacher."""
+    if name.startswith("corrected:"):
+        from agents.policies import policy_named
+
+        policy = policy_named(name)
+        rng = np.random.default_rng(0)  # the corrected policy draws nothing
+
+        def corrected(env: Any, obs: Any) -> tuple[int, Any, float]:
+            action = policy(env, obs, rng)
+            a = np.atleast_1d(np.asarray(action))
+            k = 0 if env.config.action_mode == "residual" else int(np.argmax(a[: env.config.top_k]))
+            return k, action, float("nan")
+
+        return corrected
+    from analytic_planner.learned import load_model
+
+    model = load_model(name)
+
+    def chosen(env: Any, obs: Any) -> tuple[int, Any, float]:
+        p = model.predict(offer_inputs(model, env))
+        k = int(np.argmax(p))
+        return k, action_for(env, k), float(p[k])
+
+    return chosen
 
 
 def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 1e-3) -> float:
@@ -99,7 +141,10 @@ def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 
             loss = -dist.log_prob(target).mean()
         else:
             loss = ((dist.distribution.mean - target) ** 2).mean()
-        loss = loss + ((policy.predict_values(obs).squeeze(1) - value) ** 2).mean()
+        known = torch.isfinite(value)
+        if bool(known.any()):
+            v = policy.predict_values(obs).squeeze(1)
+            loss = loss + ((v[known] - value[known]) ** 2).mean()
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -117,3 +162,15 @@ def agreement(sb3_model: Any, demos: Demonstrations) -> float:
         chosen = int(a[0]) if a.size == 1 else int(np.argmax(a[: len(mask)]))
         hits += chosen == k
     return hits / max(len(demos.choice), 1)
+
+
+def residual_error(sb3_model: Any, demos: Demonstrations) -> float:
+    """Mean absolute difference (action units, over the 6 residual numbers) between the
+    model's deterministic residual and the demonstrated one (NaN in the ``select`` mode)."""
+    if demos.actions.shape[1] < 6:
+        return float("nan")
+    misses = []
+    for obs, demo in zip(demos.obs, demos.actions, strict=True):
+        action, _ = sb3_model.predict(obs, deterministic=True)
+        misses.append(np.abs(np.asarray(action, dtype=float)[-6:] - demo[-6:]))
+    return float(np.mean(misses))

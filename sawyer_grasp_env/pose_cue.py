@@ -30,6 +30,7 @@ from scipy.spatial.transform import Rotation
 from meshes.errors import InputError
 from sawyer_grasp_env.sim.rgbd import CameraConfig, add_noise, camera_pose, render_depth
 from vision.depth import Intrinsics
+from vision.segment import SegmentConfig
 
 #: Numbers per offered slot: the tip-frame residual (3 translation, 3 rotation, action units).
 SLOT_CUE = 6
@@ -41,6 +42,12 @@ def _cue_camera() -> CameraConfig:
     return CameraConfig(intrinsics=Intrinsics.d435_424())
 
 
+def _cue_segmentation() -> SegmentConfig:
+    # the table fills most of a view centred on the object: 60 RANSAC draws miss it with a
+    # probability below 1e-6 even at half the points on it (0.5^3 per draw)
+    return SegmentConfig(plane_iterations=60)
+
+
 @dataclass(frozen=True)
 class CueConfig:
     """How the env looks at the object for the pose cue.
@@ -49,6 +56,8 @@ class CueConfig:
     ----------
     camera : CameraConfig
         The wrist camera (``wrist_height`` above the believed object position, looking down).
+    segment : SegmentConfig
+        Table and object segmentation.
     max_rmse : float
         A fit with a larger trimmed RMSE is not trusted, m.
     clip : float
@@ -56,6 +65,7 @@ class CueConfig:
     """
 
     camera: CameraConfig = field(default_factory=_cue_camera)
+    segment: SegmentConfig = field(default_factory=_cue_segmentation)
     max_rmse: float = 0.003
     clip: float = 3.0
 
@@ -113,7 +123,9 @@ def camera_estimate(
     if cfg.camera.noise:
         depth = add_noise(depth, cfg.camera, rng)
     try:
-        seen = perceive(depth, cfg.camera.intrinsics, T_cam, rng, centre=target, box=False)
+        seen = perceive(
+            depth, cfg.camera.intrinsics, T_cam, rng, centre=target, box=False, cfg=cfg.segment
+        )
         fit = refine_on_table(seen.points, sim.mesh, seen.plane, T_believed, T_cam[:3, 3], rng)
     except InputError as err:
         return CameraEstimate(None, math.nan, str(err))

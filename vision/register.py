@@ -13,6 +13,7 @@ lowest residual wins.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,7 +110,8 @@ def refine_on_table(
     T_world_obj: np.ndarray,
     eye: np.ndarray,
     rng: np.random.Generator,
-    iterations: int = 60,
+    iterations: int = 40,
+    model_points: int = 4000,
 ) -> Registration:
     """Refine a pose guess of ``mesh`` (an AR tag's, say) to the seen ``points`` (n, 3, world)
     over the table's three degrees of freedom: one trimmed planar ICP started at the guess.
@@ -129,6 +131,11 @@ def refine_on_table(
         The guess, world frame.
     eye : (3,) float
         The camera's position, world frame, m.
+    iterations : int
+        At most; it stops sooner once a step moves the pose by less than a micrometre and a
+        microradian.
+    model_points : int
+        Points sampled on the mesh before the unseen ones are dropped.
 
     Returns
     -------
@@ -146,7 +153,7 @@ def refine_on_table(
     if len(seen) > MAX_POINTS:
         seen = seen[rng.choice(len(seen), MAX_POINTS, replace=False)]
     guess = np.asarray(T_world_obj, dtype=np.float64)
-    model = visible_points(mesh, guess, np.asarray(eye, dtype=np.float64), rng)
+    model = visible_points(mesh, guess, np.asarray(eye, dtype=np.float64), rng, model_points)
     if len(model) < 10:
         raise InputError("the camera sees too little of the mesh at the guessed pose")
     T_table = _table_frame(plane)
@@ -204,7 +211,7 @@ def _two_way_icp(
     from scipy.spatial import cKDTree
 
     model_tree = cKDTree(model)
-    theta, t, rmse = 0.0, np.zeros(2), np.inf
+    theta, t, rmse = 0.0, np.zeros(2), math.inf
     for _ in range(iterations):
         moved = seen @ _rot_z(theta).T + (*t, 0.0)
         d_fwd, i_fwd = model_tree.query(moved)
@@ -212,11 +219,11 @@ def _two_way_icp(
         fwd = d_fwd <= np.quantile(d_fwd, 0.9)
         a = np.concatenate([seen[fwd, :2], seen[i_back, :2]])
         b = np.concatenate([model[i_fwd[fwd], :2], model[:, :2]])
+        step_theta, step_t = theta, t
         theta, t = _planar_fit(a, b)
-        new = float(np.sqrt(np.mean(d_fwd[fwd] ** 2)))
-        if abs(rmse - new) < 1e-8:
+        rmse = float(np.sqrt(np.mean(d_fwd[fwd] ** 2)))
+        if abs(theta - step_theta) < 1e-6 and float(np.linalg.norm(t - step_t)) < 1e-6:
             break
-        rmse = new
     return theta, t, rmse
 
 

@@ -18,28 +18,40 @@ TINY = {"objects": "bundled", "eval_objects": "bundled", "eval_episodes": 2, "n_
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("algo", "mode", "hp"),
+    ("algo", "mode", "hp", "cue"),
     [
-        ("ppo", "select_residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}),
-        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}),
-        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}),
+        ("ppo", "residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "camera"),
+        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}, "none"),
+        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "none"),
     ],
 )
 def test_each_algorithm_trains_and_its_model_acts(
     algo: str,
     mode: str,
-    hp: dict,
-    tmp_path: Path,  # type: ignore[type-arg]
+    hp: dict,  # type: ignore[type-arg]
+    cue: str,
+    tmp_path: Path,
 ) -> None:
-    cfg = TrainConfig(algo, mode, timesteps=64, eval_freq=32, overrides=hp, **TINY)  # type: ignore[arg-type]
+    """... and acts in its own env: its action mode, and the pose cue it was trained with (a
+    model trained with the cue reads a longer observation)."""
+    cfg = TrainConfig(
+        algo,
+        mode,
+        timesteps=64,
+        eval_freq=32,
+        overrides=hp,
+        pose_cue=cue,
+        **TINY,  # type: ignore[arg-type]
+    )
     path = train(cfg, tmp_path / "run")
     record = json.loads((tmp_path / "run" / "config.json").read_text())
     assert record["config"]["algo"] == algo and record["git_revision"]
     assert record["hyperparameters"]["n_timesteps"] == 64
     assert (tmp_path / "run" / "eval" / "evaluations.npz").is_file()
     assert any((tmp_path / "run" / "tb").iterdir())
-    result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode
+    result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode and cue
     assert len(result.success) == 2
+    assert record["config"]["pose_cue"] == cue
     expected = {"ppo": "PPO", "sac": "SAC", "maskable_ppo": "MaskablePPO"}[algo]
     assert type(load_model(path)).__name__ == expected
 
