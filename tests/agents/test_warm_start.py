@@ -38,3 +38,26 @@ def test_cloning_reproduces_the_models_choice(tmp_path: Path, algo: str, mode: s
     after = clone(model, demos)
     env.close()
     assert after >= 0.9 > before
+
+
+def test_cloning_the_camera_corrected_residual() -> None:
+    """The corrected teacher's residuals are the env's camera residuals of the top slot; after
+    cloning, the policy's residual misses them by far less than the untrained policy's."""
+    from agents.algorithms import algorithm as _algorithm
+    from agents.warm_start import clone, collect, residual_error
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+
+    teacher = "corrected:robust_force_closure"
+    demos = collect("bundled", "residual", teacher, 30, seed=5, pose_cue="camera")
+    assert np.isnan(demos.value).all() and (demos.choice == 0).all()
+    assert np.abs(demos.actions).max() > 0.05  # the calibration error asks for a correction
+    env = SawyerGraspEnv(EnvConfig(objects="bundled", action_mode="residual", pose_cue="camera"))
+    model = _algorithm("ppo")("MlpPolicy", env, seed=0, n_steps=64, batch_size=32)
+    obs, _ = env.reset(seed=5)
+    np.testing.assert_allclose(demos.obs[0], obs)
+    np.testing.assert_allclose(demos.actions[0], np.clip(env.camera_residuals[0], -1, 1), atol=1e-6)
+    before = residual_error(model, demos)
+    clone(model, demos, epochs=400)
+    env.close()
+    assert residual_error(model, demos) < 0.3 * before
