@@ -438,13 +438,11 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         return self._sims[idx]
 
     def _belief(self, T_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        cfg = self.config
-        T = T_true.copy()
-        dx, dy = rng.normal(0.0, cfg.pose_noise, 2)
-        dyaw = rng.normal(0.0, cfg.yaw_noise)
-        T[:3, :3] = Rotation.from_rotvec([0, 0, dyaw]).as_matrix() @ T[:3, :3]
-        T[:3, 3] += (dx, dy, 0.0)
-        return T
+        """The episode's believed object pose: the simulator's calibration-error model
+        (:mod:`sawyer_grasp_env.belief`) with this config's sigmas."""
+        from sawyer_grasp_env.belief import draw_error, offset_pose
+
+        return offset_pose(T_true, draw_error(rng, self.config.pose_noise, self.config.yaw_noise))
 
     def _select_candidates(self) -> None:
         """World poses of the best ``top_k`` feasible candidates under the believed pose."""

@@ -18,8 +18,8 @@ from scipy.spatial.transform import Rotation
 from hardware.feasibility import Feasibility, check_sequences, object_box
 from hardware.motion import LIMITS
 from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
-from meshes.errors import InputError
 from meshes.mass import require_solid
+from sawyer_grasp_env.belief import CalibrationError, draw_error, offset_pose
 from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import close_up, side_view
 from sawyer_grasp_env.sim.config import SimConfig
@@ -605,24 +605,15 @@ class GraspSimulator:
 
     def believed_object_pose(self, rng: np.random.Generator | None) -> np.ndarray:
         """Where the robot believes the object is: its start pose with the configured
-        calibration error (``pose_noise`` per table axis, ``yaw_noise``) drawn from ``rng``."""
-        cfg = self.cfg
-        if cfg.pose_noise == 0 and cfg.yaw_noise == 0:
-            return self.T_world_obj0.copy()
-        if rng is None:
-            raise InputError("pose noise is on: pass rng=np.random.default_rng(seed)")
-        dx, dy = rng.normal(0.0, cfg.pose_noise, 2) if cfg.pose_noise > 0 else (0.0, 0.0)
-        dyaw = rng.normal(0.0, cfg.yaw_noise) if cfg.yaw_noise > 0 else 0.0
-        return self.object_pose_off_by(float(dx), float(dy), float(dyaw))
+        calibration error (``pose_noise`` per table axis, ``yaw_noise``) drawn from ``rng``
+        (:func:`sawyer_grasp_env.belief.draw_error`, the env's model too)."""
+        error = draw_error(rng, self.cfg.pose_noise, self.cfg.yaw_noise)
+        return offset_pose(self.T_world_obj0, error)
 
     def object_pose_off_by(self, dx: float, dy: float, dyaw: float) -> np.ndarray:
         """The object's start pose moved by a calibration error: ``dx``, ``dy`` along the
         table (m) and ``dyaw`` about the vertical (rad, about the object's origin)."""
-        T = self.T_world_obj0
-        out = T.copy()
-        out[:3, :3] = Rotation.from_rotvec([0.0, 0.0, dyaw]).as_matrix() @ T[:3, :3]
-        out[:3, 3] = T[:3, 3] + [dx, dy, 0.0]
-        return out
+        return offset_pose(self.T_world_obj0, CalibrationError(dx, dy, dyaw))
 
     def _finger_contacts(self) -> list[list[tuple]]:  # type: ignore[type-arg]
         return [
