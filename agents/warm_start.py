@@ -152,7 +152,11 @@ def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 
 
 
 def agreement(sb3_model: Any, demos: Demonstrations) -> float:
-    """Share of demonstrations whose choice the model's deterministic action reproduces."""
+    """Share of demonstrations whose choice the model's deterministic action reproduces (NaN
+    in the ``residual`` mode, whose action chooses nothing: its actions are the 6 residual
+    numbers alone, where ``select_residual``'s are K + 6 and ``select``'s one)."""
+    if demos.actions.shape[1] == 6:
+        return float("nan")
     maskable = "Maskable" in type(sb3_model).__name__
     hits = 0
     for obs, mask, k in zip(demos.obs, demos.masks, demos.choice, strict=True):
