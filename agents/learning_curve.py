@@ -60,12 +60,16 @@ def curve(
     seed: int,
     baselines: list[str],
     backend: Backend,
+    pose_cue: str = "none",
 ) -> dict[str, Any]:
     """Evaluations of every model of each run and of the baselines, on the same episodes:
-    ``{"runs": {folder name: [(steps, Evaluation), ...]}, "baselines": {policy: Evaluation}}``.
+    ``{"runs": {folder name: [(steps, Evaluation), ...]}, "baselines": {policy: Evaluation}}``
+    (the baselines in an env with ``pose_cue``, which leaves the episodes as they are; each
+    model in its own run's env).
     """
     points = {run.name: run_points(run, objects, episodes, seed, backend) for run in runs}
-    lines = {b: evaluate(b, objects, episodes, seed, backend=backend) for b in baselines}
+    env = {"pose_cue": pose_cue} if pose_cue != "none" else {}
+    lines = {b: evaluate(b, objects, episodes, seed, backend=backend, **env) for b in baselines}
     return {"runs": points, "baselines": lines}
 
 
@@ -110,6 +114,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--baseline", action="append", default=[])
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument(
+        "--pose-cue",
+        choices=("none", "camera"),
+        default="none",
+        help="the baselines' env (camera: for corrected:METRIC)",
+    )
     parser.add_argument("--png", type=Path, required=True)
     args = parser.parse_args(argv)
     data = curve(
@@ -119,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         args.seed,
         args.baseline,
         Backend("local", args.workers),
+        args.pose_cue,
     )
     for name, points in data["runs"].items():
         for steps, r in points:
