@@ -68,7 +68,7 @@ def curve(
     model in its own run's env).
     """
     points = {run.name: run_points(run, objects, episodes, seed, backend) for run in runs}
-    env = {"pose_cue": pose_cue} if pose_cue != "none" else {}
+    env: dict[str, Any] = {"pose_cue": pose_cue} if pose_cue != "none" else {}
     lines = {b: evaluate(b, objects, episodes, seed, backend=backend, **env) for b in baselines}
     return {"runs": points, "baselines": lines}
 
