@@ -43,21 +43,10 @@ RESIDUAL_ORACLE_SCALE = 0.5
 
 def action_for(env: Any, k: int, residual: np.ndarray | None = None) -> Any:
     """The action choosing offered candidate ``k`` with ``residual`` ((6,), action units; none
-    by default), in the env's action mode."""
-    mode, top_k = env.config.action_mode, env.config.top_k
-    r = np.zeros(6, dtype=np.float32) if residual is None else np.asarray(residual, np.float32)
-    if mode == "select":
-        if residual is not None:
-            raise InputError("the select action mode has no residual")
-        return k
-    if mode == "residual":
-        if k != 0:
-            raise InputError("the residual action mode always takes the top candidate")
-        return r
-    action = np.zeros(top_k + 6, dtype=np.float32)
-    action[k] = 1.0
-    action[top_k:] = r
-    return action
+    by default), in the env's action mode (:class:`sawyer_grasp_env.actions.ActionCodec`)."""
+    from sawyer_grasp_env.actions import ActionCodec
+
+    return ActionCodec(env.config.action_mode, env.config.top_k).encode(k, residual)
 
 
 def random_policy(env: Any, obs: Any, rng: np.random.Generator) -> Any:

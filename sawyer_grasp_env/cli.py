@@ -394,9 +394,7 @@ def _cmd_env(args: argparse.Namespace) -> int:
         place=args.place,
         skip_unreadable=not args.stop_on_bad,
     )
-    k = env.unwrapped.config.top_k  # type: ignore[attr-defined]
-    top = np.zeros(k + 6, dtype=np.float32)
-    top[0] = 1.0
+    top = env.unwrapped.codec.encode(0)  # type: ignore[attr-defined]
     env.action_space.seed(args.seed)
     print(f"{'policy':<8} {'episodes':>8} {'success':>8} {'reward':>8} {'episodes/s':>11}")
     for name in ("top", "random"):

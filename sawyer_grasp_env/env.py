@@ -65,6 +65,7 @@ from analytic_planner.features import FEATURE_NAMES, grasp_features
 from analytic_planner.ranking import rank_order
 from hardware.outcome import AttemptOutcome, Failure
 from meshes.errors import InputError
+from sawyer_grasp_env.actions import ActionCodec
 from sawyer_grasp_env.candidates import (
     ObjectCandidates,
     load_object_mesh,
@@ -112,12 +113,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             )
         else:
             self.observation_space = state
-        if self.config.action_mode == "select":
-            self.action_space: spaces.Space[Any] = spaces.Discrete(k)
-        elif self.config.action_mode == "residual":
-            self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
-        else:
-            self.action_space = spaces.Box(-1.0, 1.0, (k + 6,), np.float32)
+        self.codec = ActionCodec(self.config.action_mode, k)
+        self.action_space: spaces.Space[Any] = self.codec.space()
         self._sims: dict[int, Any] = {}
         self._meshes: dict[int, Any] = {}
         self._cands: dict[int, ObjectCandidates] = {}
@@ -190,7 +187,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             raise ResetNeeded("call reset() before step()")
         if self._ended:
             raise ResetNeeded("the episode has terminated: call reset() before step()")
-        choice, residual = self._parse_action(action)
+        choice, residual = self.codec.decode(action)
         sim = self._sims[self._current]
         self._attempts += 1
         terms = {"lift": 0.0, "place": 0.0, "unreachable": 0.0, "invalid": 0.0, "collision": 0.0}
@@ -544,31 +541,6 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             d = cfg.depth_size
             return {"state": obs, "depth": self._camera(d, d, depth=True)}
         return obs
-
-    def _parse_action(self, action: Any) -> tuple[int, np.ndarray]:
-        cfg, k = self.config, self.config.top_k
-        if cfg.action_mode == "select":
-            a = np.asarray(action)
-            if (
-                a.shape not in ((), (1,))
-                or not np.issubdtype(a.dtype, np.integer)
-                or not 0 <= int(a) < k
-            ):
-                raise InputError(f"action must be an integer in [0, {k}), got {action!r}")
-            return int(a), np.zeros(6)
-        a = np.asarray(action, dtype=np.float64)
-        expected = (6,) if cfg.action_mode == "residual" else (k + 6,)
-        if a.shape != expected:
-            raise InputError(f"action must have shape {expected}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InputError("action must be finite, got NaN or inf")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise InputError(
-                f"action entries must lie in [-1, 1], got min {a.min():.3g}, max {a.max():.3g}"
-            )
-        if cfg.action_mode == "residual":
-            return 0, a
-        return int(np.argmax(a[:k])), a[k:]
 
     def _residual_transform(self, r: np.ndarray) -> np.ndarray:
         T = np.eye(4)
