@@ -1,4 +1,5 @@
-"""The analytic core never imports the simulator, gymnasium, torch, SB3 or ROS."""
+"""The analytic core never imports the simulator, gymnasium, torch, SB3 or ROS; no package
+imports a higher layer, and no modules import each other in a circle."""
 
 from __future__ import annotations
 
@@ -64,3 +65,113 @@ def test_plan_and_score_run_without_gymnasium_or_pybullet(tmp_path: object) -> N
     )
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().endswith("ok")
+
+
+# ----------------------------------------------------------------------------- the layers
+#: Packages by layer, lowest first: a module imports only from its own layer or below.
+LAYERS = {
+    "meshes": 0,
+    "vision": 1,
+    "analytic_planner": 1,
+    "hardware": 2,
+    "sawyer_grasp_env": 3,
+    "agents": 4,
+    "scaleout": 4,
+    "sawyer_grasp_cli": 5,
+}
+#: Imports upward inside a function (run only when that function is), each with its reason.
+#: A new one fails the test below: move the code to the right layer instead, or say why here.
+LAZY_UPWARD = {
+    # the mesh generator places contact pairs with the planner's pose convention
+    ("meshes.generate", "analytic_planner.poses"),
+    # the planner's and plan CLI's robot check (the robot core lives in hardware: issue 27)
+    ("analytic_planner.planner", "hardware.feasibility"),
+    ("analytic_planner.cli", "hardware.feasibility"),
+    # the replay's simulated backends and its --backend sim run the simulator
+    ("hardware.cli", "sawyer_grasp_env.candidates"),
+    ("hardware.sim_backend", "sawyer_grasp_env.sim"),
+    ("hardware.sim_robot.device", "sawyer_grasp_env.sim"),
+    # calibration's design runs spread over the scale-out backends
+    ("sawyer_grasp_env.calibrate.cli", "scaleout.backends"),
+    ("sawyer_grasp_env.calibrate.design", "scaleout.backends"),
+    # python -m agents.train goes through the one CLI
+    ("agents.train", "sawyer_grasp_cli"),
+}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imports(module_level: bool) -> dict[str, set[str]]:
+    """Each of our modules' imports of our packages (the whole dotted names), at module
+    level only or anywhere."""
+    import ast
+
+    out: dict[str, set[str]] = {}
+    for package in LAYERS:
+        for path in (ROOT / package).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            nodes = tree.body if module_level else list(ast.walk(tree))
+            found: set[str] = set()
+            for node in nodes:
+                if isinstance(node, ast.Import):
+                    found |= {a.name for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                    found |= {node.module} | {f"{node.module}.{a.name}" for a in node.names}
+            out[name] = {n for n in found if n.split(".")[0] in LAYERS}
+    return out
+
+
+def _upward(imports: dict[str, set[str]]) -> set[tuple[str, str]]:
+    return {
+        (mod, _known(imports, n))
+        for mod, names in imports.items()
+        for n in names
+        if LAYERS[n.split(".")[0]] > LAYERS[mod.split(".")[0]]
+    }
+
+
+def _known(imports: dict[str, set[str]], name: str) -> str:
+    """The longest prefix of ``name`` that is one of our modules."""
+    while name not in imports and "." in name:
+        name = name.rpartition(".")[0]
+    return name
+
+
+def test_no_module_imports_a_higher_layer_at_import_time() -> None:
+    assert _upward(_imports(module_level=True)) == set()
+
+
+def test_lazy_upward_imports_are_the_known_ones() -> None:
+    assert _upward(_imports(module_level=False)) == LAZY_UPWARD
+
+
+def _circles(imports: dict[str, set[str]]) -> list[list[str]]:
+    """Groups of modules that import each other, directly or around a loop (strongly
+    connected components of more than one module)."""
+    from scipy.sparse import lil_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = {m: {_known(imports, n) for n in names} - {m} for m, names in imports.items()}
+    names = sorted(graph)
+    index = {n: i for i, n in enumerate(names)}
+    adjacency = lil_matrix((len(names), len(names)))
+    for m, targets in graph.items():
+        for t in targets & set(index):
+            adjacency[index[m], index[t]] = 1
+    _, labels = connected_components(adjacency, directed=True, connection="strong")
+    groups: dict[int, list[str]] = {}
+    for n, label in zip(names, labels, strict=True):
+        groups.setdefault(int(label), []).append(n)
+    return sorted(g for g in groups.values() if len(g) > 1)
+
+
+def test_no_import_circle_at_import_time() -> None:
+    assert _circles(_imports(module_level=True)) == []
+
+
+def test_the_checker_sees_a_circle_and_an_upward_import() -> None:
+    """The checks above could fail: a made-up upward import and circle are found."""
+    fake = {"meshes.a": {"agents.b"}, "agents.b": {"meshes.a.x"}, "agents.c": {"agents.b"}}
+    assert _upward(fake) == {("meshes.a", "agents.b")}
+    assert _circles(fake) == [["agents.b", "meshes.a"]]
