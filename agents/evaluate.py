@@ -171,11 +171,14 @@ def model_env(policy: str) -> dict[str, str]:
     import json
     from pathlib import Path
 
-    from agents.policies import PRETRAINED
+    from agents.policies import pretrained_path
 
-    path = PRETRAINED if policy == "pretrained" else Path(policy)
+    shipped = policy == "pretrained" or policy.startswith("pretrained:")
+    if not (shipped or policy.endswith(".zip")):
+        return {}
+    path = pretrained_path(policy) if shipped else Path(policy)
     record = path.parent / "config.json"
-    if (not policy.endswith(".zip") and policy != "pretrained") or not record.is_file():
+    if not record.is_file():
         return {}
     config = json.loads(record.read_text())["config"]
     return {"action_mode": str(config["action_mode"]), "pose_cue": config.get("pose_cue", "none")}

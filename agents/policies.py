@@ -19,6 +19,10 @@
   corrections could add (a lower bound of what the best residual could do, since only a few are
   tried; in the ``residual`` mode, on the top candidate alone).
 
+``pretrained`` (the shipped RL policy) and ``pretrained:NAME`` (one shipped in
+``agents/pretrained/NAME/``; ``residual-camera`` reads the camera's pose cue) act in the env they
+were trained in.
+
 A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
 """
 
@@ -177,9 +181,32 @@ def model_policy(path: str) -> Policy:
 PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "model.zip"
 
 
+def pretrained_path(name: str) -> Path:
+    """The model file of ``pretrained`` (the shipped policy) or ``pretrained:NAME`` (the one
+    shipped in ``agents/pretrained/NAME/``).
+
+    Raises
+    ------
+    InputError
+        No such policy shipped, naming those that are.
+    """
+    if name == "pretrained":
+        path = PRETRAINED
+    else:
+        path = PRETRAINED.parent / name.split(":", 1)[1] / "model.zip"
+    if not path.is_file():
+        shipped = sorted(p.parent.name for p in PRETRAINED.parent.glob("*/model.zip"))
+        raise InputError(
+            f"no pretrained policy shipped at {path} (shipped: pretrained"
+            + "".join(f", pretrained:{s}" for s in shipped)
+            + ")"
+        )
+    return path
+
+
 def policy_named(name: str) -> Policy:
     """``random``, ``oracle``, ``oracle:residual``, ``analytic:METRIC``, ``corrected:METRIC``,
-    ``predictor:PATH``,
+    ``predictor:PATH``, ``pretrained:NAME``,
     ``pretrained`` or a model file (.zip).
 
     Raises
@@ -199,14 +226,13 @@ def policy_named(name: str) -> Policy:
         return corrected_policy(name.split(":", 1)[1])
     if name.startswith("predictor:"):
         return predictor_policy(name.split(":", 1)[1])
-    if name == "pretrained":
-        if not PRETRAINED.is_file():
-            raise InputError(f"no pretrained policy shipped at {PRETRAINED}")
-        return model_policy(str(PRETRAINED))
+    if name == "pretrained" or name.startswith("pretrained:"):
+        return model_policy(str(pretrained_path(name)))
     if name.endswith(".zip"):
         return model_policy(name)
     raise InputError(
         f"unknown policy {name!r}; expected random, oracle, oracle:residual, analytic:METRIC, "
         "corrected:METRIC "
-        f"({', '.join(METRICS)}), predictor:PATH|shipped, pretrained or a model file (.zip)"
+        f"({', '.join(METRICS)}), predictor:PATH|shipped, pretrained[:NAME] or a model file "
+        "(.zip)"
     )

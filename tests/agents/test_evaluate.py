@@ -62,6 +62,10 @@ def test_the_shipped_policy_runs_an_episode() -> None:
     from agents.evaluate import model_env
 
     assert model_env("pretrained") == {"action_mode": "select_residual", "pose_cue": "none"}
+    cue = {"action_mode": "residual", "pose_cue": "camera"}
+    assert model_env("pretrained:residual-camera") == cue
+    with pytest.raises(ValueError, match="shipped: pretrained, pretrained:residual-camera"):
+        model_env("pretrained:nothing")
     result = evaluate("pretrained", "bundled", 1, seed=0)
     assert len(result.success) == 1
 
