@@ -144,8 +144,8 @@ def episode_outcomes(
 
     act: Policy = policy_named(policy)
     overrides = dict(env_overrides)
-    for key, value in model_env(policy).items():  # a trained model acts in its own env
-        overrides.setdefault(key, value)
+    # a trained model acts in the env it was trained in, whatever the other policies get
+    overrides.update(model_env(policy))
     env = SawyerGraspEnv(EnvConfig(objects=objects, place=place, **overrides))
     out = []
     try:

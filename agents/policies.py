@@ -6,7 +6,8 @@
   (:func:`analytic_planner.ranking.rank_order`), no residual.
 - ``predictor:PATH``: the offered candidate of highest P(success) by a learned success model
   (:mod:`analytic_planner.learned`; ``predictor:shipped`` is the shipped one), no residual.
-- ``corrected:METRIC``: as ``analytic:METRIC``, with the residual that aims the tip where the
+- ``corrected:METRIC`` (or ``corrected:POLICY``, e.g. ``corrected:predictor:shipped``): as
+  ``analytic:METRIC`` (or the selection policy), with the residual that aims the tip where the
   wrist camera sees the object (:attr:`SawyerGraspEnv.camera_residuals`, clipped to the action's
   range): the pose cue followed in full, by hand (needs ``pose_cue="camera"`` and a residual
   action mode). What a residual policy that learned to read the cue should at least match.
@@ -81,9 +82,12 @@ def _best_by(env: Any, metric: str) -> int:
     return int(rank_scores(scores, metric, env.config.weights)[0])
 
 
-def corrected_policy(metric: str) -> Policy:
-    """The best offered candidate by ``metric``, aimed where the camera sees the object."""
-    analytic_policy(metric)  # the metric's check
+def corrected_policy(chooser: str) -> Policy:
+    """The candidate ``chooser`` picks (a metric, as ``analytic:METRIC`` picks, or a selection
+    policy's name such as ``predictor:shipped``), aimed where the camera sees the object."""
+    from sawyer_grasp_env.actions import ActionCodec
+
+    pick = policy_named(f"analytic:{chooser}" if chooser in METRICS else chooser)
 
     def act(env: Any, obs: Any, rng: np.random.Generator) -> Any:
         if env.config.action_mode == "select" or env.config.pose_cue != "camera":
@@ -91,9 +95,11 @@ def corrected_policy(metric: str) -> Policy:
                 "corrected:METRIC needs the env's pose cue (--pose-cue camera) and a residual "
                 "action mode (select_residual or residual)"
             )
-        k = 0 if env.config.action_mode == "residual" else _best_by(env, metric)
         if not env.offered:
             return action_for(env, 0)
+        codec = ActionCodec(env.config.action_mode, env.config.top_k)
+        # the residual mode always takes the top slot: nothing to choose
+        k = 0 if codec.mode == "residual" else codec.decode(pick(env, obs, rng))[0]
         return action_for(env, k, np.clip(env.camera_residuals[k], -1.0, 1.0))
 
     return act
