@@ -52,6 +52,9 @@ def test_each_algorithm_trains_and_its_model_acts(
     result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode and cue
     assert len(result.success) == 2
     assert record["config"]["pose_cue"] == cue
+    # beside policies evaluated with the other cue setting, the model keeps its own env
+    other = "none" if cue == "camera" else "camera"
+    assert len(evaluate(str(path), "bundled", 1, seed=0, pose_cue=other).success) == 1
     expected = {"ppo": "PPO", "sac": "SAC", "maskable_ppo": "MaskablePPO"}[algo]
     assert type(load_model(path)).__name__ == expected
 
