@@ -69,9 +69,9 @@ demo: $(STAMP)
 	@$(VENV)/bin/sawyer-grasp plan --from-camera $(OUT)/cube-seen.json --metric robust_force_closure \
 	  --top 2 --out $(OUT)/cube-from-camera.json
 	@$(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/cube-from-camera.json --trials 1
-	@echo "== learned policies against analytic top-1 (the same 20 seeded episodes)"
-	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --policy analytic:robust_force_closure \
-	  --policy predictor:shipped --policy pretrained
+	@echo "== learned policies against analytic top-1 (the same 20 seeded episodes; the wrist camera's pose cue for the residual policy that reads it)"
+	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --pose-cue camera --policy analytic:robust_force_closure \
+	  --policy predictor:shipped --policy pretrained --policy pretrained:residual-camera
 	@echo "plans and pictures are in $(OUT)/"
 
 # One lift-only and one place trial of the cube's plan over rosbridge against the simulated
