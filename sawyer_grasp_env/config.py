@@ -9,6 +9,7 @@ from typing import Literal
 from analytic_planner.ranking import RankMetric
 from meshes.errors import InputError
 from sawyer_grasp_env.pose_cue import CueConfig
+from sawyer_grasp_env.reward import RewardConfig
 from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
 
 ActionMode = Literal["select_residual", "select", "residual"]
@@ -43,6 +44,8 @@ class EnvConfig:
         (:mod:`sawyer_grasp_env.pose_cue`), looked at once per episode.
     cue : CueConfig
         The camera and the fit's trust threshold of ``pose_cue="camera"``.
+    reward : RewardConfig
+        The reward's weights.
     max_attempts : int
         Attempts per episode; the object is re-settled between them.
     place : bool
@@ -93,6 +96,7 @@ class EnvConfig:
     obs_mode: ObsMode = "state"
     pose_cue: PoseCue = "none"
     cue: CueConfig = field(default_factory=CueConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
     max_attempts: int = 1
     place: bool = False
     residual_translation: float = 0.02

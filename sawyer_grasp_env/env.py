@@ -43,9 +43,10 @@ Box(-1, 1, (6,)) applied to the top candidate. Picking an empty slot is a failed
 in the scene instead of a drawn one (what per-object datasets use); ``info["object_index"]`` is the
 object's index either way.
 
-Reward: +1 for a lift, +0.5 more for an upright placement (when ``place``), -0.1 when the arm
-cannot reach the pose or the slot is empty, -0.05 when the open gripper hit the object on the way
-in; ``info["reward_terms"]`` holds the terms and they sum to the reward.
+Reward (the weights are ``EnvConfig.reward``, :class:`sawyer_grasp_env.reward.RewardConfig`):
++1 for a lift, +0.5 more for an upright placement (when ``place``), -0.1 when the arm cannot
+reach the pose or the slot is empty, -0.05 when the open gripper hit the object on the way in;
+``info["reward_terms"]`` holds the terms and they sum to the reward.
 """
 
 from __future__ import annotations
@@ -74,6 +75,7 @@ from sawyer_grasp_env.candidates import (
 )
 from sawyer_grasp_env.config import EnvConfig
 from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE, CameraEstimate
+from sawyer_grasp_env.reward import is_success, reward_terms
 
 SLOT = len(FEATURE_NAMES)
 OBJECT_FEATURES = 8
@@ -190,20 +192,15 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         choice, residual = self.codec.decode(action)
         sim = self._sims[self._current]
         self._attempts += 1
-        terms = {"lift": 0.0, "place": 0.0, "unreachable": 0.0, "invalid": 0.0, "collision": 0.0}
         info: dict[str, Any] = {"chosen": choice}
         if choice >= len(self._slots):
-            terms["invalid"] = -0.1
+            terms = reward_terms(None, self.config.reward)
             info.update(failure=Failure.INVALID_CANDIDATE.value, lift_height=0.0)
             success = False
         else:
             T = self._slots[choice] @ self._residual_transform(residual)
             outcome = sim.execute(T, T_world_obj=self._T_believed)
-            terms["lift"] = 1.0 if outcome.lifted else 0.0
-            terms["place"] = 0.5 if outcome.placed_upright else 0.0
-            terms["unreachable"] = -0.1 if outcome.failure is Failure.UNREACHABLE else 0.0
-            hit = outcome.collided_before_closing or outcome.failure is Failure.BLOCKED
-            terms["collision"] = -0.05 if hit else 0.0
+            terms = reward_terms(outcome, self.config.reward)
             success = self.is_success(outcome)
             info.update(
                 failure=outcome.failure.value if outcome.failure else None,
@@ -218,8 +215,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
 
     def is_success(self, outcome: AttemptOutcome) -> bool:
         """Whether an attempt's outcome is this env's success: lifted, and placed upright
-        when the env places."""
-        return bool(outcome.lifted and (outcome.placed_upright or not self.config.place))
+        when the env places (:func:`sawyer_grasp_env.reward.is_success`)."""
+        return is_success(outcome, self.config.place)
 
     def simulate_candidate(self, k: int, residual: np.ndarray | None = None) -> AttemptOutcome:
         """Try offered candidate ``k`` (with a tip-frame ``residual`` in the action's units)
