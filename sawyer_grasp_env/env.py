@@ -62,7 +62,6 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
-from analytic_planner.features import FEATURE_NAMES, grasp_features
 from analytic_planner.ranking import rank_order
 from hardware.outcome import AttemptOutcome, Failure
 from meshes.errors import InputError
@@ -74,11 +73,15 @@ from sawyer_grasp_env.candidates import (
     object_files,
 )
 from sawyer_grasp_env.config import EnvConfig
-from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE, CameraEstimate
+from sawyer_grasp_env.observation import (
+    candidate_features,
+    cue_numbers,
+    object_numbers,
+    state_observation,
+    state_size,
+)
+from sawyer_grasp_env.pose_cue import SLOT_CUE, CameraEstimate
 from sawyer_grasp_env.reward import is_success, reward_terms
-
-SLOT = len(FEATURE_NAMES)
-OBJECT_FEATURES = 8
 
 
 class SawyerGraspEnv(gym.Env[Any, Any]):
@@ -502,38 +505,21 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         return kept
 
     def _state_size(self) -> int:
-        k, cue = self.config.top_k, self.config.pose_cue == "camera"
-        return k * SLOT + OBJECT_FEATURES + (k * SLOT_CUE + OBJECT_CUE if cue else 0)
-
-    def _cue_numbers(self) -> np.ndarray:
-        """The observation's pose-cue block (see the module docstring)."""
-        cfg = self.config
-        block = np.zeros(cfg.top_k * SLOT_CUE + OBJECT_CUE)
-        offsets = np.clip(self.camera_residuals, -cfg.cue.clip, cfg.cue.clip)
-        block[: offsets.size] = offsets.ravel()
-        rmse = self._seen.rmse
-        block[-2:] = (float(self._seen.valid), 1000 * rmse if math.isfinite(rmse) else 0.0)
-        return block
+        return state_size(self.config.top_k, self.config.pose_cue == "camera")
 
     def _observation(self) -> Any:
         cfg = self.config
-        obs = np.zeros(self._state_size(), dtype=np.float32)
-        for k, info in enumerate(self._slot_info):
-            obs[k * SLOT : (k + 1) * SLOT] = info["features"]
         assert self._current is not None
-        mesh = self._meshes[self._current]
-        T = self._T_believed
         centre = np.array(
             [np.mean(cfg.workspace_x), np.mean(cfg.workspace_y), cfg.sim.table_height]
         )
-        yaw = math.atan2(T[1, 0], T[0, 0])
-        tail = np.concatenate(
-            [mesh.extents * 10, (T[:3, 3] - centre) * 10, [math.cos(yaw), math.sin(yaw)]]
-        )
-        obs[cfg.top_k * SLOT : cfg.top_k * SLOT + OBJECT_FEATURES] = tail
+        objects = object_numbers(self._meshes[self._current].extents, self._T_believed, centre)
+        cue = None
         if cfg.pose_cue == "camera":
-            obs[cfg.top_k * SLOT + OBJECT_FEATURES :] = self._cue_numbers()
-        obs = np.clip(obs, -10.0, 10.0)
+            seen = self._seen
+            cue = cue_numbers(self.camera_residuals, seen.valid, seen.rmse, cfg.top_k, cfg.cue.clip)
+        slots = [info["features"] for info in self._slot_info]
+        obs = state_observation(slots, cfg.top_k, objects, cue)
         if cfg.obs_mode == "depth":
             d = cfg.depth_size
             return {"state": obs, "depth": self._camera(d, d, depth=True)}
@@ -567,39 +553,3 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         z = np.asarray(zbuf, dtype=np.float64).reshape(height, width)
         metric = far * near / (far - (far - near) * z)
         return np.clip(metric / far, 0.0, 1.0).astype(np.float32)[:, :, None]
-
-
-def candidate_features(
-    c: ObjectCandidates,
-    gravity: np.ndarray,
-    i: int,
-    T_world_tip: np.ndarray,
-    T_world_obj: np.ndarray,
-) -> np.ndarray:
-    """The observation slot of candidate ``i``: :func:`analytic_planner.features.grasp_features`
-    (the module docstring's table), the one definition shared with datasets and learned models.
-
-    Parameters
-    ----------
-    c : ObjectCandidates
-    gravity : (n,) float
-        Each candidate's gravity resistance for the episode's resting pose, N.
-    i : int
-    T_world_tip : (4, 4) float
-        The candidate's tip pose in the world (believed object pose).
-    T_world_obj : (4, 4) float
-        The believed object pose.
-
-    Returns
-    -------
-    (17,) float32
-    """
-    return grasp_features(
-        float(gravity[i]),
-        float(c.ferrari_canny[i]),
-        float(c.robust_force_closure[i]),
-        float(c.width[i]),
-        c.points[i],
-        T_world_tip,
-        T_world_obj[:3, :3],
-    )

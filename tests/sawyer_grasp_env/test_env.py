@@ -353,8 +353,8 @@ def test_the_env_offers_candidates_in_the_planners_order(
 def test_the_feature_layout_is_the_named_function() -> None:
     """Every offered slot of the observation is candidate_features of that candidate, whose
     numbers are the documented ones (checked independently for the scores and the axes)."""
-    from analytic_planner.features import MODEL_MASS
-    from sawyer_grasp_env.env import FEATURE_NAMES, SLOT, candidate_features
+    from analytic_planner.features import FEATURE_NAMES, MODEL_MASS
+    from sawyer_grasp_env.observation import SLOT, candidate_features
 
     assert len(FEATURE_NAMES) == SLOT
     env = _make().unwrapped

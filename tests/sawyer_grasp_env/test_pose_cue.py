@@ -79,7 +79,7 @@ def envs() -> tuple:  # type: ignore[type-arg]
 def test_the_camera_sees_the_calibration_error(envs: tuple) -> None:  # type: ignore[type-arg]
     """Over seeded episodes of the bundled objects, the camera's estimate is nearer the true
     pose than the tag's belief, and the cue is in the observation's tail."""
-    from sawyer_grasp_env.env import OBJECT_FEATURES, SLOT
+    from sawyer_grasp_env.observation import OBJECT_FEATURES, SLOT
     from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE
 
     _, env = envs
