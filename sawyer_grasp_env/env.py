@@ -74,6 +74,7 @@ from sawyer_grasp_env.candidates import (
 )
 from sawyer_grasp_env.config import EnvConfig
 from sawyer_grasp_env.observation import (
+    BOUND,
     candidate_features,
     cue_numbers,
     object_numbers,
@@ -110,7 +111,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self.render_mode = render_mode
         self._files = object_files(self.config.objects)
         k = self.config.top_k
-        state = spaces.Box(-10.0, 10.0, (self._state_size(),), np.float32)
+        state = spaces.Box(-BOUND, BOUND, (self._state_size(),), np.float32)
         if self.config.obs_mode == "depth":
             d = self.config.depth_size
             self.observation_space: spaces.Space[Any] = spaces.Dict(
