@@ -87,7 +87,9 @@ def force_closure(
     return out if g.batched else out[0]
 
 
-def internal_force_basis(points: FloatArray, normals: FloatArray) -> FloatArray:
+def internal_force_basis(
+    points: FloatArray, normals: FloatArray, frames: FloatArray | None = None
+) -> FloatArray:
     """Closed-form basis of the internal forces (null space of G) of two soft contacts.
 
     Writing ``e`` for the unit vector from contact 1 to contact 2 and ``z_i`` for the inward
@@ -100,13 +102,15 @@ def internal_force_basis(points: FloatArray, normals: FloatArray) -> FloatArray:
     ----------
     points, normals : (n, 2, 3) float
         Contacts and unit outward normals.
+    frames : (n, 2, 3, 3) float, optional
+        Their :func:`analytic_planner.contacts.contact_frames`, when the caller has them.
 
     Returns
     -------
     N : (n, 8, 2) float
         Columns (squeeze, twist) in stacked contact coordinates ``(f1, f2, f3, f4)`` per contact.
     """
-    R = contact_frames(points, normals)
+    R = contact_frames(points, normals) if frames is None else frames
     delta = points[:, 1] - points[:, 0]
     length = np.linalg.norm(delta, axis=-1, keepdims=True)
     e = delta / length
@@ -154,13 +158,15 @@ def separating_direction(rows: FloatArray) -> FloatArray:
 
 
 def interior_internal_force(
-    points: FloatArray, normals: FloatArray, cfg: GraspConfig
+    points: FloatArray, normals: FloatArray, cfg: GraspConfig, frames: FloatArray | None = None
 ) -> FloatArray:
     """An internal force strictly inside both discretized cones of two-contact grasps.
 
     Parameters
     ----------
     points, normals : (n, 2, 3) float
+    frames : (n, 2, 3, 3) float, optional
+        Their contact frames, when the caller has them.
 
     Returns
     -------
@@ -168,7 +174,7 @@ def interior_internal_force(
         Stacked contact forces with zero net wrench and every facet inequality strict; NaN rows
         where the grasp is not in force closure.
     """
-    N = internal_force_basis(points, normals)
+    N = internal_force_basis(points, normals, frames)
     A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), 2)
     x = separating_direction(A @ N)
     e = points[:, 1] - points[:, 0]

@@ -130,6 +130,8 @@ def grasp_map(
     normals: FloatArray,
     torque_reference: FloatArray | tuple[float, float, float] = (0.0, 0.0, 0.0),
     torque_scale: float = 1.0,
+    *,
+    frames: FloatArray | None = None,
 ) -> FloatArray:
     """Grasp map ``G = [G_1 ... G_k]`` with ``G_i = Ad^T_{g_{c_i o}} B`` (soft finger).
 
@@ -141,6 +143,8 @@ def grasp_map(
         Point the torques are taken about, object frame, metres.
     torque_scale : float
         Factor applied to the torque rows (1/m).
+    frames : (n, k, 3, 3) float, optional
+        :func:`contact_frames` of these contacts, when the caller has them already.
 
     Returns
     -------
@@ -156,7 +160,7 @@ def grasp_map(
     >>> np.round(G[0] @ np.array([0, 0, 1.0, 0, 0, 0, 1, 0]), 12).tolist()  # squeeze: no wrench
     [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     """
-    R = contact_frames(points, normals)
+    R = contact_frames(points, normals) if frames is None else frames
     lever = points - np.asarray(torque_reference, dtype=np.float64)
     n, k = points.shape[:2]
     G = np.zeros((n, k, 6, 4))

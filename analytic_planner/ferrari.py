@@ -21,16 +21,12 @@ from typing import Literal
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from analytic_planner._linalg import RangeSplit, least_distance, particular_and_null, split_range
+from analytic_planner._linalg import RangeSplit, least_distance, particular_and_null
 from analytic_planner._types import FloatArray
-from analytic_planner.closure import (
-    force_closure,
-    interior_internal_force,
-    positive_internal_force,
-    wrench_generators,
-)
+from analytic_planner.closure import wrench_generators
 from analytic_planner.config import GraspConfig
-from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+from analytic_planner.contact_batch import ContactBatch
+from analytic_planner.contacts import block_facets, cone_facets
 from meshes.errors import InputError
 
 Method = Literal["exact", "qhull", "monte_carlo"]
@@ -85,24 +81,33 @@ def ferrari_canny(
     >>> float(ferrari_canny(pts, nrm, GraspConfig(mu=0.0)))
     0.0
     """
-    cfg = config or GraspConfig()
-    g = as_grasps(points, normals)
-    k = g.points.shape[1]
-    if method == "exact" and k == 2:
-        out = _epsilon_two(g.points, g.normals, cfg)
-    elif method in ("exact", "qhull"):
-        out = np.array(
-            [_epsilon_qhull(p, n, cfg) for p, n in zip(g.points, g.normals, strict=True)]
-        )
-    elif method == "monte_carlo":
+    batch = ContactBatch(points, normals, config)
+    out = batch_ferrari_canny(batch, method=method, n_samples=n_samples, rng=rng)
+    return out if batch.batched else out[0]
+
+
+def batch_ferrari_canny(
+    batch: ContactBatch,
+    *,
+    method: Method = "exact",
+    n_samples: int = 1000,
+    rng: np.random.Generator | None = None,
+) -> FloatArray:
+    """:func:`ferrari_canny` of a :class:`ContactBatch`: (n,) float. Force closure and the
+    grasp map's SVD come from the batch, so the exact and Monte Carlo forms share them."""
+    cfg = batch.config
+    if method == "exact" and batch.contacts == 2:
+        return _epsilon_two(batch)
+    if method in ("exact", "qhull"):
+        pairs = zip(batch.points, batch.normals, strict=True)
+        return np.array([_epsilon_qhull(p, n, cfg) for p, n in pairs])
+    if method == "monte_carlo":
         if rng is None:
             raise InputError("method='monte_carlo' needs rng=np.random.default_rng(seed), got None")
         if int(n_samples) != n_samples or n_samples < 1:
             raise InputError(f"n_samples must be a positive integer, got {n_samples!r}")
-        out = _monte_carlo(g.points, g.normals, cfg, sample_unit_wrenches(rng, int(n_samples)))
-    else:
-        raise InputError(f"method must be exact, qhull or monte_carlo, got {method!r}")
-    return out if g.batched else out[0]
+        return _monte_carlo(batch, sample_unit_wrenches(rng, int(n_samples)))
+    raise InputError(f"method must be exact, qhull or monte_carlo, got {method!r}")
 
 
 def sample_unit_wrenches(rng: np.random.Generator, n_samples: int) -> FloatArray:
@@ -133,20 +138,21 @@ def _epsilon_qhull(points: FloatArray, normals: FloatArray, cfg: GraspConfig) ->
     return float(max(0.0, -offsets.max()))
 
 
-def _epsilon_two(points: FloatArray, normals: FloatArray, cfg: GraspConfig) -> FloatArray:
-    out = np.zeros(points.shape[0])
-    closed = force_closure(points, normals, cfg, method="closed_form")
-    idx = np.flatnonzero(closed)
+def _epsilon_two(batch: ContactBatch) -> FloatArray:
+    cfg = batch.config
+    out = np.zeros(len(batch))
+    idx = np.flatnonzero(batch.force_closure)
     A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), 2)
+    split = batch.split(cfg.torque_reference, cfg.torque_scale)
     for start in range(0, idx.size, _CHUNK):
         sel = idx[start : start + _CHUNK]
-        G = grasp_map(points[sel], normals[sel], cfg.torque_reference, cfg.torque_scale)
-        out[sel] = 1.0 / np.sqrt(_max_gauge_sq(G, A))
+        out[sel] = 1.0 / np.sqrt(_max_gauge_sq(split.U[sel], split.S[sel], split.Vt[sel], A))
     return out
 
 
-def _max_gauge_sq(G: FloatArray, A: FloatArray) -> FloatArray:
-    """``max ||g_v||^2`` over the dual vertices, for full-rank two-contact grasp maps (n, 6, 8).
+def _max_gauge_sq(U: FloatArray, S: FloatArray, Vt: FloatArray, A: FloatArray) -> FloatArray:
+    """``max ||g_v||^2`` over the dual vertices, for full-rank two-contact grasp maps (n, 6, 8)
+    given by their full SVDs ``U (n, 6, 6)``, ``S (n, 6)``, ``Vt (n, 8, 8)``.
 
     With ``f = G^+ w + N z`` the least total normal force resisting w is
     ``s.G^+ w + min {c.z : D z <= -A G^+ w}`` (``s`` selects the normal forces, ``c = N^T s``,
@@ -154,7 +160,6 @@ def _max_gauge_sq(G: FloatArray, A: FloatArray) -> FloatArray:
     whose vertices have two non-zeros ``(j, k)``; each gives the linear piece
     ``g_v = G^{+T} (s + lambda_j a_j + lambda_k a_k)`` of the gauge.
     """
-    U, S, Vt = np.linalg.svd(G, full_matrices=True)
     pinv_T = (U / S[:, None, :]) @ Vt[:, :6, :]  # (G^+)^T, (n, 6, 8)
     N = np.swapaxes(Vt[:, 6:, :], -1, -2)  # (n, 8, 2)
     s = np.zeros(8)
@@ -190,7 +195,7 @@ def _max_gauge_sq(G: FloatArray, A: FloatArray) -> FloatArray:
         + lj * (lj * Mflat[rows, j * (m + 1)] + 2.0 * (r[rows, j] + lk * Mflat[rows, j * m + k]))
         + lk * (lk * Mflat[rows, k * (m + 1)] + 2.0 * r[rows, k])
     )
-    out = np.full(len(G), -np.inf)
+    out = np.full(len(U), -np.inf)
     np.maximum.at(out, rows, val)
     return out
 
@@ -201,22 +206,12 @@ def _pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
     return J, K
 
 
-def _monte_carlo(
-    points: FloatArray, normals: FloatArray, cfg: GraspConfig, wrenches: FloatArray
-) -> FloatArray:
-    k = points.shape[1]
-    if k == 2:
-        interior = interior_internal_force(points, normals, cfg)
-    else:
-        interior = np.full((points.shape[0], 4 * k), np.nan)
-        for i, (p, n) in enumerate(zip(points, normals, strict=True)):
-            f0 = positive_internal_force(p, n, cfg)
-            if f0 is not None:
-                interior[i] = f0
-    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), k)
-    G = grasp_map(points, normals, cfg.torque_reference, cfg.torque_scale)
-    split = split_range(G)
-    out = np.zeros(points.shape[0])
+def _monte_carlo(batch: ContactBatch, wrenches: FloatArray) -> FloatArray:
+    cfg = batch.config
+    A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), batch.contacts)
+    split = batch.split(cfg.torque_reference, cfg.torque_scale)
+    interior = batch.interior
+    out = np.zeros(len(batch))
     for row in np.flatnonzero(~np.isnan(interior[:, 0])):
         lq = _max_local_quality(split, int(row), A, interior[row], wrenches)
         out[row] = 1.0 / np.sqrt(lq)

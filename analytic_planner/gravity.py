@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Literal
 
 import numpy as np
@@ -20,7 +21,8 @@ from analytic_planner._linalg import (
 )
 from analytic_planner._types import FloatArray
 from analytic_planner.config import GraspConfig
-from analytic_planner.contacts import as_grasps, block_facets, cone_facets, grasp_map
+from analytic_planner.contact_batch import ContactBatch
+from analytic_planner.contacts import block_facets, cone_facets
 from meshes.errors import InputError
 
 Cone = Literal["discretized", "exact"]
@@ -67,8 +69,10 @@ def gravity_resistance(
     >>> round(float(gravity_resistance(pts, nrm, cone="exact")), 4), round(0.25 * 9.81 / 0.5, 4)
     (4.905, 4.905)
     """
-    forces = gravity_forces(points, normals, config, cone=cone)
-    return np.asarray(np.sum(forces[..., 2::4], axis=-1))
+    cfg = config or GraspConfig()
+    batch = ContactBatch(points, normals, cfg)
+    out = batch_gravity_resistance(batch, cone=cone)
+    return out if batch.batched else np.asarray(out[0])
 
 
 def gravity_forces(
@@ -86,21 +90,58 @@ def gravity_forces(
         Stacked ``(f1, f2, f3, f4)`` per contact (N, N, N, N m), contact frames of
         :func:`analytic_planner.contact_frames`; ``inf`` everywhere where infeasible.
     """
-    cfg = config or GraspConfig()
-    g = as_grasps(points, normals)
-    G = grasp_map(g.points, g.normals, cfg.torque_reference)
+    batch = ContactBatch(points, normals, config)
+    out = batch_gravity_forces(batch, cone=cone)
+    return out if batch.batched else out[0]
+
+
+def batch_gravity_resistance(
+    batch: ContactBatch,
+    *,
+    cone: Cone = "discretized",
+    gravity_direction: tuple[float, float, float] | None = None,
+) -> FloatArray:
+    """:func:`gravity_resistance` of a :class:`ContactBatch` (its grasp map built once).
+
+    Parameters
+    ----------
+    gravity_direction : (3,) float, optional
+        Gravity's direction in the object frame instead of the config's (an object resting in
+        another pose): only the wrench changes, so ``G`` and its SVD are reused.
+
+    Returns
+    -------
+    J : (n,) float, newtons; ``inf`` where infeasible.
+    """
+    forces = batch_gravity_forces(batch, cone=cone, gravity_direction=gravity_direction)
+    return np.asarray(np.sum(forces[..., 2::4], axis=-1))
+
+
+def batch_gravity_forces(
+    batch: ContactBatch,
+    *,
+    cone: Cone = "discretized",
+    gravity_direction: tuple[float, float, float] | None = None,
+) -> FloatArray:
+    """:func:`gravity_forces` of a :class:`ContactBatch`: (n, 4k) float, ``inf`` rows where
+    infeasible (``gravity_direction`` as in :func:`batch_gravity_resistance`)."""
+    cfg = batch.config
+    if gravity_direction is not None:
+        cfg = replace(cfg, gravity_direction=gravity_direction)
     w = -cfg.gravity_wrench
+    G = batch.grasp_map(cfg.torque_reference)
     if cone == "discretized":
-        solved = min_norm_forces(G, w, cfg)
+        solved = min_norm_forces(G, w, cfg, batch.split(cfg.torque_reference))
     elif cone == "exact":
         solved = [min_norm_force(Gi, w, cfg.mu, cfg.gamma) for Gi in G]
     else:
         raise InputError(f"cone must be 'discretized' or 'exact', got {cone!r}")
-    out = np.array([np.full(G.shape[2], np.inf) if f is None else f for f in solved])
-    return out if g.batched else out[0]
+    return np.array([np.full(G.shape[2], np.inf) if f is None else f for f in solved])
 
 
-def min_norm_forces(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> list[FloatArray | None]:
+def min_norm_forces(
+    G: FloatArray, w: FloatArray, cfg: GraspConfig, split: RangeSplit | None = None
+) -> list[FloatArray | None]:
     """``argmin ||f||^2 s.t. f in the discretized cones, G f = w`` for a batch of grasp maps.
 
     With ``f = G^+ w + N z`` (N an orthonormal null-space basis) the objective is
@@ -110,6 +151,8 @@ def min_norm_forces(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> list[Floa
     ----------
     G : (n, 6, 4k) float
     w : (6,) float
+    split : RangeSplit, optional
+        ``split_range(G)``, when the caller has it.
 
     Returns
     -------
@@ -117,7 +160,7 @@ def min_norm_forces(G: FloatArray, w: FloatArray, cfg: GraspConfig) -> list[Floa
     """
     k = G.shape[2] // 4
     A = block_facets(cone_facets(cfg.mu, cfg.gamma, cfg.num_facets), k)
-    split = split_range(G)
+    split = split_range(G) if split is None else split
     out: list[FloatArray | None] = [None] * G.shape[0]
     full = np.flatnonzero(split.rank == 6)
     for i, f in zip(full, _full_rank_batch(split, full, A, w), strict=True):

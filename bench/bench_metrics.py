@@ -14,6 +14,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,8 +30,10 @@ import meshes
 from analytic_planner import GraspConfig, ferrari_canny, force_closure, gravity_resistance
 from analytic_planner.closure import wrench_generators
 from analytic_planner.config import RobustConfig
+from analytic_planner.contact_batch import ContactBatch
 from analytic_planner.contacts import as_grasps
-from analytic_planner.ferrari import sample_unit_wrenches
+from analytic_planner.ferrari import batch_ferrari_canny, sample_unit_wrenches
+from analytic_planner.gravity import batch_gravity_resistance
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.robust import (
     _close_jaws,
@@ -214,6 +217,62 @@ def main() -> None:
         "\nexact Ferrari-Canny baseline: scipy ConvexHull per grasp (the hull the handout "
         "describes); the others: cvxpy + Clarabel, one problem built per grasp (and per wrench)."
     )
+    print()
+    print(bench_contact_model(P, N))
+
+
+def bench_contact_model(P: np.ndarray, N: np.ndarray, repeats: int = 5) -> str:
+    """All metrics of one batch, each building its own contact model (as before issue 27)
+    against one :class:`ContactBatch` shared by all (``score_grasps``); and gravity resistance
+    in 5 resting poses, the grasp map rebuilt per pose against reused. Same inputs and draws;
+    the values must be identical."""
+    com = (0.0, 0.0, 0.01)
+    cfg = GraspConfig(center_of_mass=com)
+    dirs = [(0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.6, -0.8)]
+
+    def alone() -> list[np.ndarray]:
+        return [
+            force_closure(P, N, cfg),
+            gravity_resistance(P, N, cfg),
+            ferrari_canny(P, N, cfg),
+            ferrari_canny(P, N, cfg, method="monte_carlo", n_samples=100, rng=_rng()),
+        ]
+
+    def shared() -> list[np.ndarray]:
+        batch = ContactBatch(P, N, cfg)
+        return [
+            batch.force_closure,
+            batch_gravity_resistance(batch),
+            batch_ferrari_canny(batch),
+            batch_ferrari_canny(batch, method="monte_carlo", n_samples=100, rng=_rng()),
+        ]
+
+    def poses_alone() -> list[np.ndarray]:
+        return [gravity_resistance(P, N, replace(cfg, gravity_direction=d)) for d in dirs]
+
+    def poses_shared() -> list[np.ndarray]:
+        batch = ContactBatch(P, N, cfg)
+        return [batch_gravity_resistance(batch, gravity_direction=d) for d in dirs]
+
+    lines = [
+        f"| {len(P)} grasps | one model per metric, s | one ContactBatch, s | speed-up | "
+        "identical |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for name, before, after in (
+        ("force closure, gravity, Ferrari-Canny exact and MC N=100", alone, shared),
+        ("gravity resistance in 5 resting poses", poses_alone, poses_shared),
+    ):
+        t0, t1 = median_time(before, repeats), median_time(after, repeats)
+        same = all(
+            np.array_equal(a, b, equal_nan=True) for a, b in zip(before(), after(), strict=True)
+        )
+        lines.append(f"| {name} | {t0:.3f} | {t1:.3f} | {t0 / t1:.2f}x | {same} |")
+    return "\n".join(lines)
+
+
+def _rng() -> np.random.Generator:
+    return np.random.default_rng(7)
 
 
 def _table(rows: list[tuple[str, float, float, float, float, float, bool, int]]) -> str:

@@ -13,14 +13,15 @@ import os
 import re
 import tempfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from analytic_planner.config import GraspConfig, RobustConfig
-from analytic_planner.gravity import gravity_resistance
+from analytic_planner.contact_batch import ContactBatch
+from analytic_planner.gravity import batch_gravity_resistance
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.planner import (
     PLAN_STAGES,
@@ -154,14 +155,15 @@ def _plan_candidates(
     if len(idx) == 0:
         raise InputError("no collision-free grasp candidate on this object")
     P, N = contact_pairs.points[idx], contact_pairs.normals[idx]
-    s = score_grasps(mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=1, stage=say)
+    batch = ContactBatch(P, N, gcfg)
+    s = score_grasps(
+        mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=0, stage=say, contacts=batch
+    )
     poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
     per_pose = np.array(
         [
-            gravity_resistance(
-                P, N, replace(gcfg, gravity_direction=tuple(T[:3, :3].T @ (0, 0, -1.0)))
-            )
-            for T in poses
+            batch_gravity_resistance(batch, gravity_direction=tuple(R[:3, :3].T @ (0, 0, -1.0)))
+            for R in poses
         ]
     ).reshape(len(poses), len(P))
     return ObjectCandidates(
