@@ -6,6 +6,7 @@ can always be traced back to the exact model that produced it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -13,11 +14,14 @@ import numpy as np
 
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
+from analytic_planner.ranking import PLAN_METRICS, PlanMetric
 from meshes.errors import InputError
 
 #: Pre-grasp pose behind the grasp along the approach axis, m: where the planner's collision sweep
 #: starts and where the executed approach (simulated or real) begins.
 PREGRASP_OFFSET = 0.10
+#: Every gripper part, along the whole approach, stays this far above the table, metres.
+TABLE_MARGIN = 0.005
 
 #: Standard gravity used throughout the project (m/s^2). The course code uses 9.8 or 9.81;
 #: we use 9.81.
@@ -143,3 +147,107 @@ class GraspConfig:
         force = self.mass * self.gravity * np.asarray(self.gravity_direction)
         lever = np.asarray(self.center_of_mass) - np.asarray(self.torque_reference)
         return np.concatenate([force, np.cross(lever, force)])
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How the planner samples, filters and ranks.
+
+    Attributes
+    ----------
+    sampler : {"antipodal", "surface_pairs"}
+        Antipodal ray sampler, or the handout's random surface pairs.
+    candidates : int
+        Contact pairs to collect within the gripper's opening range.
+    approaches : int
+        Approach directions tried per pair, evenly spaced about the closing axis, from the one
+        nearest straight down; the first collision-free one is kept.
+    metric : {"gravity", "ferrari_canny", "robust_force_closure", "combined"}
+        Ranking metric; ``"combined"`` is the weighted mean of the three metrics' percentile ranks.
+    weights : (3,) float
+        Weights of gravity, Ferrari-Canny and robust force closure for ``"combined"``.
+    top_k : int
+        Grasps returned.
+    pregrasp_offset : float
+        Distance of the pre-grasp pose behind the grasp along the approach axis, metres.
+    table_margin : float
+        Every gripper part, along the whole approach, stays this far above the table, metres.
+    object_clearance : float
+        The gripper's body, connector plate and wrist, along the whole approach, stay this far
+        from the object, metres (:func:`analytic_planner.gripper.padded`): the object is never
+        quite where the calibration says (the simulator's and the demo's calibration noise is
+        5 mm per table axis and 2 degrees), and a deep grasp whose body passes closer hits a
+        sloped top when the object is off. The fingers keep the slot's own clearance.
+    table_z : float, optional
+        Table height in the object frame; default: the mesh's lowest point (its resting pose).
+    antipodal_jitter : float
+        Direction noise of the antipodal sampler.
+    friction_cone_filter : bool
+        Antipodal sampler keeps only lines inside both friction cones (``arctan(mu)``).
+    dedupe_distance : float
+        Grasps whose contacts are all within this distance (metres) ...
+    dedupe_angle : float
+        ... and whose approaches are within this angle (rad) are duplicates; the better is kept.
+    mc_samples : int
+        Unit wrenches of the Monte Carlo Ferrari-Canny score.
+    rescore_samples : int
+        The chosen grasps' robust force closure is estimated again from this many fresh
+        disturbances before it is shown or written (0: not). The ranking picks the best of
+        noisy estimates, so the winners' first estimates are biased upward (the winner's
+        curse); the fresh estimate is not. The ranking itself keeps the first estimate.
+    model : str or None
+        Success model file of ``metric="learned"`` (:mod:`analytic_planner.learned`).
+    refill_rounds : int
+        When fewer than ``top_k`` distinct grasps survive every check (the width, the
+        collisions, force closure, the robot check), up to this many more rounds of
+        ``candidates`` pairs are drawn (from the same generator: the same seed, the same
+        plan), checked and scored, and the ranking is made again over all of them.
+    """
+
+    sampler: Literal["antipodal", "surface_pairs"] = "antipodal"
+    candidates: int = 1000
+    approaches: int = 8
+    metric: PlanMetric = "ferrari_canny"
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    top_k: int = 3
+    pregrasp_offset: float = PREGRASP_OFFSET
+    table_margin: float = TABLE_MARGIN
+    object_clearance: float = 0.005
+    table_z: float | None = None
+    antipodal_jitter: float = 0.2
+    friction_cone_filter: bool = True
+    dedupe_distance: float = 0.01
+    dedupe_angle: float = float(np.radians(20.0))
+    mc_samples: int = 1000
+    rescore_samples: int = 1000
+    model: str | None = None
+    refill_rounds: int = 3
+
+    def __post_init__(self) -> None:
+        if self.sampler not in ("antipodal", "surface_pairs"):
+            raise InputError(f"sampler must be antipodal or surface_pairs, got {self.sampler!r}")
+        if self.metric not in PLAN_METRICS:
+            raise InputError(
+                f"metric must be one of {', '.join(PLAN_METRICS)}, got {self.metric!r}"
+            )
+        if (self.metric == "learned") != (self.model is not None):
+            raise InputError(
+                "--metric learned needs --model PATH (a success model from 'sawyer-grasp "
+                "predictor', or 'shipped'), and --model needs --metric learned"
+            )
+        for name in ("candidates", "approaches", "top_k", "mc_samples"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise InputError(f"{name} must be a positive integer, got {value!r}")
+        for name in ("rescore_samples", "refill_rounds"):
+            value = getattr(self, name)
+            if int(value) != value or value < 0:
+                raise InputError(f"{name} must be a whole number >= 0, got {value!r}")
+        finite = all(math.isfinite(w) and w >= 0 for w in self.weights)
+        if len(self.weights) != 3 or not finite or sum(self.weights) <= 0:
+            raise InputError(
+                f"weights must be 3 non-negative numbers, not all 0, got {self.weights}"
+            )
+        margins = (self.pregrasp_offset, self.table_margin, self.object_clearance)
+        if not all(0 <= v < math.inf for v in margins):
+            raise InputError("pregrasp_offset, table_margin and object_clearance must be >= 0")

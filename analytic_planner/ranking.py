@@ -7,14 +7,18 @@ scripted policies, the offline evaluation, the report) reads :data:`REGISTRY` an
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from analytic_planner._types import FloatArray
 from meshes.errors import InputError
+
+if TYPE_CHECKING:  # the table and the planner's settings build on the registry above
+    from analytic_planner.candidates import Candidates
+    from analytic_planner.config import PlannerConfig
 
 
 @dataclass(frozen=True)
@@ -138,3 +142,112 @@ def _percentile(values: FloatArray) -> FloatArray:
 
     finite = np.where(np.isfinite(values), values, -np.inf)
     return np.asarray((rankdata(finite) - 1) / max(len(values) - 1, 1))
+
+
+# ----------------------------------------------------------------------------- selection
+#: A robot check: the limit each of the grasps' object-frame tip poses (n, 4, 4) breaks, or None.
+RobotCheck = Callable[[FloatArray], list[str | None]]
+
+
+class RobotVerdicts:
+    """A robot check's verdicts: each pose asked once (a refill round ranks the earlier
+    candidates again), many at a time, and the refusals the ranking meets counted by limit in
+    ``rejected`` (a pose asked ahead that the ranking never reaches is not counted)."""
+
+    def __init__(self, check: RobotCheck, rejected: dict[str, int]) -> None:
+        self.check, self.rejected = check, rejected
+        self.known: dict[bytes, str | None] = {}
+        self.counted: set[bytes] = set()
+
+    def ask(self, T: FloatArray) -> None:
+        """Check the poses (n, 4, 4) not asked yet, together."""
+        T = np.asarray(T, dtype=np.float64).reshape(-1, 4, 4)
+        new = {t.tobytes(): t for t in T if t.tobytes() not in self.known}
+        if new:
+            limits = self.check(np.array(list(new.values())))
+            self.known.update(zip(new, limits, strict=True))
+
+    def met(self, T: FloatArray) -> str | None:
+        """The verdict of a pose the ranking has reached (asked now if it was not)."""
+        key = np.asarray(T, dtype=np.float64).tobytes()
+        if key not in self.known:
+            self.ask(T)
+        limit = self.known[key]
+        if limit is not None and key not in self.counted:
+            self.counted.add(key)
+            self.rejected[limit] = self.rejected.get(limit, 0) + 1
+        return limit
+
+
+def select(
+    candidates: Candidates,
+    cfg: PlannerConfig,
+    learned: FloatArray | None = None,
+    robot_check: RobotCheck | RobotVerdicts | None = None,
+) -> np.ndarray:
+    """Indices of the top-K grasps, best first, skipping near-duplicates of better ones and,
+    with ``robot_check``, the grasps the robot cannot carry out (met in ranking order, until K
+    are kept; checked ahead in batches of twice the open places, among the grasps that are not
+    duplicates of those kept).
+
+    Values of the ranking metric equal to 6 significant digits are ties (solver noise is not a
+    preference: on a cube with the course's gamma = 0.1 m every perpendicular side grasp holds the
+    weight with exactly ``m g / mu``); ties are broken by robust force closure, then Ferrari-Canny.
+    ``metric="learned"`` ranks by ``learned`` (P(success) per candidate), ties broken likewise.
+    """
+    s = candidates.scores
+    if cfg.metric == "learned":
+        if learned is None:
+            raise InputError("metric learned needs the candidates' P(success)")
+        order = learned_order(learned, s.ferrari_canny, s.robust_force_closure)
+    else:
+        order = rank_order(
+            s.gravity_resistance, s.ferrari_canny, s.robust_force_closure, cfg.metric, cfg.weights
+        )
+    order = order[s.force_closure[order] | (cfg.metric == "combined")]
+    robot = (
+        None
+        if robot_check is None
+        else robot_check
+        if isinstance(robot_check, RobotVerdicts)
+        else RobotVerdicts(robot_check, {})
+    )
+    picked: list[int] = []
+    for n, i in enumerate(order):
+        if any(duplicate(candidates, int(i), j, cfg) for j in picked):
+            continue
+        if robot is not None:
+            if candidates.T_obj_tip[i].tobytes() not in robot.known:
+                robot.ask(candidates.T_obj_tip[_ahead(candidates, order[n:], picked, cfg)])
+            if robot.met(candidates.T_obj_tip[i]) is not None:
+                continue
+        picked.append(int(i))
+        if len(picked) == cfg.top_k:
+            break
+    return np.asarray(picked, dtype=np.int64)
+
+
+def _ahead(
+    candidates: Candidates, order: np.ndarray, picked: list[int], cfg: PlannerConfig
+) -> np.ndarray:
+    """The next ``2 (top_k - kept)`` grasps of ``order`` that are not duplicates of those kept:
+    the robot check's next batch."""
+    want = 2 * (cfg.top_k - len(picked))
+    out: list[int] = []
+    for i in order:
+        if not any(duplicate(candidates, int(i), j, cfg) for j in picked):
+            out.append(int(i))
+            if len(out) == want:
+                break
+    return np.asarray(out, dtype=np.int64)
+
+
+def duplicate(c: Candidates, i: int, j: int, cfg: PlannerConfig) -> bool:
+    """Whether grasps ``i`` and ``j`` are near-duplicates: every contact within
+    ``cfg.dedupe_distance`` of the other's (in either finger order) and approaches within
+    ``cfg.dedupe_angle``."""
+    a, b = c.points[i], c.points[j]
+    same = max(np.linalg.norm(a - b, axis=1))
+    swapped = max(np.linalg.norm(a - b[::-1], axis=1))
+    cos = float(c.T_obj_tip[i, :3, 2] @ c.T_obj_tip[j, :3, 2])
+    return bool(min(same, swapped) <= cfg.dedupe_distance and cos >= np.cos(cfg.dedupe_angle))

@@ -1,8 +1,9 @@
 """Per-object grasp candidates and resting poses, computed once and cached on disk.
 
-Candidates are every collision-free (contact pair, approach) of the analytic planner in the
-object frame, without the table check (the table depends on the resting pose, so the environment
-applies it in the world at each reset), scored with all three metrics.
+Candidates are every collision-free (contact pair, approach) of one round of the analytic
+planner's pipeline (:func:`analytic_planner.candidates.scored_candidates`) in the object frame,
+without the table check (the table depends on the resting pose, so the environment applies it in
+the world at each reset), scored with all three metrics.
 """
 
 from __future__ import annotations
@@ -12,54 +13,36 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from analytic_planner.config import GraspConfig, RobustConfig
-from analytic_planner.contact_batch import ContactBatch
-from analytic_planner.gravity import batch_gravity_resistance
+from analytic_planner.candidates import PLAN_STAGES, Candidates, for_gripper, scored_candidates
+from analytic_planner.config import GraspConfig, PlannerConfig, RobustConfig
 from analytic_planner.gripper import GripperSpec
-from analytic_planner.planner import (
-    PLAN_STAGES,
-    PlannerConfig,
-    collect_pairs,
-    collision_free_poses,
-)
 from analytic_planner.progress import stage_bar
-from analytic_planner.scoring import score_grasps
+from analytic_planner.scoring import Scores
 from meshes.errors import InputError
 from meshes.mass import center_of_mass
 from sawyer_grasp_env.sim.process import cache_dir
 
-FIELDS = (
-    "points",
-    "normals",
-    "T_obj_tip",
-    "width",
-    "force_closure",
-    "gravity_resistance",
-    "ferrari_canny",
-    "robust_force_closure",
-    "stable_poses",
-    "stable_probs",
-    "pose_gravity_resistance",
-)
+#: The arrays of a cache file beside the table's: the resting poses and per-pose gravity.
+POSE_FIELDS = ("stable_poses", "stable_probs", "pose_gravity_resistance")
 
 
 @dataclass(frozen=True)
 class ObjectCandidates:
-    """Scored collision-free grasps of one object, object frame (arrays indexed by grasp).
+    """Scored collision-free grasps of one object, object frame: the planner's candidate
+    table and the object's resting poses.
 
     Attributes
     ----------
-    points, normals : (n, 2, 3) float
-    T_obj_tip : (n, 4, 4) float
-    width, gravity_resistance, ferrari_canny, robust_force_closure : (n,) float
-    force_closure : (n,) bool
+    grasps : Candidates
+        The table (:class:`analytic_planner.candidates.Candidates`): contacts, normals, tip
+        poses and every score; the properties below are its columns.
     stable_poses : (p, 4, 4) float
         Transforms that put the object at rest on the plane z = 0 (trimesh's stable poses).
     stable_probs : (p,) float
@@ -71,17 +54,63 @@ class ObjectCandidates:
         (object -z) value of the course convention.
     """
 
-    points: np.ndarray
-    normals: np.ndarray
-    T_obj_tip: np.ndarray
-    width: np.ndarray
-    force_closure: np.ndarray
-    gravity_resistance: np.ndarray
-    ferrari_canny: np.ndarray
-    robust_force_closure: np.ndarray
+    grasps: Candidates
     stable_poses: np.ndarray
     stable_probs: np.ndarray
     pose_gravity_resistance: np.ndarray
+
+    @property
+    def points(self) -> np.ndarray:
+        """(n, 2, 3) float: contacts, object frame, metres."""
+        return self.grasps.points
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(n, 2, 3) float: outward normals, object frame."""
+        return self.grasps.normals
+
+    @property
+    def T_obj_tip(self) -> np.ndarray:
+        """(n, 4, 4) float: tip poses, object frame."""
+        return self.grasps.T_obj_tip
+
+    @property
+    def width(self) -> np.ndarray:
+        """(n,) float: contact distance, metres."""
+        return self.grasps.width
+
+    @property
+    def force_closure(self) -> np.ndarray:
+        """(n,) bool."""
+        return np.asarray(self.grasps.scores.force_closure)
+
+    @property
+    def gravity_resistance(self) -> np.ndarray:
+        """(n,) float, newtons, upright."""
+        return np.asarray(self.grasps.scores.gravity_resistance)
+
+    @property
+    def ferrari_canny(self) -> np.ndarray:
+        """(n,) float."""
+        return np.asarray(self.grasps.scores.ferrari_canny)
+
+    @property
+    def robust_force_closure(self) -> np.ndarray:
+        """(n,) float."""
+        return np.asarray(self.grasps.scores.robust_force_closure)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every array by name (a cache file's content; :meth:`from_arrays` reads it)."""
+        g = self.grasps
+        out = {"points": g.points, "normals": g.normals, "T_obj_tip": g.T_obj_tip}
+        out |= {f"score_{k}": np.asarray(v) for k, v in vars(g.scores).items()}
+        return out | {k: getattr(self, k) for k in POSE_FIELDS}
+
+    @classmethod
+    def from_arrays(cls, data: Mapping[str, np.ndarray]) -> ObjectCandidates:
+        scores = Scores(**{f.name: data[f"score_{f.name}"] for f in fields(Scores)})
+        table = Candidates(data["points"], data["normals"], data["T_obj_tip"], scores)
+        return cls(table, *(data[k] for k in POSE_FIELDS))
 
 
 def _key(mesh: trimesh.Trimesh, pairs: int, gripper: GripperSpec) -> str:
@@ -93,9 +122,9 @@ def _key(mesh: trimesh.Trimesh, pairs: int, gripper: GripperSpec) -> str:
     settings = {
         "pairs": pairs,
         "planner": planner,
-        "grasp": asdict(_grasp_model(mesh)),
+        "grasp": asdict(for_gripper(_grasp_model(mesh), gripper)),
         "gripper": asdict(gripper),
-        "v": 2,
+        "v": 3,  # 3: the whole table (every score) in the file
     }
     h.update(json.dumps(settings, sort_keys=True, default=str).encode())
     return h.hexdigest()[:20]
@@ -128,11 +157,11 @@ def object_candidates(
     path = cache_dir() / f"candidates-{_key(mesh, pairs, spec)}.npz"
     if path.exists():
         with np.load(path) as data:
-            return ObjectCandidates(**{k: data[k] for k in FIELDS})
+            return ObjectCandidates.from_arrays(data)
     cands = _compute(mesh, pairs, spec)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
     os.close(fd)
-    np.savez(tmp, **asdict(cands))
+    np.savez(tmp, allow_pickle=False, **cands.arrays())
     os.replace(tmp, path)
     return cands
 
@@ -147,37 +176,18 @@ def _plan_candidates(
     mesh: trimesh.Trimesh, pairs: int, spec: GripperSpec, say: Callable[[str], None]
 ) -> ObjectCandidates:
     rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
-    cfg, gcfg = _planner(pairs), _grasp_model(mesh)
-    say("sampling")
-    contact_pairs = collect_pairs(mesh, cfg, gcfg, spec, rng)
-    say("collision checks")
-    idx, T, _ = collision_free_poses(mesh, contact_pairs, cfg, gcfg, spec, first_only=False)
-    if len(idx) == 0:
-        raise InputError("no collision-free grasp candidate on this object")
-    P, N = contact_pairs.points[idx], contact_pairs.normals[idx]
-    batch = ContactBatch(P, N, gcfg)
-    s = score_grasps(
-        mesh, P, N, rng=rng, config=gcfg, tip_poses=T, mc_samples=0, stage=say, contacts=batch
+    gcfg = _grasp_model(mesh)
+    table, _ = scored_candidates(
+        mesh, _planner(pairs), gcfg, spec, rng, say=say, first_only=False, mc_samples=0
     )
+    if table is None:
+        raise InputError("no collision-free grasp candidate on this object")
     poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
-    per_pose = np.array(
-        [
-            batch_gravity_resistance(batch, gravity_direction=tuple(R[:3, :3].T @ (0, 0, -1.0)))
-            for R in poses
-        ]
-    ).reshape(len(poses), len(P))
     return ObjectCandidates(
-        P,
-        N,
-        T,
-        s.width,
-        s.force_closure,
-        s.gravity_resistance,
-        s.ferrari_canny,
-        s.robust_force_closure,
+        table,
         np.asarray(poses),
         np.asarray(probs) / np.sum(probs),
-        per_pose,
+        table.pose_gravity(gcfg, poses),
     )
 
 

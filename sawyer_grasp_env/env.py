@@ -51,10 +51,12 @@ reach the pose or the slot is empty, -0.05 when the open gripper hit the object 
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import sys
 import warnings
+from collections.abc import Iterator
 from typing import Any
 
 import gymnasium as gym
@@ -444,21 +446,34 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
 
     def _select_candidates(self) -> None:
         """World poses of the best ``top_k`` feasible candidates under the believed pose."""
-        from analytic_planner.collision import lowest_points
-        from analytic_planner.gripper import collision_parts
+        from analytic_planner.candidates import clears_table
+        from analytic_planner.config import TABLE_MARGIN
 
         assert self._current is not None
         c, sim, cfg = self._cands[self._current], self._sims[self._current], self.config
         T_world = self._T_believed @ c.T_obj_tip
         spec = cfg.sim.gripper  # the simulated gripper's slot, as the candidates were planned
-        parts = collision_parts(spec, float(np.median(c.width)), cfg.sim.sequence.pregrasp_offset)
-        clear = lowest_points(parts, T_world).min(axis=1) >= cfg.sim.table_height + 0.005
         downward = T_world[:, 2, 2] < -0.2  # approach from above the horizon
         gravity = c.pose_gravity_resistance[self._pose]  # for this episode's resting pose
         order = rank_order(
             gravity, c.ferrari_canny, c.robust_force_closure, cfg.metric, cfg.weights
         )
-        eligible = [int(i) for i in order if clear[i] and downward[i] and c.force_closure[i]]
+        # the planner's table check, each grasp with its own width, asked in ranking order
+        # only as far as the slots need (a few dozen of the thousands of candidates)
+        eligible = (
+            int(i)
+            for i in order
+            if downward[i]
+            and c.force_closure[i]
+            and clears_table(
+                spec,
+                float(c.width[i]),
+                T_world[i : i + 1],
+                travel=cfg.sim.sequence.pregrasp_offset,
+                table_z=cfg.sim.table_height,
+                margin=TABLE_MARGIN,
+            )[0]
+        )
         self._slots, self._slot_info = [], []
         for i in self._first_feasible(sim, T_world, eligible):
             self._slots.append(T_world[i])
@@ -475,7 +490,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
                 }
             )
 
-    def _first_feasible(self, sim: Any, T_world: np.ndarray, eligible: list[int]) -> list[int]:
+    def _first_feasible(self, sim: Any, T_world: np.ndarray, eligible: Iterator[int]) -> list[int]:
         """The first ``top_k`` of ``eligible`` (candidate indices, best first) the executor will
         try: their sequences pass the motion check (under the believed object pose, as the
         attempt is aimed) and, as the attempt's first step, the simulated arm's inverse
@@ -488,10 +503,10 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
 
         need, tolerance = self.config.top_k, self.config.sim.ik_tolerance
         kept: list[int] = []
-        start = 0
-        while len(kept) < need and start < len(eligible):
-            batch = eligible[start : start + 2 * (need - len(kept))]
-            start += len(batch)
+        while len(kept) < need:
+            batch = list(itertools.islice(eligible, 2 * (need - len(kept))))
+            if not batch:
+                break
             if sim.cfg.check_motion:
                 seqs = [
                     grasp_sequence(T_world[i], sim.cfg.motion, place=sim.cfg.place) for i in batch

@@ -10,7 +10,8 @@ import trimesh
 
 import meshes
 from analytic_planner.gripper import GripperSpec, collision_parts
-from analytic_planner.planner import PlannerConfig, _duplicate, plan_grasps
+from analytic_planner.planner import PlannerConfig, plan_grasps
+from analytic_planner.ranking import duplicate
 from meshes.errors import InputError
 
 SPEC = GripperSpec()
@@ -220,7 +221,7 @@ def test_a_thin_walled_bracket_gets_three_distinct_grasps_per_metric(
     assert len(c.points) == 3
     assert np.all((c.scores.width >= spec.min_opening) & (c.scores.width <= spec.max_opening))
     assert c.scores.force_closure.all()
-    assert not any(_duplicate(c, i, j, cfg) for i in range(3) for j in range(i))
+    assert not any(duplicate(c, i, j, cfg) for i in range(3) for j in range(i))
 
 
 def test_too_few_survivors_draw_more_rounds_with_the_same_seed(
@@ -282,7 +283,7 @@ def test_the_robot_check_asked_ahead_keeps_what_asking_in_turn_keeps() -> None:
     kept: list[int] = []
     met = 0
     for i in order[s.force_closure[order]]:
-        if any(_duplicate(c, int(i), j, cfg) for j in kept):
+        if any(duplicate(c, int(i), j, cfg) for j in kept):
             continue
         if every_other(c.T_obj_tip[i : i + 1])[0] is not None:
             met += 1
