@@ -111,6 +111,7 @@ bench: $(STAMP)
 
 meshes: $(STAMP)
 	$(PY) -m meshes.generate
+	$(PY) -m analytic_planner.grasp_data
 
 # Mutation testing of the modules where a silent bug is dangerous (not part of `make test`; about
 # an hour on two cores). Fails when a module's score drops below mutation/scores.json.

@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: The action modes each algorithm can learn.
 ACTION_SPACES = {

@@ -143,8 +143,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from agents.evaluate import evaluate, table
     from agents.policies import policy_named
     from analytic_planner.progress import progress_bar
+    from sawyer_grasp_common.parallel import Backend
     from sawyer_grasp_env.sim.process import c_stdout_to_stderr
-    from scaleout.backends import Backend
 
     c_stdout_to_stderr()
     for name in args.policy:

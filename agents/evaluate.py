@@ -15,7 +15,7 @@ import numpy as np
 
 from agents.policies import Policy, policy_named
 from analytic_planner.stats import wilson
-from scaleout.backends import Backend, run_tasks
+from sawyer_grasp_common.parallel import Backend, run_tasks
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.evaluate import Evaluation, evaluate
-from scaleout.backends import Backend
+from sawyer_grasp_common.parallel import Backend
 
 
 def run_models(run: Path) -> list[tuple[int, Path]]:

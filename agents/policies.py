@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from analytic_planner.ranking import METRICS, REGISTRY, learned_order, rank_scores
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 Policy = Callable[[Any, Any, np.random.Generator], Any]
 

@@ -25,7 +25,7 @@ from analytic_planner.learned import (
     model_inputs,
 )
 from analytic_planner.stats import roc_auc
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class GraspTable(NamedTuple):

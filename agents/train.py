@@ -7,7 +7,7 @@ checkpoints, evaluates on held-out objects (EvalCallback, which reads ``info["is
 and leaves in the run folder the final model, the resolved configuration and the git revision.
 The same seed and configuration give the same model on CPU.
 
-Run as ``sawyer-grasp train ...`` or ``python -m agents.train ...``.
+Run as ``sawyer-grasp train ...``.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.algorithms import ACTION_SPACES, algorithm, require_rl
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 
@@ -278,11 +278,3 @@ def _write_run_record(
         revision = "unknown"
     record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision, **facts}
     (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
-
-
-if __name__ == "__main__":
-    import sys
-
-    from sawyer_grasp_cli import main
-
-    sys.exit(main(["train", *sys.argv[1:]]))

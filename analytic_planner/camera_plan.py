@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from meshes.errors import InputError
 from meshes.loader import LoadedMesh
+from sawyer_grasp_common.errors import InputError
 
 
 def read_record(path: str | Path) -> dict[str, Any]:

@@ -26,7 +26,7 @@ from analytic_planner.plan_file import SCORE_KEYS, PlannedGrasp
 from analytic_planner.poses import tip_poses_from_contacts
 from analytic_planner.sampling import ContactPairs, antipodal_pairs, surface_pairs
 from analytic_planner.scoring import Scores, score_grasps
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def for_gripper(gcfg: GraspConfig, spec: GripperSpec) -> GraspConfig:

@@ -22,7 +22,7 @@ from analytic_planner.cli_args import (
 from analytic_planner.planner import with_center_of_mass
 from analytic_planner.ranking import PLAN_METRICS
 from analytic_planner.tables import plan_rows, score_rows, score_table
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:
     from analytic_planner.config import GraspConfig
@@ -369,7 +369,7 @@ def _robot_placement(args: argparse.Namespace, mesh: Any, record: dict[str, Any]
         if args.object_pose is not None:
             raise InputError("--object-pose places the object for --robot sawyer, not none")
         return None
-    from hardware.feasibility import TABLE_Z, RobotPlacement, default_placement, object_pose
+    from robot_core.feasibility import TABLE_Z, RobotPlacement, default_placement, object_pose
 
     if record is not None:
         if args.object_pose is not None:

@@ -23,7 +23,7 @@ from analytic_planner.contacts import (
     contact_frames,
     grasp_map,
 )
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 Method = Literal["auto", "closed_form", "lp", "socp"]
 

@@ -15,7 +15,7 @@ import numpy as np
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.ranking import PLAN_METRICS, PlanMetric
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Pre-grasp pose behind the grasp along the approach axis, m: where the planner's collision sweep
 #: starts and where the executed approach (simulated or real) begins.

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from analytic_planner._types import FloatArray
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Contacts closer than this (metres) are coincident.
 MIN_CONTACT_SEPARATION = 1e-6

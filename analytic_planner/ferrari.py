@@ -27,7 +27,7 @@ from analytic_planner.closure import wrench_generators
 from analytic_planner.config import GraspConfig
 from analytic_planner.contact_batch import ContactBatch
 from analytic_planner.contacts import block_facets, cone_facets
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 Method = Literal["exact", "qhull", "monte_carlo"]
 _CHUNK = 16  # grasps per vectorized block: small enough to stay in cache

@@ -3,6 +3,8 @@
 Keys: ``grasp_vertices`` (n, 2, 3) contact points and ``normals`` (n, 2, 3) OUTWARD normals in the
 object frame (metres); optional ``tip_poses`` (n, 4, 4) gripper-tip poses in the object frame and
 ``results`` (n, t) 0/1 outcomes of t real trials per grasp.
+
+``python -m analytic_planner.grasp_data`` writes the bundled pawn's sample grasps.
 """
 
 from __future__ import annotations
@@ -15,8 +17,8 @@ import numpy as np
 import trimesh
 
 from analytic_planner._types import FloatArray
-from analytic_planner.poses import check_rigid
-from meshes.errors import InputError
+from analytic_planner.poses import check_rigid, tip_poses_from_contacts
+from sawyer_grasp_common.errors import InputError
 
 #: Contacts farther than this from the mesh surface (m) are reported: the file and the mesh (or
 #: its units) probably do not belong together.
@@ -141,3 +143,47 @@ are the grasps and the mesh (and its --units) from the same object?'
         f"surface (more than {1e3 * tolerance:.0f} mm): are the grasps and the mesh (and its "
         "--units) from the same object?"
     )
+
+
+def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.ndarray]:
+    """Seeded antipodal grasps in the course data format (no ``results``: no real trials).
+
+    A surface sample shoots a ray along its inward normal; the exit point is the second contact.
+    Widths are kept within the handout's 3.0-7.5 cm and both normals within 20 deg of the line.
+    """
+    rng = np.random.default_rng(seed)
+    pts: list[list[np.ndarray]] = []
+    normals: list[list[np.ndarray]] = []
+    while len(pts) < count:
+        p, face = trimesh.sample.sample_surface(mesh, 400, seed=int(rng.integers(2**31)))
+        n = mesh.face_normals[face]
+        hit, ray, tri = mesh.ray.intersects_location(p - 1e-5 * n, -n, multiple_hits=False)
+        for h, r, t in zip(hit, ray, tri, strict=True):
+            width = np.linalg.norm(h - p[r])
+            line = (h - p[r]) / max(width, 1e-12)
+            n2 = mesh.face_normals[t]
+            aligned = min(n2 @ line, -n[r] @ line) > np.cos(np.radians(20))
+            if 0.03 <= width <= 0.075 and aligned:
+                pts.append([p[r], h])
+                normals.append([n[r], n2])
+    P, N = np.array(pts[:count]), np.array(normals[:count])
+    return {"grasp_vertices": P, "normals": N, "tip_poses": tip_poses_from_contacts(P)}
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Write the pawn's 12 seeded sample grasps (``pawn_grasps.npz``) beside the bundled
+    meshes (``make meshes`` runs it after ``python -m meshes.generate``)."""
+    import argparse
+
+    from meshes import bundled_path
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--out", type=Path, default=bundled_path("pawn").parent)
+    args = parser.parse_args(argv)
+    pawn = trimesh.load(args.out / "pawn.obj", force="mesh")
+    grasps = sample_grasps(pawn, 12, seed=106)
+    np.savez(args.out / "pawn_grasps.npz", allow_pickle=False, **grasps)
+
+
+if __name__ == "__main__":
+    main()

@@ -23,7 +23,7 @@ from analytic_planner._types import FloatArray
 from analytic_planner.config import GraspConfig
 from analytic_planner.contact_batch import ContactBatch
 from analytic_planner.contacts import block_facets, cone_facets
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 Cone = Literal["discretized", "exact"]
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from analytic_planner.features import FEATURE_NAMES
 from analytic_planner.pad_geometry import GEOMETRY_NAMES
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: The model's inputs: a candidate's features, then the object's extents (decimetres).
 MODEL_FEATURES: tuple[str, ...] = (*FEATURE_NAMES, "extent_x", "extent_y", "extent_z")

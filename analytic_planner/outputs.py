@@ -14,7 +14,7 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def check_writable(targets: Mapping[str, str | Path | None]) -> None:

@@ -25,8 +25,8 @@ import trimesh
 
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
-from meshes.errors import InputError
 from meshes.rays import first_hits
+from sawyer_grasp_common.errors import InputError
 
 #: The geometry features in order (see :func:`pad_geometry`).
 GEOMETRY_NAMES: tuple[str, ...] = (

@@ -42,7 +42,7 @@ import numpy as np
 from analytic_planner._types import FloatArray
 from analytic_planner.outputs import atomic_outputs
 from analytic_planner.poses import check_rigid
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:
     from meshes import LoadedMesh

@@ -20,11 +20,11 @@ from analytic_planner.config import GraspConfig, PlannerConfig
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.plan_file import Plan, config_dict
 from analytic_planner.ranking import PlanMetric, RobotCheck, RobotVerdicts, select
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:
-    from hardware.feasibility import RobotPlacement
     from meshes import LoadedMesh
+    from robot_core.feasibility import RobotPlacement
 
 __all__ = ["PLAN_STAGES", "Candidates", "PlanResult", "PlannerConfig", "plan_grasps", "plan_mesh"]
 
@@ -87,7 +87,7 @@ def plan_grasps(
     robot_check : callable, optional
         Given tip poses in the object frame ((n, 4, 4)), the limit the robot would break
         carrying out each grasp, or None when it can
-        (``hardware.feasibility.RobotPlacement.limits``, which checks them together): the
+        (``robot_core.feasibility.RobotPlacement.limits``, which checks them together): the
         ranking skips what it refuses and counts it in ``robot_rejected``.
 
     Raises

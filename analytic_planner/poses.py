@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from analytic_planner._types import FloatArray
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def tip_poses_from_contacts(
@@ -71,8 +71,8 @@ def check_rigid(T: FloatArray, name: str = "pose", tol: float = 1e-6) -> None:
     >>> check_rigid(np.diag([1.0, 1.0, -1.0, 1.0]), "T_obj_tip")
     Traceback (most recent call last):
     ...
-    meshes.errors.InputError: T_obj_tip must be a rigid transform (orthonormal rotation, det 1, \
-last row 0 0 0 1)
+    sawyer_grasp_common.errors.InputError: T_obj_tip must be a rigid transform \
+(orthonormal rotation, det 1, last row 0 0 0 1)
     """
     T = np.asarray(T, dtype=np.float64)
     if T.shape[-2:] != (4, 4) or not np.isfinite(T).all():

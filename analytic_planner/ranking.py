@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from analytic_planner._types import FloatArray
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:  # the table and the planner's settings build on the registry above
     from analytic_planner.candidates import Candidates

@@ -10,7 +10,7 @@ import trimesh
 from analytic_planner._types import FloatArray
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.plan_file import Plan, PlannedGrasp
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 _MAX_FACES = 20000
 

@@ -31,9 +31,9 @@ from analytic_planner.closure import force_closure
 from analytic_planner.config import GraspConfig, RobustConfig
 from analytic_planner.contacts import MIN_CONTACT_SEPARATION, as_grasps
 from analytic_planner.poses import tip_poses_from_contacts
-from meshes.errors import InputError
 from meshes.proximity import SurfaceProjector
 from meshes.rays import first_hits
+from sawyer_grasp_common.errors import InputError
 
 
 class RobustResult(NamedTuple):

@@ -2,7 +2,7 @@
 set; every offered candidate is simulated from the episode's state
 (``SawyerGraspEnv.simulate_candidate``) and its outcome counted by kind.
 
-With the one feasibility rule (:mod:`hardware.feasibility`) in the offer, no offered candidate
+With the one feasibility rule (:mod:`robot_core.feasibility`) in the offer, no offered candidate
 should fail as ``unreachable`` or ``blocked`` without calibration noise (``--pose-noise 0``);
 with the env's default noise (5 mm, 2 degrees) the robot aims at a believed pose the object is
 not at, and an approach the displaced object stops is a physical ``blocked``. Also prints the

@@ -66,7 +66,7 @@ def main() -> None:
 
 def _robot_check_ratio(mesh: object, cfg: PlannerConfig, plain: list[float]) -> None:
     """The planner with the robot check, three seeds, against the plain runs' median."""
-    from hardware.feasibility import default_placement
+    from robot_core.feasibility import default_placement
 
     robot = default_placement(mesh)
     times, refused = [], []

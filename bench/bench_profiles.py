@@ -29,7 +29,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scaleout.backends import Backend, run_tasks
+from sawyer_grasp_common.parallel import Backend, run_tasks
 from scaleout.jobs import scene_rows
 
 #: Single changes from the reference, each measured alone with ``--ablation``.

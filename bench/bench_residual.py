@@ -84,7 +84,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from agents.evaluate import evaluate
-    from scaleout.backends import Backend
+    from sawyer_grasp_common.parallel import Backend
 
     rows = residual_rows(args.model, args.objects, args.episodes, args.seed)
     fit = agreement(rows)

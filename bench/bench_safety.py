@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "helpers"
 
 from sim_robot_helpers import OBSTACLE, TAG, Observer, SimRobot
 
-from hardware.trial_log import read_log
+from robot_core.trial_log import read_log
 from sawyer_grasp_cli import main
 
 

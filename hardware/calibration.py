@@ -18,7 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from analytic_planner.poses import check_rigid
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class ObjectNotSeen(InputError):

@@ -19,8 +19,8 @@ from analytic_planner.cli_args import (
     positive_float,
     positive_int,
 )
-from hardware.sequence import SequenceConfig
-from meshes.errors import InputError
+from robot_core.sequence import SequenceConfig
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:
     from analytic_planner.plan_file import Plan
@@ -223,9 +223,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     from analytic_planner import __version__
     from analytic_planner.plan_file import load_plan
-    from hardware.motion import SafetyConfig
     from hardware.replay import GripperFault, ReplayConfig, TrialProtocol, replay
-    from hardware.trial_log import TrialWriter, read_log
+    from robot_core.motion import SafetyConfig
+    from robot_core.trial_log import TrialWriter, read_log
 
     if args.execute and not args.log:
         raise InputError("--execute records every trial: give --log TRIALS.jsonl")
@@ -339,7 +339,7 @@ def _transport(args: argparse.Namespace) -> Any:
 
 def _scene_hook(transport: Any, plan: Plan) -> Any:
     """Put the table and the calibrated object into MoveIt's planning scene."""
-    from hardware.motion import table_height
+    from robot_core.motion import table_height
 
     def add(calibration: Any) -> None:
         import warnings
@@ -382,7 +382,7 @@ def _sha256(path: str) -> str:
 
 
 def _cmd_trials(args: argparse.Namespace) -> int:
-    from hardware.trial_log import read_log, summarize, to_course_npz
+    from robot_core.trial_log import read_log, summarize, to_course_npz
 
     log = read_log(args.log)
     if args.action == "to-npz":

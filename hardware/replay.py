@@ -1,15 +1,15 @@
 """Replaying a plan's grasps on a robot: calibrate, plan and check every motion, execute, judge,
 log.
 
-The same :func:`hardware.sequence.grasp_sequence` drives every backend. A backend gives the
+The same :func:`robot_core.sequence.grasp_sequence` drives every backend. A backend gives the
 object's calibrated pose, the arm's joint angles, and executes a checked motion plan, returning
-an :class:`hardware.outcome.AttemptOutcome`. Real robots execute through
+an :class:`robot_core.outcome.AttemptOutcome`. Real robots execute through
 :func:`execute_on_robot` over a small set of primitives (:class:`RobotPrimitives`) and are judged
 by the gripper's signals and the operator; the simulator is its own ground-truth judge.
 
 Safety: nothing moves unless ``execute`` is set (the dry run prints each grasp's checked plan);
-every motion is checked first (:mod:`hardware.motion`); Ctrl-C stops the arm and the run; a lost
-connection ends the trial as such. Each trial is logged as it ends (:mod:`hardware.trial_log`).
+every motion is checked first (:mod:`robot_core.motion`); Ctrl-C stops the arm and the run; a lost
+connection ends the trial as such. Each trial is logged as it ends (:mod:`robot_core.trial_log`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np
 from hardware import intera
 from hardware.calibration import Calibration, ObjectNotSeen
 from hardware.intera import GRIPPER_OPEN
-from hardware.motion import (
+from robot_core.motion import (
     ObjectBox,
     SafetyConfig,
     StepPlan,
@@ -35,10 +35,10 @@ from hardware.motion import (
     plan_motion,
     table_height,
 )
-from hardware.outcome import AttemptOutcome, Failure
-from hardware.sequence import GraspSequence, Motion, Phase, SequenceConfig, grasp_sequence
-from hardware.trial_log import TrialWriter
-from meshes.errors import check_numbers
+from robot_core.outcome import AttemptOutcome, Failure
+from robot_core.sequence import GraspSequence, Motion, Phase, SequenceConfig, grasp_sequence
+from robot_core.trial_log import TrialWriter
+from sawyer_grasp_common.errors import check_numbers
 
 
 class ConnectionLost(RuntimeError):

@@ -15,7 +15,7 @@ import numpy as np
 
 from hardware.calibration import ObjectNotSeen, pose_matrix
 from hardware.replay import ConnectionLost
-from hardware.robot import JOINT_NAMES
+from robot_core.robot import JOINT_NAMES
 
 
 class RosTransport:

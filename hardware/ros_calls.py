@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def connect() -> RosCalls:

@@ -38,8 +38,8 @@ import numpy as np
 from hardware import intera
 from hardware.calibration import ObjectNotSeen, pose_matrix
 from hardware.replay import ConnectionLost
-from hardware.robot import JOINT_NAMES
-from meshes.errors import InputError
+from robot_core.robot import JOINT_NAMES
+from sawyer_grasp_common.errors import InputError
 
 JOINT_COMMAND = ("/robot/limb/right/joint_command", "intera_core_msgs/JointCommand")
 SPEED_RATIO = ("/robot/limb/right/set_speed_ratio", "std_msgs/Float64")

@@ -17,10 +17,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from hardware.calibration import Calibration, ObjectNotSeen, TagOffset, calibrate
-from hardware.motion import StepPlan
-from hardware.outcome import AttemptOutcome
-from hardware.robot import NEUTRAL
-from hardware.sequence import GraspSequence, Phase, SequenceConfig
+from robot_core.motion import StepPlan
+from robot_core.outcome import AttemptOutcome
+from robot_core.robot import NEUTRAL
+from robot_core.sequence import GraspSequence, Phase, SequenceConfig
 
 
 class SimBackend:

@@ -20,8 +20,6 @@ import numpy as np
 from hardware import intera
 from hardware.calibration import Calibration, TagOffset, calibrate
 from hardware.intera import GRIPPER_OPEN, STALE_JOINT_STATES
-from hardware.motion import StepPlan
-from hardware.outcome import AttemptOutcome
 from hardware.replay import (
     Collided,
     ConnectionLost,
@@ -33,8 +31,10 @@ from hardware.replay import (
     TrialProtocol,
     execute_on_robot,
 )
-from hardware.robot import JOINT_NAMES
-from hardware.sequence import GraspSequence
+from robot_core.motion import StepPlan
+from robot_core.outcome import AttemptOutcome
+from robot_core.robot import JOINT_NAMES
+from robot_core.sequence import GraspSequence
 
 #: After the arm is within the goal tolerance, the goal is still commanded this long, s, so
 #: the last of the error settles out (0.5 degrees is up to ~6 mm at the tip).

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class CompoundFit(NamedTuple):

@@ -9,7 +9,8 @@ described in the project's reference notes (metres):
   channel along its length, a small tube on one side; lowest point 3.2 cm below the origin.
 * cube: 5 cm, centred on the origin.
 
-It also writes ``pawn_grasps.npz``: seeded antipodal sample grasps in the course data format.
+The pawn's sample grasps (``pawn_grasps.npz``) are written by ``python -m
+analytic_planner.grasp_data`` (they need the planner's pose convention).
 """
 
 from __future__ import annotations
@@ -112,33 +113,6 @@ def make_thin_nozzle(wall: float = 0.003) -> trimesh.Trimesh:
     return trimesh.boolean.difference([solid, bore], engine="manifold")
 
 
-def sample_grasps(mesh: trimesh.Trimesh, count: int, seed: int) -> dict[str, np.ndarray]:
-    """Seeded antipodal grasps in the course data format (no ``results``: no real trials).
-
-    A surface sample shoots a ray along its inward normal; the exit point is the second contact.
-    Widths are kept within the handout's 3.0-7.5 cm and both normals within 20 deg of the line.
-    """
-    from analytic_planner.poses import tip_poses_from_contacts
-
-    rng = np.random.default_rng(seed)
-    pts: list[list[np.ndarray]] = []
-    normals: list[list[np.ndarray]] = []
-    while len(pts) < count:
-        p, face = trimesh.sample.sample_surface(mesh, 400, seed=int(rng.integers(2**31)))
-        n = mesh.face_normals[face]
-        hit, ray, tri = mesh.ray.intersects_location(p - 1e-5 * n, -n, multiple_hits=False)
-        for h, r, t in zip(hit, ray, tri, strict=True):
-            width = np.linalg.norm(h - p[r])
-            line = (h - p[r]) / max(width, 1e-12)
-            n2 = mesh.face_normals[t]
-            aligned = min(n2 @ line, -n[r] @ line) > np.cos(np.radians(20))
-            if 0.03 <= width <= 0.075 and aligned:
-                pts.append([p[r], h])
-                normals.append([n[r], n2])
-    P, N = np.array(pts[:count]), np.array(normals[:count])
-    return {"grasp_vertices": P, "normals": N, "tip_poses": tip_poses_from_contacts(P)}
-
-
 def scan_like(
     mesh: trimesh.Trimesh, *, edge: float, noise: float, rng: np.random.Generator
 ) -> trimesh.Trimesh:
@@ -162,7 +136,7 @@ def scan_like(
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Write the bundled meshes (and pawn sample grasps) into ``meshes/data``."""
+    """Write the bundled meshes into ``meshes/data``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DATA, help="output directory")
     args = parser.parse_args(argv)
@@ -175,9 +149,6 @@ def main(argv: list[str] | None = None) -> None:
             f"{name}: {len(mesh.faces)} faces, {ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} cm, "
             f"z from {mesh.bounds[0, 2] * 100:.1f} cm, watertight={mesh.is_watertight}"
         )
-    pawn = trimesh.load(args.out / "pawn.obj", force="mesh")
-    grasps = sample_grasps(pawn, 12, seed=106)
-    np.savez(args.out / "pawn_grasps.npz", allow_pickle=False, **grasps)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, QhullError
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class SimplifiedHull(NamedTuple):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Names of the bundled objects, loadable with ``load(name)``.
 BUNDLED = ("pawn", "nozzle", "cube")

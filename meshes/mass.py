@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class MassFrame(NamedTuple):

@@ -8,7 +8,7 @@ unit that would give it a plausible size.
 
 from __future__ import annotations
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Metres per unit of each accepted ``--units`` value.
 UNITS: dict[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
@@ -41,8 +41,9 @@ def check_size(extent: float, scale: float = 1.0, name: str = "the mesh") -> Non
     >>> check_size(150.0)
     Traceback (most recent call last):
     ...
-    meshes.errors.InputError: the mesh is 150 units across (largest extent), 150 m as metres: \
-outside the 1-50 cm of a graspable object; if it is in millimetres use --units mm (15 cm)
+    sawyer_grasp_common.errors.InputError: the mesh is 150 units across (largest extent), \
+150 m as metres: outside the 1-50 cm of a graspable object; if it is in millimetres use \
+--units mm (15 cm)
     """
     lo, hi = GRASPABLE_EXTENT
     if lo <= extent <= hi:

@@ -48,7 +48,9 @@ REPORTS = ROOT / "out" / "mutation"
 DETECTED = frozenset({"killed", "timeout", "caught by type check", "segfault"})
 #: the packages the tests import from the scratch copy
 PACKAGES = (
+    "sawyer_grasp_common",
     "analytic_planner",
+    "robot_core",
     "meshes",
     "sawyer_grasp_env",
     "agents",

@@ -90,11 +90,11 @@ def _one_line_warning(
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI.
 
-    Bad input (:class:`meshes.errors.InputError`) and file-system errors give one line on stderr
-    and exit code 2; anything else is a bug: one line and exit code 1, with the traceback only
-    when ``SAWYER_GRASP_DEBUG`` is set.
+    Bad input (:class:`sawyer_grasp_common.errors.InputError`) and file-system errors give one
+    line on stderr and exit code 2; anything else is a bug: one line and exit code 1, with the
+    traceback only when ``SAWYER_GRASP_DEBUG`` is set.
     """
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
 
     words = list(sys.argv[1:] if argv is None else argv)
     try:

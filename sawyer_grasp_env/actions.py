@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Numbers of a residual: 3 of translation, 3 of rotation.
 RESIDUAL = 6

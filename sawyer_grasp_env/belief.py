@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 @dataclass(frozen=True)

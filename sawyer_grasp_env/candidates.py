@@ -25,8 +25,8 @@ from analytic_planner.config import GraspConfig, PlannerConfig, RobustConfig
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.progress import stage_bar
 from analytic_planner.scoring import Scores
-from meshes.errors import InputError
 from meshes.mass import center_of_mass
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.sim.process import cache_dir
 
 #: The arrays of a cache file beside the table's: the resting poses and per-pose gravity.

@@ -22,8 +22,8 @@ from analytic_planner.cli_args import (
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.outputs import check_writable
 from analytic_planner.progress import progress_bar
-from hardware.sequence import SequenceConfig
-from meshes.errors import InputError
+from robot_core.sequence import SequenceConfig
+from sawyer_grasp_common.errors import InputError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -357,7 +357,7 @@ def _with_params(cfg: Any, args: argparse.Namespace) -> Any:
 def _plan_object_pose(args: argparse.Namespace) -> tuple[tuple[float, float], float]:
     """Where the object stands: where a plan's robot check had it (``plan --object-pose``),
     else the simulator's default workspace pose."""
-    from hardware.feasibility import plan_object_pose
+    from robot_core.feasibility import plan_object_pose
 
     settings = json.loads(Path(args.plan).read_text()) if args.plan else {}
     return plan_object_pose(settings if isinstance(settings, dict) else {})

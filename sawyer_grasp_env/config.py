@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from analytic_planner.ranking import RankMetric
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.pose_cue import CueConfig
 from sawyer_grasp_env.reward import RewardConfig
 from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig

@@ -3,7 +3,7 @@
 Each episode puts one object of the configured set in a random stable resting pose at a random
 place in the workspace; the analytic planner's candidates for that object (computed once per
 object and cached on disk) are moved into the world, those that would hit the table or whose
-grasp sequence the robot's motion check refuses (:mod:`hardware.feasibility`, the rule the
+grasp sequence the robot's motion check refuses (:mod:`robot_core.feasibility`, the rule the
 planner, the executor and the real-robot replay share) are dropped, and the best ``top_k`` by
 the configured metric are offered. The
 action picks one (and, in the residual modes, offsets its tip pose); the Sawyer executes it in
@@ -65,8 +65,8 @@ from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from analytic_planner.ranking import rank_order
-from hardware.outcome import AttemptOutcome, Failure
-from meshes.errors import InputError
+from robot_core.outcome import AttemptOutcome, Failure
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.actions import ActionCodec
 from sawyer_grasp_env.candidates import (
     ObjectCandidates,
@@ -499,7 +499,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         The motion checks run for twice the open slots at a time (one batch, at about the cost
         of one check); the pre-grasp reach is asked, in ranking order, of those that pass until
         the slots are full: the same candidates as asking each in turn."""
-        from hardware.sequence import grasp_sequence
+        from robot_core.sequence import grasp_sequence
 
         need, tolerance = self.config.top_k, self.config.sim.ik_tolerance
         kept: list[int] = []

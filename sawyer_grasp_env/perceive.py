@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.sim.rgbd import CameraConfig, add_noise, camera_pose, render_depth
 from vision.pipeline import Perception, perceive
 

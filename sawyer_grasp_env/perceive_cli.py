@@ -40,7 +40,7 @@ def _cmd_perceive(args: argparse.Namespace) -> int:
     import dataclasses
 
     from analytic_planner.outputs import atomic_outputs, check_writable
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.perceive import perceive_scene
     from sawyer_grasp_env.sim.process import c_stdout_to_stderr
     from sawyer_grasp_env.sim.rgbd import CameraConfig

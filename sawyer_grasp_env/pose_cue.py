@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.sim.rgbd import CameraConfig, add_noise, camera_pose, render_depth
 from vision.depth import Intrinsics
 from vision.segment import SegmentConfig

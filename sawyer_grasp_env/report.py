@@ -24,7 +24,7 @@ import numpy as np
 from analytic_planner.progress import counted
 from analytic_planner.ranking import REGISTRY
 from analytic_planner.stats import roc_auc, spearman
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: The metrics the report plans by (:data:`analytic_planner.ranking.REGISTRY`).
 METRICS = tuple(REGISTRY)
@@ -154,7 +154,7 @@ def _metric_rows(
     from analytic_planner.plan_file import load_plan, save_plan
     from analytic_planner.planner import PlannerConfig, plan_mesh, with_center_of_mass
     from analytic_planner.render import render_plan
-    from hardware.feasibility import default_placement
+    from robot_core.feasibility import default_placement
 
     name = f"{loaded.name}-{metric}"
     key = config.key(loaded.sha256, metric, "robot check")  # plans before it are not reused
@@ -245,7 +245,7 @@ def _simulate(
     if not fresh and cache.exists():
         return [tuple(r) for r in json.loads(cache.read_text())]  # type: ignore[misc]
     from analytic_planner.gripper import GripperSpec
-    from hardware.sequence import SequenceConfig
+    from robot_core.sequence import SequenceConfig
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
     from sawyer_grasp_env.sim.frames import write_frame_strips
     from sawyer_grasp_env.sim.trials import run_trials

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hardware.outcome import AttemptOutcome, Failure
+from robot_core.outcome import AttemptOutcome, Failure
 
 
 @dataclass(frozen=True)

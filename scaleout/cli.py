@@ -20,7 +20,8 @@ _BACKEND_HELP = (
 
 
 def backend_args(p: argparse.ArgumentParser) -> None:
-    """Add --backend, --workers and --address (read by :class:`scaleout.backends.Backend`)."""
+    """Add --backend, --workers and --address (read by
+    :class:`sawyer_grasp_common.parallel.Backend`)."""
     p.add_argument("--backend", choices=("local", "ray"), default="local", help=_BACKEND_HELP)
     p.add_argument("--workers", type=positive_int, help="worker processes (the CPU count)")
     p.add_argument("--address", help="Ray cluster address (ray://HOST:10001 or auto)")
@@ -97,15 +98,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _backend(args: argparse.Namespace) -> Any:
-    from scaleout.backends import Backend
+    from sawyer_grasp_common.parallel import Backend
 
     return Backend(args.backend, args.workers, args.address)
 
 
 def _cmd_candidates(args: argparse.Namespace) -> int:
     from analytic_planner.progress import progress_bar
+    from sawyer_grasp_common.parallel import run_tasks
     from sawyer_grasp_env.candidates import object_files
-    from scaleout.backends import run_tasks
     from scaleout.jobs import warm_object
 
     files = object_files(args.objects)
@@ -130,8 +131,8 @@ def _cmd_candidates(args: argparse.Namespace) -> int:
 
 def _cmd_dataset(args: argparse.Namespace) -> int:
     from analytic_planner.progress import progress_bar
+    from sawyer_grasp_common.parallel import run_tasks
     from sawyer_grasp_env.candidates import object_files
-    from scaleout.backends import run_tasks
     from scaleout.jobs import EPISODES_PER_SHARD, ROW_VERSION, episode_rows, row_schema, scene_rows
     from scaleout.shards import ShardStore, summarize
 

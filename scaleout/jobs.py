@@ -174,7 +174,7 @@ def scenes_rows(
     note : str
         Why there are no rows ("" when there are some).
     """
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
     from sawyer_grasp_env.sim.config import SimConfig, physics_profile

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 MANIFEST = "manifest.json"
 SUMMARY = "summary.json"

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from scaleout.jobs import row_schema
 from scaleout.shards import MANIFEST, _pyarrow, _write_atomic, write_shard
 

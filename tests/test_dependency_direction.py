@@ -49,8 +49,8 @@ def test_plan_and_score_run_without_gymnasium_or_pybullet(tmp_path: object) -> N
     learning stack (the replay's sim backend imports it only when it is used)."""
     script = SCRIPT.replace(
         "print('ok')",
-        "import hardware.robot, hardware.sequence, hardware.calibration, hardware.motion\n"
-        "import hardware.replay, hardware.trial_log, hardware.outcome, hardware.cli\n"
+        "import robot_core.robot, robot_core.sequence, hardware.calibration, robot_core.motion\n"
+        "import hardware.replay, robot_core.trial_log, robot_core.outcome, hardware.cli\n"
         "from sawyer_grasp_cli import main\n"
         f"out = {str(tmp_path)!r} + '/c.json'\n"
         "assert main(['plan', '--object', 'cube', '--candidates', '60', '--mc-samples', '20',"
@@ -68,34 +68,19 @@ def test_plan_and_score_run_without_gymnasium_or_pybullet(tmp_path: object) -> N
 
 
 # ----------------------------------------------------------------------------- the layers
-#: Packages by layer, lowest first: a module imports only from its own layer or below.
+#: Packages by layer, lowest first: a module imports only from its own layer or below, at
+#: import time or inside a function (an import under ``if TYPE_CHECKING`` counts too).
 LAYERS = {
-    "meshes": 0,
-    "vision": 1,
-    "analytic_planner": 1,
-    "hardware": 2,
+    "sawyer_grasp_common": 0,
+    "meshes": 1,
+    "vision": 2,
+    "analytic_planner": 2,
+    "robot_core": 2,
     "sawyer_grasp_env": 3,
+    "hardware": 4,
     "agents": 4,
     "scaleout": 4,
     "sawyer_grasp_cli": 5,
-}
-#: Imports upward inside a function (run only when that function is), each with its reason.
-#: A new one fails the test below: move the code to the right layer instead, or say why here.
-LAZY_UPWARD = {
-    # the mesh generator places contact pairs with the planner's pose convention
-    ("meshes.generate", "analytic_planner.poses"),
-    # the planner's and plan CLI's robot check (the robot core lives in hardware: issue 27)
-    ("analytic_planner.planner", "hardware.feasibility"),
-    ("analytic_planner.cli", "hardware.feasibility"),
-    # the replay's simulated backends and its --backend sim run the simulator
-    ("hardware.cli", "sawyer_grasp_env.candidates"),
-    ("hardware.sim_backend", "sawyer_grasp_env.sim"),
-    ("hardware.sim_robot.device", "sawyer_grasp_env.sim"),
-    # calibration's design runs spread over the scale-out backends
-    ("sawyer_grasp_env.calibrate.cli", "scaleout.backends"),
-    ("sawyer_grasp_env.calibrate.design", "scaleout.backends"),
-    # python -m agents.train goes through the one CLI
-    ("agents.train", "sawyer_grasp_cli"),
 }
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -138,12 +123,14 @@ def _known(imports: dict[str, set[str]], name: str) -> str:
     return name
 
 
-def test_no_module_imports_a_higher_layer_at_import_time() -> None:
-    assert _upward(_imports(module_level=True)) == set()
+def test_no_module_imports_a_higher_layer() -> None:
+    assert _upward(_imports(module_level=False)) == set()
 
 
-def test_lazy_upward_imports_are_the_known_ones() -> None:
-    assert _upward(_imports(module_level=False)) == LAZY_UPWARD
+def test_every_package_has_a_layer() -> None:
+    """A new package gets a layer here, or the checks above would not see it."""
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
+    assert packages == set(LAYERS)
 
 
 def _circles(imports: dict[str, set[str]]) -> list[list[str]]:

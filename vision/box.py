@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from vision.segment import Plane
 
 QUANTILE = 0.005

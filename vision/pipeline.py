@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from vision.box import BoxEstimate, fit_box
 from vision.depth import Intrinsics, backproject
 from vision.register import Registration, register_on_table

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from vision.box import plane_basis
 from vision.segment import Plane
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 #: Points RANSAC scores its plane hypotheses on.
 RANSAC_POINTS = 5000

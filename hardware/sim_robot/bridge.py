@@ -27,7 +27,7 @@ from hardware.sim_robot.device import (
     SUPER_STOP,
     SimulatedSawyer,
 )
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 class _Client:

@@ -29,10 +29,10 @@ from scipy.spatial.transform import Rotation
 
 from hardware import intera
 from hardware.calibration import TagOffset
-from hardware.robot import JOINT_NAMES, MAX_VELOCITY
 from hardware.sim_backend import noisy_readings, on_table
 from hardware.sim_robot.gripper import GripperIO
-from meshes.errors import InputError, check_numbers
+from robot_core.robot import JOINT_NAMES, MAX_VELOCITY
+from sawyer_grasp_common.errors import InputError, check_numbers
 
 JOINT_STATES = "/robot/joint_states"
 GRIPPER_STATE = "/io/end_effector/right_gripper/state"

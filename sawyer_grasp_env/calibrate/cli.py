@@ -12,7 +12,7 @@ import numpy as np
 
 from analytic_planner.cli_args import nonnegative_int, positive_int
 from analytic_planner.outputs import check_writable
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -107,6 +107,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from analytic_planner.progress import progress_bar
+    from sawyer_grasp_common.parallel import Backend
     from sawyer_grasp_env.calibrate.design import SimSettings
     from sawyer_grasp_env.calibrate.inputs import from_grasp_data, from_log
     from sawyer_grasp_env.calibrate.params import ParameterSpace
@@ -116,7 +117,6 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         observations,
         simulator_design,
     )
-    from scaleout.backends import Backend
 
     if not args.grasp_data and not args.log:
         raise InputError("give the real outcomes: --grasp-data OBJECT:FILE.npz or --log LOG")

@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from hardware.feasibility import OBJECT_POSE
-from meshes.errors import InputError
+from robot_core.feasibility import OBJECT_POSE
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.params import ParameterSpace, SimParams
 
 
@@ -84,7 +84,7 @@ class SimSettings:
         """The :class:`sawyer_grasp_env.sim.SimConfig` at parameter ``values`` for ``obj``'s
         trials (its finger slot, where it stood)."""
         from analytic_planner.gripper import GripperSpec
-        from hardware.sequence import SequenceConfig
+        from robot_core.sequence import SequenceConfig
         from sawyer_grasp_env.sim.config import SimConfig, physics_profile
 
         base = SimConfig(
@@ -151,10 +151,10 @@ def run_design(
     """(m, G, r) bool: every grasp (all objects' in order) at every design point ``theta``
     (m, d), ``trials`` trials each from the grasps' pools of ``pool`` common draws (see the
     module notes); one task per (point, object) on ``backend``
-    (:class:`scaleout.backends.Backend`). ``progress`` is called with the attempts each
+    (:class:`sawyer_grasp_common.parallel.Backend`). ``progress`` is called with the attempts each
     finished task ran. ``first`` numbers the points from there (a later stage of the same
     design continues through the pools)."""
-    from scaleout.backends import run_tasks
+    from sawyer_grasp_common.parallel import run_tasks
 
     if trials < 1:
         raise InputError(f"trials per design point must be >= 1, got {trials}")

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, special, stats
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.params import ParameterSpace
 
 #: Chi-square(1) 95% quantile over two: the profile drop bounding an interval.

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.design import CalibrationObject
 
 
@@ -50,9 +50,9 @@ def from_log(item: str, place: bool) -> CalibrationObject:
     ``place``, a trial's outcome is its place (upright), judged trials only."""
     from analytic_planner.gripper import GripperSpec
     from analytic_planner.plan_file import load_plan, load_plan_mesh
-    from hardware.feasibility import plan_object_pose
-    from hardware.outcome import INTERRUPTIONS
-    from hardware.trial_log import read_log
+    from robot_core.feasibility import plan_object_pose
+    from robot_core.outcome import INTERRUPTIONS
+    from robot_core.trial_log import read_log
 
     log_path, sep, plan_path = item.partition(":")
     log = read_log(log_path)

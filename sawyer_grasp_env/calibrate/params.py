@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 if TYPE_CHECKING:
     from sawyer_grasp_env.sim.config import SimConfig

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.design import CalibrationObject, SimSettings, run_design
 from sawyer_grasp_env.calibrate.fit import (
     CrossValidation,

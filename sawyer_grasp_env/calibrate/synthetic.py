@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.design import (
     CalibrationObject,
     SimSettings,

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analytic_planner.gripper import GripperSpec
-from hardware import robot
-from hardware.robot import (
+from robot_core import robot
+from robot_core.robot import (
     ARM_JOINTS,
     GRIPPER_BASE_OFFSET,
     HAND_XYZ_RPY,
@@ -336,7 +336,7 @@ def forward_kinematics(
     link: str = "right_hand",
     gripper: GripperGeometry | None = None,
 ) -> np.ndarray:
-    """:func:`hardware.robot.forward_kinematics` for this URDF's gripper."""
+    """:func:`robot_core.robot.forward_kinematics` for this URDF's gripper."""
     return robot.forward_kinematics(q, link, (gripper or GripperGeometry()).tip_offset)
 
 

@@ -27,8 +27,8 @@ import numpy as np
 import trimesh
 
 from meshes.convex_fit import CompoundFit, compound_fit
-from meshes.errors import InputError
 from meshes.hull import simplify_hull
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.sim.config import DecompositionConfig
 from sawyer_grasp_env.sim.process import atomic_write_text, quiet_stdout
 

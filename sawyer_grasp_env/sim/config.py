@@ -6,10 +6,10 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from analytic_planner.gripper import GripperSpec
-from hardware.feasibility import OBJECT_POSE, TABLE_Z
-from hardware.motion import SafetyConfig
-from hardware.sequence import SequenceConfig
-from meshes.errors import InputError, check_numbers
+from robot_core.feasibility import OBJECT_POSE, TABLE_Z
+from robot_core.motion import SafetyConfig
+from robot_core.sequence import SequenceConfig
+from sawyer_grasp_common.errors import InputError, check_numbers
 
 Decomposer = Literal["coacd", "vhacd"]
 
@@ -276,7 +276,7 @@ class SimConfig:
         The gripper (finger slot included) the planner planned for; the URDF is built from it.
     sequence : SequenceConfig
         The grasp sequence's numbers (pre-grasp offset, speeds, lift height, hold, place), the
-        same the real-robot replay uses (:mod:`hardware.sequence`).
+        same the real-robot replay uses (:mod:`robot_core.sequence`).
     shake : bool
         Shake (+-2 cm along world y, 2 Hz) during the hold.
     place : bool
@@ -300,7 +300,7 @@ class SimConfig:
         arm was blocked (by the table, or the object) and the attempt fails as ``"blocked"``.
     check_motion : bool
         Before anything moves, check the attempt's grasp sequence as the real robot's replay
-        does (:func:`hardware.feasibility.check_sequence` with ``safety``) and fail a refused
+        does (:func:`robot_core.feasibility.check_sequence` with ``safety``) and fail a refused
         one as ``"unreachable"`` or ``"blocked"`` (the outcome's ``refused`` names the limit)
         without simulating it. Off, only the simulated arm's own inverse kinematics and
         collisions decide.

@@ -15,10 +15,10 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from hardware.feasibility import Feasibility, check_sequences, object_box
-from hardware.motion import LIMITS
-from hardware.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from meshes.mass import require_solid
+from robot_core.feasibility import Feasibility, check_sequences, object_box
+from robot_core.motion import LIMITS
+from robot_core.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
 from sawyer_grasp_env.belief import CalibrationError, draw_error, offset_pose
 from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import close_up, side_view
@@ -560,7 +560,7 @@ class GraspSimulator:
         return q.copy(), err
 
     def feasibility(self, seq: GraspSequence, T_world_obj: np.ndarray | None = None) -> Feasibility:
-        """The motion check of a grasp sequence (:func:`hardware.feasibility.check_sequence`)
+        """The motion check of a grasp sequence (:func:`robot_core.feasibility.check_sequence`)
         from the safe pose, with this scene's table and the object's box at ``T_world_obj``
         (default: where it starts). The last :data:`IK_MEMO` answers are kept: the
         environment's offer and the attempt that follows check the same sequence once."""
@@ -570,7 +570,7 @@ class GraspSimulator:
         self, seqs: list[GraspSequence], T_world_obj: np.ndarray | None = None
     ) -> list[Feasibility]:
         """:meth:`feasibility` of many sequences; those not kept are checked together
-        (:func:`hardware.feasibility.check_sequences`, at about the cost of one)."""
+        (:func:`robot_core.feasibility.check_sequences`, at about the cost of one)."""
         T_obj = self.T_world_obj0 if T_world_obj is None else np.asarray(T_world_obj, float)
         keys = [
             b"".join(s.T_base_tip.tobytes() for s in seq.steps) + T_obj.tobytes() for seq in seqs

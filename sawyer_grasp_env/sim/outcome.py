@@ -1,4 +1,4 @@
-"""Ground-truth judges of a simulated attempt (the outcome record is :mod:`hardware.outcome`)."""
+"""Ground-truth judges of a simulated attempt (the outcome record is :mod:`robot_core.outcome`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hardware.outcome import AttemptOutcome, Failure
+from robot_core.outcome import AttemptOutcome, Failure
 
 __all__ = ["AttemptOutcome", "Failure", "judge_lift", "judge_upright"]
 

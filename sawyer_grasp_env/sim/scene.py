@@ -12,8 +12,8 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from hardware.robot import JOINT_NAMES
 from meshes.mass import mass_frame
+from robot_core.robot import JOINT_NAMES
 from sawyer_grasp_env.robot.urdf import NEUTRAL, GripperGeometry, sawyer_urdf
 from sawyer_grasp_env.sim.collision_shape import collision_shape, mesh_digest, read_parts
 from sawyer_grasp_env.sim.config import SimConfig

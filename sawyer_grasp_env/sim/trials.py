@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.outcome import place_success_rate
+from robot_core.outcome import place_success_rate
 from sawyer_grasp_env.sim.execute import GraspSimulator
 from sawyer_grasp_env.sim.outcome import AttemptOutcome
 
@@ -39,7 +39,7 @@ class GraspTrials:
     @property
     def place_success_rate(self) -> float | None:
         """Fraction of all trials that also placed it upright (None without the place phase;
-        :func:`hardware.outcome.place_success_rate`)."""
+        :func:`robot_core.outcome.place_success_rate`)."""
         return place_success_rate([o.placed_upright for o in self.outcomes], self.placing)
 
     def summary(self) -> dict[str, object]:

@@ -45,7 +45,7 @@ def test_an_unknown_policy_is_one_line(capsys: pytest.CaptureFixture[str]) -> No
 
 @pytest.mark.slow
 def test_parallel_evaluations_are_the_same_episodes(runs: dict[str, list[bool]]) -> None:
-    from scaleout.backends import Backend
+    from sawyer_grasp_common.parallel import Backend
 
     serial = evaluate("random", "bundled", 6, seed=3)
     backends = [Backend("local", 2)]

@@ -11,7 +11,7 @@ import pytest
 from agents import offline
 from agents.predictor import FitConfig, GraspTable, fit_model, split_objects
 from analytic_planner.learned import MODEL_FEATURES, load_model, save_model
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 FAST = FitConfig(hidden=(16,), epochs=300, seed=0)
 

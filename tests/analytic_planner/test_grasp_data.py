@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import meshes
 from analytic_planner.grasp_data import load_grasp_data
 
 
@@ -68,3 +69,18 @@ def test_not_an_archive(tmp_path: Path) -> None:
         load_grasp_data(path)
     with pytest.raises(ValueError, match="not found"):
         load_grasp_data(tmp_path / "missing.npz")
+
+
+def test_the_pawns_sample_grasps_are_reproduced(tmp_path: Path) -> None:
+    """``python -m analytic_planner.grasp_data`` writes the bundled file again, bit for bit."""
+    import shutil
+
+    from analytic_planner.grasp_data import main
+
+    shutil.copy(meshes.bundled_path("pawn"), tmp_path / "pawn.obj")
+    main(["--out", str(tmp_path)])
+    fresh = np.load(tmp_path / "pawn_grasps.npz")
+    shipped = np.load(meshes.bundled_path("pawn").parent / "pawn_grasps.npz")
+    assert sorted(fresh.files) == sorted(shipped.files)
+    for key in shipped.files:
+        assert np.array_equal(fresh[key], shipped[key])

@@ -8,7 +8,7 @@ import trimesh
 
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.pad_geometry import GEOMETRY_NAMES, PadProbe, pad_geometry
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def tip(p: tuple[float, float, float], closing: np.ndarray, approach: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ import meshes
 from analytic_planner.gripper import GripperSpec, collision_parts
 from analytic_planner.planner import PlannerConfig, plan_grasps
 from analytic_planner.ranking import duplicate
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 SPEC = GripperSpec()
 

@@ -20,7 +20,7 @@ from analytic_planner.ranking import (
     rank_scores,
     ranking_key,
 )
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 
 def test_the_type_names_are_the_registry_names() -> None:

@@ -15,8 +15,6 @@ from replay_helpers import cube_plan, on_table
 from analytic_planner.plan_file import load_plan
 from hardware.calibration import Calibration, ObjectNotSeen
 from hardware.intera import GRIPPER_OPEN
-from hardware.motion import SafetyConfig, StepPlan
-from hardware.outcome import AttemptOutcome, Failure
 from hardware.replay import (
     ConnectionLost,
     GripperReading,
@@ -28,9 +26,11 @@ from hardware.replay import (
     find_object,
     replay,
 )
-from hardware.robot import NEUTRAL
-from hardware.sequence import GraspSequence, SequenceConfig
-from hardware.trial_log import TrialWriter, read_log, summarize, to_course_npz
+from robot_core.motion import SafetyConfig, StepPlan
+from robot_core.outcome import AttemptOutcome, Failure
+from robot_core.robot import NEUTRAL
+from robot_core.sequence import GraspSequence, SequenceConfig
+from robot_core.trial_log import TrialWriter, read_log, summarize, to_course_npz
 from sawyer_grasp_cli import main
 
 #: Slot 3's inner-pad gap with the fingers closed, m (GripperSpec().closed_gap)
@@ -163,7 +163,7 @@ def test_a_held_object_narrower_than_the_open_gap_is_judged_held() -> None:
 def test_a_lift_only_trial_puts_the_object_back_and_opens_first() -> None:
     """Lift-only: after the hold the object is lowered back to 5 mm above where it was
     grasped, released, and the arm retreats; the next trial starts by opening the gripper."""
-    from hardware.robot import forward_kinematics
+    from robot_core.robot import forward_kinematics
 
     robot = FakeRobot()
     cfg = ReplayConfig(trials=2, execute=True)
@@ -206,7 +206,7 @@ def test_when_nothing_is_held_nothing_is_carried_or_put_back() -> None:
 def test_each_trial_finds_the_object_again(tmp_path: Path) -> None:
     """Placing moves the object 15 cm: the second trial re-reads the tag and grasps it where
     it now is, and the log keeps each trial's calibration."""
-    from hardware.robot import forward_kinematics
+    from robot_core.robot import forward_kinematics
 
     robot = FakeRobot()
     backend = FakeBackend(robot, on_table(), moves=-0.15)
@@ -429,8 +429,8 @@ def test_the_sim_backend_gives_the_simulators_own_outcomes() -> None:
     """With an exact tag, replaying a plan on the sim backend is the simulator's attempt at the
     same pose, outcome for outcome (one sequence, one simulator)."""
     import meshes
-    from hardware.sequence import SequenceConfig
     from hardware.sim_backend import SimBackend
+    from robot_core.sequence import SequenceConfig
     from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 
     mesh = meshes.load("cube").mesh
@@ -539,9 +539,9 @@ def test_a_joint_space_move_through_the_table_is_refused_before_anything_moves()
     """Both ends of this move are above the table (tip at -0.039 and +0.089 m); the straight
     joint-space line between them, which the robot is streamed along, takes the tip to
     -0.185 m."""
-    from hardware.motion import UnsafeMotion, plan_motion
-    from hardware.robot import forward_kinematics
-    from hardware.sequence import Motion, Phase, Step
+    from robot_core.motion import UnsafeMotion, plan_motion
+    from robot_core.robot import forward_kinematics
+    from robot_core.sequence import Motion, Phase, Step
 
     a = np.array([-0.0, -0.47, -0.22, 1.75, -0.15, -0.61, 3.5])
     b = np.array([-1.27, -0.25, 1.08, 2.7, 0.57, 0.11, 3.62])
@@ -570,9 +570,9 @@ def test_the_held_objects_mass_is_the_robots_payload_while_it_is_held() -> None:
 def test_the_way_to_the_grasp_keeps_the_open_fingers_out_of_the_object() -> None:
     """A box where the tip passes half-way from the safe pose to the pre-grasp is swept
     through (refused); the cube itself, where the grasp is, is not (accepted)."""
-    from hardware.motion import ObjectBox, UnsafeMotion, plan_motion
-    from hardware.robot import forward_kinematics, solve_ik
-    from hardware.sequence import Phase, grasp_sequence
+    from robot_core.motion import ObjectBox, UnsafeMotion, plan_motion
+    from robot_core.robot import forward_kinematics, solve_ik
+    from robot_core.sequence import Phase, grasp_sequence
 
     T_grasp = on_table() @ cube_plan(1).grasps[0].T_obj_tip
     seq = grasp_sequence(T_grasp, place=False)
@@ -607,9 +607,9 @@ def test_an_unknown_upright_is_not_a_topple() -> None:
 def test_the_arm_clearance_is_kept_to_the_millimetre() -> None:
     """A pose whose lowest link is 5 mm above the table breaks the 10 mm arm clearance; 15 mm
     keeps it (issue 30, M1: the check was only tested far below the table)."""
-    from hardware.motion import UnsafeMotion, plan_motion
-    from hardware.robot import arm_lowest, forward_kinematics
-    from hardware.sequence import Motion, Phase, Step
+    from robot_core.motion import UnsafeMotion, plan_motion
+    from robot_core.robot import arm_lowest, forward_kinematics
+    from robot_core.sequence import Motion, Phase, Step
 
     q = np.asarray(NEUTRAL)
     low = arm_lowest(q)
@@ -626,8 +626,8 @@ def test_the_arm_clearance_is_kept_to_the_millimetre() -> None:
 
 def test_a_joint_jump_over_the_limit_between_waypoints_is_refused() -> None:
     """0.2 rad between straight-line waypoints is over the 0.15 rad limit (issue 30, M2)."""
-    from hardware.motion import UnsafeMotion, _check_jumps
-    from hardware.sequence import Motion, Phase, Step
+    from robot_core.motion import UnsafeMotion, _check_jumps
+    from robot_core.sequence import Motion, Phase, Step
 
     step = Step(Phase.APPROACH, Motion.LINE, np.eye(4), 0.4)
     path = np.zeros((3, 7))
@@ -778,7 +778,7 @@ class Recording(FakeBackend):
 def test_places_alternate_direction_so_the_object_walks_to_and_fro() -> None:
     """Four place trials of one grasp: the transport goes place_offset, then back by it, then
     out again, then back; each from the grasp the plan gives (its own pre-grasp offset)."""
-    from hardware.sequence import Phase
+    from robot_core.sequence import Phase
 
     backend = Recording(FakeRobot())
     plan = cube_plan(1)

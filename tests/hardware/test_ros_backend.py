@@ -11,10 +11,10 @@ from replay_helpers import cube_plan
 
 from hardware.calibration import TagOffset
 from hardware.replay import ReplayConfig, TrialProtocol, auto_judge, replay
-from hardware.robot import JOINT_NAMES, NEUTRAL
 from hardware.ros_backend import RosTransport
 from hardware.streaming import RobotBackend, StreamingRobot
-from hardware.trial_log import TrialWriter, read_log
+from robot_core.robot import JOINT_NAMES, NEUTRAL
+from robot_core.trial_log import TrialWriter, read_log
 
 
 class FakeCalls:

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from fake_rosbridge import FakeSawyer, tag_on_table
 
-from hardware.trial_log import read_log
+from robot_core.trial_log import read_log
 from sawyer_grasp_cli import main
 
 QUICK = ["--candidates", "120", "--mc-samples", "50", "--robust-samples", "10"]

@@ -13,8 +13,8 @@ import pytest
 from hardware import intera
 from hardware.intera import GRIPPER_OPEN
 from hardware.replay import Collided, ConnectionLost, GripperFault, RobotStopped, Stalled
-from hardware.robot import JOINT_NAMES, NEUTRAL
 from hardware.streaming import GOAL_SETTLE, STALE_JOINT_STATES, StreamingRobot
+from robot_core.robot import JOINT_NAMES, NEUTRAL
 
 #: the fingers' opening changes this fast, m/s (each finger at the simulator's 0.15 m/s)
 OPENING_SPEED = 0.3

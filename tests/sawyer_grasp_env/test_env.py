@@ -410,7 +410,7 @@ def test_objects_in_memory_are_bounded_and_a_dropped_one_comes_back_the_same() -
 
 
 def test_with_placing_success_needs_the_object_upright() -> None:
-    from hardware.outcome import AttemptOutcome, Failure
+    from robot_core.outcome import AttemptOutcome, Failure
 
     env = _make(place=True).unwrapped
     env.reset(seed=0)
@@ -426,7 +426,7 @@ def test_with_placing_success_needs_the_object_upright() -> None:
 
 
 def test_reset_can_name_the_object() -> None:
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
 
@@ -526,7 +526,7 @@ def test_a_slot_2_simulation_is_offered_only_what_slot_2_can_grasp() -> None:
 
 
 def test_no_offered_candidate_fails_as_unreachable_or_blocked() -> None:
-    """The offer passes the executor's own motion check (the one rule of hardware.feasibility)
+    """The offer passes the executor's own motion check (the one rule of robot_core.feasibility)
     and its inverse kinematics: over 6 episodes of the bundled set, without calibration noise,
     every offered candidate tried is neither unreachable nor blocked, and none is refused."""
     from sawyer_grasp_env.config import EnvConfig
@@ -548,8 +548,8 @@ def test_the_offer_is_the_first_top_k_each_checked_alone_would_pass() -> None:
     """The offer's batched checks against asking each candidate in turn, alone: with the pads'
     clearance raised to 2 cm, few of the first 60 candidates of this episode pass, scattered,
     so the batches refill four times; the same first ``top_k`` indices."""
-    from hardware.motion import SafetyConfig
-    from hardware.sequence import grasp_sequence
+    from robot_core.motion import SafetyConfig
+    from robot_core.sequence import grasp_sequence
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
     from sawyer_grasp_env.sim import SimConfig
@@ -579,8 +579,8 @@ def test_the_offer_is_the_first_top_k_each_checked_alone_would_pass() -> None:
 def test_the_offer_drops_what_the_motion_check_refuses() -> None:
     """With the pads' clearance of the table raised from 2 mm to 7 cm, the check refuses the
     low grasps: the offer holds only candidates that pass it, and fewer."""
-    from hardware.motion import SafetyConfig
-    from hardware.sequence import grasp_sequence
+    from robot_core.motion import SafetyConfig
+    from robot_core.sequence import grasp_sequence
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
     from sawyer_grasp_env.sim import SimConfig

@@ -13,8 +13,8 @@ from scipy.spatial.transform import Rotation
 import meshes
 from analytic_planner.config import STANDARD_GRAVITY
 from analytic_planner.poses import tip_poses_from_contacts
-from meshes.errors import InputError
 from meshes.mass import mass_frame
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.config import FAST, REFERENCE, ContactPhysics, PhysicsProfile
 from sawyer_grasp_env.sim.outcome import Failure, judge_lift, judge_upright

@@ -138,7 +138,7 @@ def test_the_corrected_policy_follows_the_cue(envs: tuple) -> None:  # type: ign
 
 def test_corrected_needs_the_cue(envs: tuple) -> None:  # type: ignore[type-arg]
     from agents.policies import policy_named
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
 
     plain, _ = envs
     plain.reset(seed=0)

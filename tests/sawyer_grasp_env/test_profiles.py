@@ -11,7 +11,7 @@ import pytest
 
 import meshes
 from analytic_planner.poses import tip_poses_from_contacts
-from hardware.sequence import SequenceConfig
+from robot_core.sequence import SequenceConfig
 from sawyer_grasp_env.config import EnvConfig
 from sawyer_grasp_env.sim import GraspSimulator, SimConfig
 from sawyer_grasp_env.sim.config import FAST, REFERENCE, PhysicsProfile, physics_profile

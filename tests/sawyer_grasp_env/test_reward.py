@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from hardware.outcome import AttemptOutcome, Failure
+from robot_core.outcome import AttemptOutcome, Failure
 from sawyer_grasp_env.reward import RewardConfig, is_success, reward_terms
 
 WEIGHTS = RewardConfig(lift=2.0, place=0.25, unreachable=-0.3, invalid=-0.7, collision=-0.4)

@@ -216,7 +216,7 @@ def _shift(dx: float) -> np.ndarray:
 def test_the_motion_check_of_a_sequence_is_answered_once() -> None:
     """The environment's offer and the attempt that follows ask about the same sequence: the
     second answer is the first (no second plan), and another object pose is asked anew."""
-    from hardware.sequence import grasp_sequence
+    from robot_core.sequence import grasp_sequence
 
     with GraspSimulator(CUBE) as sim:
         T = sim.T_world_obj0 @ CENTRE

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from scaleout.backends import Backend, run_tasks
+from sawyer_grasp_common.parallel import Backend, run_tasks
 from scaleout.jobs import ROW_VERSION, row_schema, scene_rows, scene_seed
 from scaleout.shards import ShardStore, read_dataset, shard_notes
 
@@ -68,7 +68,7 @@ def test_the_geometry_of_the_rows_is_the_pads_on_the_believed_pose(
     from agents.predictor import read_grasps
     from analytic_planner.learned import GEOMETRY_MODEL_FEATURES, MODEL_FEATURES
     from analytic_planner.pad_geometry import pad_geometry
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.candidates import load_object_mesh, object_files
 
     data = read_grasps([reference_folder], geometry=True)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from scaleout.jobs import row_schema
 from scaleout.shards import ShardStore, read_dataset
 from scaleout.upgrade import add_tip_poses

@@ -9,7 +9,7 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from vision.box import fit_box
 from vision.depth import Intrinsics, backproject, look_at
 from vision.pipeline import perceive

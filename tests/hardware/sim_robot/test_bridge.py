@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from sim_robot_helpers import OBSTACLE, TAG, WALL, Observer, SimRobot
 
-from hardware.trial_log import read_log
+from robot_core.trial_log import read_log
 from sawyer_grasp_cli import main
 
 QUICK = ["--candidates", "120", "--mc-samples", "50", "--robust-samples", "10"]

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hardware.outcome import AttemptOutcome, Failure
-from hardware.trial_log import TrialWriter
+from robot_core.outcome import AttemptOutcome, Failure
+from robot_core.trial_log import TrialWriter
 from sawyer_grasp_cli import main
 from sawyer_grasp_env.calibrate.design import CalibrationObject, SimSettings
 from sawyer_grasp_env.calibrate.params import load_sim_params
@@ -152,7 +152,7 @@ def test_a_log_whose_plan_mesh_has_changed_is_refused(tmp_path: Path) -> None:
     """The plan was made for a mesh file that has since changed: one clear error."""
     import trimesh
 
-    from meshes.errors import InputError
+    from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.calibrate.inputs import from_log
 
     mesh_file = tmp_path / "box.obj"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.design import pool_indices
 from sawyer_grasp_env.calibrate.fit import (
     FitConfig,

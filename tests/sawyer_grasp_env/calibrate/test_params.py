@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.calibrate.params import (
     NAMES,
     Parameter,

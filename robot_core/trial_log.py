@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from hardware.outcome import AttemptOutcome
-from meshes.errors import InputError
+from robot_core.outcome import AttemptOutcome
+from sawyer_grasp_common.errors import InputError
 
 SCHEMA = "sawyer-grasp/trials"
 VERSION = 1
@@ -122,7 +122,7 @@ def read_log(path: str | Path) -> TrialLog:
 def _check_trial(record: dict[str, Any], where: str) -> None:
     """A trial line: whole-number ``grasp`` and ``trial`` >= 0, boolean ``lifted``, a known or
     empty ``failure``."""
-    from hardware.outcome import Failure
+    from robot_core.outcome import Failure
 
     for key in ("grasp", "trial"):
         value = record.get(key)
@@ -137,9 +137,9 @@ def _check_trial(record: dict[str, Any], where: str) -> None:
 
 def summarize(log: TrialLog) -> list[dict[str, Any]]:
     """Per grasp: trials, lift and place success (of all trials, as the simulator counts it:
-    :func:`hardware.outcome.place_success_rate`), failures by kind (and the plan's metric
+    :func:`robot_core.outcome.place_success_rate`), failures by kind (and the plan's metric
     scores when the header has them)."""
-    from hardware.outcome import place_success_rate
+    from robot_core.outcome import place_success_rate
 
     scores = log.header.get("scores", {})
     placing = log.header.get("settings", {}).get("place")
@@ -172,13 +172,13 @@ def to_course_npz(log: TrialLog, plan: Any, out: str | Path) -> None:
     ``results`` is (n, t): grasp ``i``'s first ``t`` judged trials (``t`` = the fewest any
     grasp has, so the array is rectangular); grasps without judged trials are left out.
     Trials cut short by the robot, the link or the operator (stalled, connection lost,
-    aborted, gripper fault: :data:`hardware.outcome.INTERRUPTIONS`) say nothing about the grasp
+    aborted, gripper fault: :data:`robot_core.outcome.INTERRUPTIONS`) say nothing about the grasp
     and are not in ``results``. Beside it, ``failures`` (n, t) gives each result's failure
     kind ("" for a success) and ``interrupted`` (n,) how many of each grasp's trials were cut
     short.
     """
     from analytic_planner.outputs import atomic_outputs
-    from hardware.outcome import INTERRUPTIONS
+    from robot_core.outcome import INTERRUPTIONS
 
     cut_short = {f.value for f in INTERRUPTIONS}
     by_grasp: dict[int, list[tuple[int, str]]] = {}

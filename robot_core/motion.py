@@ -1,7 +1,7 @@
 """Joint-space plans of a grasp sequence, checked for safety before anything moves.
 
-Every step of a :class:`hardware.sequence.GraspSequence` becomes joint waypoints by the pure
-inverse kinematics of :mod:`hardware.robot` (straight-line steps every ``path_step``, seeded from
+Every step of a :class:`robot_core.sequence.GraspSequence` becomes joint waypoints by the pure
+inverse kinematics of :mod:`robot_core.robot` (straight-line steps every ``path_step``, seeded from
 the waypoint before). Before a motion is allowed, every waypoint must reach its pose, stay
 within the joint limits, keep the tip inside the workspace box and the pads and the arm's links
 above the table, and consecutive waypoints must not jump. The joint-space line the robot is
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.robot import (
+from robot_core.robot import (
     LOWER,
     MAX_VELOCITY,
     UPPER,
@@ -31,8 +31,8 @@ from hardware.robot import (
     forward_kinematics_many,
     solve_ik_many,
 )
-from hardware.sequence import GraspSequence, Motion, Step
-from meshes.errors import InputError
+from robot_core.sequence import GraspSequence, Motion, Step
+from sawyer_grasp_common.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class SafetyConfig:
     table_clearance : float
         The pads' ends must stay this far above the table.
     arm_clearance : float
-        The arm's link envelopes (:func:`hardware.robot.arm_lowest`) must stay this far above
+        The arm's link envelopes (:func:`robot_core.robot.arm_lowest`) must stay this far above
         the table (the forearm of a low, level approach is what hits it first).
     pad_reach : float
         How far the pads reach past the tip frame (the gripper's ``pad_tip``).
@@ -232,7 +232,7 @@ def plan_motions(
 
     Sequences of the same shape (the grasp sequences of many candidates) are planned together:
     the k-th waypoint of every one is solved in one batched inverse kinematics
-    (:func:`hardware.robot.solve_ik_many`) and checked in one pass, at about the cost of one.
+    (:func:`robot_core.robot.solve_ik_many`) and checked in one pass, at about the cost of one.
     Each sequence meets its checks in the same order as alone, so the answer, and the first
     limit named, are the same as :func:`plan_motion`'s.
     """

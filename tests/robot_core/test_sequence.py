@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 import meshes
 from analytic_planner.poses import tip_poses_from_contacts
-from hardware.sequence import Motion, Phase, SequenceConfig, grasp_sequence
+from robot_core.sequence import Motion, Phase, SequenceConfig, grasp_sequence
 
 
 def _grasp() -> np.ndarray:
@@ -66,7 +66,7 @@ def test_without_placing_the_object_is_put_back_where_it_was_grasped() -> None:
 
 
 def test_every_trial_starts_at_the_safe_pose_with_the_gripper_opened() -> None:
-    from hardware.robot import forward_kinematics
+    from robot_core.robot import forward_kinematics
 
     cfg = SequenceConfig(safe_pose=(0.1, -1.0, 0.0, 2.0, 0.0, 0.6, 3.3))
     seq = grasp_sequence(_grasp(), cfg, place=False)

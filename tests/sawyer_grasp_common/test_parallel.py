@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from worker_tasks import warn_and_return
 
-from scaleout.backends import Backend, run_tasks
+from sawyer_grasp_common.parallel import Backend, run_tasks
 
 
 def test_a_workers_warning_is_one_warning_line() -> None:

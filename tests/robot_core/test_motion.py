@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from hardware.motion import (
+from robot_core.motion import (
     ObjectBox,
     SafetyConfig,
     UnsafeMotion,
@@ -26,8 +26,8 @@ from hardware.motion import (
     describe,
     plan_motion,
 )
-from hardware.robot import NEUTRAL, arm_lowest, forward_kinematics
-from hardware.sequence import GraspSequence, Motion, Phase, Step
+from robot_core.robot import NEUTRAL, arm_lowest, forward_kinematics
+from robot_core.sequence import GraspSequence, Motion, Phase, Step
 
 TABLE = -0.125
 CLEAR = 2.0**-7  # 7.8125 mm
@@ -253,8 +253,8 @@ def test_a_batch_names_each_refusals_kind_and_plans_the_rest() -> None:
     """Grasp sequences of one shape planned together: the out-of-box, out-of-reach, at-limit
     and too-low grasps come back as their UnsafeMotion with its kind; the good one as its
     plan, the same as alone."""
-    from hardware.motion import plan_motions
-    from hardware.sequence import SequenceConfig, grasp_sequence
+    from robot_core.motion import plan_motions
+    from robot_core.sequence import SequenceConfig, grasp_sequence
 
     def down(x: float, y: float, z: float) -> np.ndarray:
         T = np.eye(4)

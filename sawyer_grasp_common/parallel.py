@@ -22,7 +22,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 BackendKind = Literal["local", "ray"]
 

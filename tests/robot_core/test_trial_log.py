@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from replay_helpers import cube_plan
 
-from hardware.trial_log import SCHEMA, VERSION, read_log, summarize, to_course_npz
+from robot_core.trial_log import SCHEMA, VERSION, read_log, summarize, to_course_npz
 
 HEADER = {"type": "header", "schema": SCHEMA, "version": VERSION, "plan_sha256": "x"}
 
@@ -123,8 +123,8 @@ def test_the_course_export_by_hand(tmp_path: Path) -> None:
 def test_the_log_and_the_simulator_count_place_success_alike(tmp_path: Path) -> None:
     """The same outcomes, summarized as simulated trials and as a robot's trial log: the same
     lift and place success rates (one definition, of all trials)."""
-    from hardware.outcome import AttemptOutcome, Failure
-    from hardware.trial_log import TrialWriter
+    from robot_core.outcome import AttemptOutcome, Failure
+    from robot_core.trial_log import TrialWriter
     from sawyer_grasp_env.sim.trials import GraspTrials
 
     outcomes = [

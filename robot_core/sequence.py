@@ -21,8 +21,8 @@ import numpy as np
 
 from analytic_planner.config import PREGRASP_OFFSET
 from analytic_planner.poses import check_rigid
-from hardware.robot import LOWER, NEUTRAL, UPPER, forward_kinematics
-from meshes.errors import InputError, check_numbers
+from robot_core.robot import LOWER, NEUTRAL, UPPER, forward_kinematics
+from sawyer_grasp_common.errors import InputError, check_numbers
 
 
 class Phase(str, enum.Enum):

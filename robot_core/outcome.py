@@ -91,7 +91,7 @@ class AttemptOutcome:
         Mean distance of the simulated finger contacts from the planned contacts, m (nan without
         contact).
     refused : str
-        The limit (a key of :data:`hardware.motion.LIMITS`) for which the motion check refused
+        The limit (a key of :data:`robot_core.motion.LIMITS`) for which the motion check refused
         the grasp before anything moved, as the real robot's replay would (:mod:`hardware.
         feasibility`); "" when it was not refused.
     """

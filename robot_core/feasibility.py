@@ -1,10 +1,11 @@
 """One feasibility rule for a grasp: can the Sawyer carry out its whole grasp sequence?
 
 The planner (``plan --robot sawyer``), the environment's offer and the simulator's executor ask
-the same question the real-robot replay asks before anything moves (:func:`hardware.motion.
-plan_motion`; many grasps at once, with the same answers, by :func:`hardware.motion.plan_motions`).
+the same question the real-robot replay asks before anything moves
+(:func:`robot_core.motion.plan_motion`; many grasps at once, with the same answers, by
+:func:`robot_core.motion.plan_motions`).
 Given a grasp's tip pose in the robot base frame, the grasp sequence
-(:func:`hardware.sequence.grasp_sequence`: safe pose, pre-grasp, approach line, close, lift line,
+(:func:`robot_core.sequence.grasp_sequence`: safe pose, pre-grasp, approach line, close, lift line,
 hold, then the place or the put-back) is planned in joint space by the pure inverse kinematics,
 and it is feasible when every waypoint
 
@@ -30,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.motion import LIMITS, ObjectBox, SafetyConfig, UnsafeMotion, plan_motions
-from hardware.sequence import GraspSequence, SequenceConfig, grasp_sequence
-from meshes.errors import InputError
+from robot_core.motion import LIMITS, ObjectBox, SafetyConfig, UnsafeMotion, plan_motions
+from robot_core.sequence import GraspSequence, SequenceConfig, grasp_sequence
+from sawyer_grasp_common.errors import InputError
 
 #: The table top's height in the robot base frame, m (the project's workspace: the pedestal's
 #: table; the simulator's scene is built at it).
@@ -49,7 +50,7 @@ class Feasibility:
     ----------
     ok : bool
     limit : str or None
-        The first limit broken (a key of :data:`hardware.motion.LIMITS`), None when ``ok``.
+        The first limit broken (a key of :data:`robot_core.motion.LIMITS`), None when ``ok``.
     detail : str
         The motion checker's message: the phase, where, and by how much ("" when ``ok``).
     """
@@ -139,7 +140,7 @@ def check_grasps(
     obj: ObjectBox | None = None,
 ) -> list[Feasibility]:
     """:func:`check_grasp` of many tip poses (n, 4, 4) at once, planned together
-    (:func:`hardware.motion.plan_motions`): the same answers, at about the cost of one."""
+    (:func:`robot_core.motion.plan_motions`): the same answers, at about the cost of one."""
     seqs = [grasp_sequence(T, sequence, place=place) for T in np.asarray(T_base_tips)]
     return check_sequences(seqs, table_z=table_z, sequence=sequence, safety=safety, obj=obj)
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from hardware.robot import (
+from robot_core.robot import (
     LOWER,
     NEUTRAL,
     UPPER,
@@ -22,7 +22,7 @@ from hardware.robot import (
     solve_ik,
     solve_ik_many,
 )
-from meshes.errors import InputError
+from sawyer_grasp_common.errors import InputError
 
 joint_sets = st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7).map(
     lambda u: np.asarray(NEUTRAL) + 0.6 * np.asarray(u)

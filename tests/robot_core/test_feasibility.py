@@ -12,7 +12,7 @@ import meshes
 from analytic_planner.config import GraspConfig
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.planner import PlannerConfig, plan_mesh, with_center_of_mass
-from hardware.feasibility import (
+from robot_core.feasibility import (
     OBJECT_POSE,
     TABLE_Z,
     Feasibility,
@@ -23,9 +23,9 @@ from hardware.feasibility import (
     default_placement,
     object_pose,
 )
-from hardware.motion import LIMITS, ObjectBox, SafetyConfig
-from hardware.sequence import grasp_sequence
-from meshes.errors import InputError
+from robot_core.motion import LIMITS, ObjectBox, SafetyConfig
+from robot_core.sequence import grasp_sequence
+from sawyer_grasp_common.errors import InputError
 
 
 def top_down(x: float, y: float, z: float) -> np.ndarray:

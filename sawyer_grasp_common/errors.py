@@ -24,7 +24,7 @@ def check_numbers(
     >>> check_numbers(SimpleNamespace(speed=0.0), positive=("speed",))
     Traceback (most recent call last):
     ...
-    meshes.errors.InputError: speed must be a finite number > 0, got 0.0
+    sawyer_grasp_common.errors.InputError: speed must be a finite number > 0, got 0.0
     """
     import math
 
