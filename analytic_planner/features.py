@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from analytic_planner.config import STANDARD_GRAVITY, GraspConfig
+from analytic_planner.ranking import REGISTRY
 
 #: The features in order; the env's observation slot, a dataset's ``features`` column.
 FEATURE_NAMES: tuple[str, ...] = (
@@ -34,8 +35,8 @@ FEATURE_NAMES: tuple[str, ...] = (
 
 #: Object mass of the metric model the candidates are scored with, kg (the course's).
 MODEL_MASS = GraspConfig().mass
-#: Ferrari-Canny epsilon that maps to 1 (larger is clipped), and the width that maps to 1, m.
-FERRARI_CANNY_SCALE, WIDTH_SCALE = 0.02, 0.075
+#: The width that maps to 1, m (the scores' features are the metric registry's).
+WIDTH_SCALE = 0.075
 
 
 def grasp_features(
@@ -78,17 +79,12 @@ def grasp_features(
     [1.0, 2.5, 0.5, 0.5, 0.4]
     """
     weight = MODEL_MASS * STANDARD_GRAVITY
-    load = weight / gravity_resistance if np.isfinite(gravity_resistance) else 0.0
+    scores = (gravity_resistance, ferrari_canny, robust_force_closure)
+    features = [m.feature(v, weight) for m, v in zip(REGISTRY.values(), scores, strict=True)]
     contacts = np.asarray(contacts_obj, dtype=float) @ np.asarray(R_world_obj).T
     out = np.concatenate(
         [
-            [
-                1.0,
-                min(load, 10.0),
-                min(ferrari_canny / FERRARI_CANNY_SCALE, 1.0),
-                robust_force_closure,
-                width / WIDTH_SCALE,
-            ],
+            [1.0, *features, width / WIDTH_SCALE],
             T_world_tip[:3, 2],
             T_world_tip[:3, 1],
             contacts[0] * 10,

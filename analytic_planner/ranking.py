@@ -37,12 +37,17 @@ class MetricInfo:
     higher_is_better : bool
         False for gravity resistance (J, N: the least of the largest contact force that holds
         the weight; ``inf`` when nothing does).
+    feature : callable
+        ``feature(score, weight)``: the score as the number a learned model and the env's
+        observation read (about 0 to 1; :func:`analytic_planner.features.grasp_features`), for
+        an object of ``weight`` newtons (only gravity resistance depends on it).
     """
 
     name: str
     score: str
     label: str
     higher_is_better: bool
+    feature: Callable[[float, float], float]
 
     def key(self, values: FloatArray) -> FloatArray:
         """(n,) float: a sort key, smaller is better (an infinite J last)."""
@@ -52,13 +57,38 @@ class MetricInfo:
         return np.asarray(np.where(np.isfinite(v), v, np.inf))
 
 
+#: The feature ranges: a load ratio above 10 is capped there, an epsilon of 0.02 maps to 1.
+LOAD_CAP, FERRARI_CANNY_SCALE = 10.0, 0.02
+
+
+def _load_ratio(J: float, weight: float) -> float:
+    """``m g / J`` (0 when J is infinite: nothing holds the weight), capped at :data:`LOAD_CAP`
+    (1 for a load carried by normal forces alone)."""
+    return min(weight / J if np.isfinite(J) else 0.0, LOAD_CAP)
+
+
+def _epsilon_share(eps: float, weight: float) -> float:
+    """Ferrari-Canny epsilon over :data:`FERRARI_CANNY_SCALE`, capped at 1."""
+    return min(eps / FERRARI_CANNY_SCALE, 1.0)
+
+
+def _probability(p: float, weight: float) -> float:
+    return p
+
+
 #: The three metrics, in the handout's order.
 REGISTRY: dict[str, MetricInfo] = {
     m.name: m
     for m in (
-        MetricInfo("gravity", "gravity_resistance", "gravity resistance", False),
-        MetricInfo("ferrari_canny", "ferrari_canny", "Ferrari-Canny", True),
-        MetricInfo("robust_force_closure", "robust_force_closure", "robust force closure", True),
+        MetricInfo("gravity", "gravity_resistance", "gravity resistance", False, _load_ratio),
+        MetricInfo("ferrari_canny", "ferrari_canny", "Ferrari-Canny", True, _epsilon_share),
+        MetricInfo(
+            "robust_force_closure",
+            "robust_force_closure",
+            "robust force closure",
+            True,
+            _probability,
+        ),
     )
 }
 #: What the analytic rankings are named: each metric, and ``combined`` (their mean rank).

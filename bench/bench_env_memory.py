@@ -47,7 +47,7 @@ def run(objects: str, count: int | None, every: int, fast: bool) -> list[dict[st
     env = SawyerGraspEnv(
         EnvConfig(objects=objects, action_mode="select", eager_check_limit=0, sim=sim)
     )
-    n = len(env._files) if count is None else min(count, len(env._files))
+    n = len(env.objects.files) if count is None else min(count, len(env.objects.files))
     rows = [{"objects": 0, "rss_mb": rss_mb(), "clients": 0, "cached": 0, "seconds": 0.0}]
     start = time.perf_counter()
     for i in tqdm(range(n), desc="objects", file=sys.stderr, disable=not sys.stderr.isatty()):
@@ -61,8 +61,8 @@ def run(objects: str, count: int | None, every: int, fast: bool) -> list[dict[st
                 {
                     "objects": i + 1,
                     "rss_mb": rss_mb(),
-                    "clients": len(env._sims),
-                    "cached": len(env._cands),
+                    "clients": len(env.objects.sims),
+                    "cached": len(env.objects.candidates),
                     "seconds": time.perf_counter() - start,
                 }
             )

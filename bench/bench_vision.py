@@ -21,7 +21,7 @@ import numpy as np
 
 def _accuracy(scene: str, scenes: int, noise: bool) -> dict[str, np.ndarray]:
     from sawyer_grasp_env.perceive import perceive_scene
-    from sawyer_grasp_env.sim.rgbd import CameraConfig
+    from sawyer_grasp_env.sim.camera import CameraConfig
 
     errs: dict[str, list[float]] = {"size_m": [], "position_m": [], "yaw_deg": []}
     cam = dataclasses.replace(CameraConfig(), noise=noise)

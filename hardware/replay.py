@@ -36,7 +36,8 @@ from robot_core.motion import (
     table_height,
 )
 from robot_core.outcome import AttemptOutcome, Failure
-from robot_core.sequence import GraspSequence, Motion, Phase, SequenceConfig, grasp_sequence
+from robot_core.runner import run_sequence
+from robot_core.sequence import GraspSequence, Motion, Phase, SequenceConfig, Step, grasp_sequence
 from robot_core.trial_log import TrialWriter
 from sawyer_grasp_common.errors import check_numbers
 
@@ -202,54 +203,91 @@ def execute_on_robot(
     phase's time (``<phase>_s``) and the fingers' opening go into the outcome's ``extra``
     (and so into the trial log).
     """
-    proto = protocol or TrialProtocol()
-    closed: GripperReading | None = None
-    holding, hold_done, loaded = False, False, False
-    placing = any(p.step.phase is Phase.TRANSPORT for p in plans)
-    seconds: dict[str, float] = {}
-    for p in plans:
-        started = time.monotonic()
-        motion, phase = p.step.motion, p.step.phase
-        if hold_done and not holding and motion is Motion.MOVE:
-            continue  # nothing in the hand to carry or put back
-        if motion in (Motion.MOVE, Motion.LINE):
-            robot.follow(p.waypoints, p.duration)
-        elif motion is Motion.CLOSE:
-            closed = robot.gripper(close=True, min_time=p.duration)
-            if proto.payload and closed.gripping:
-                robot.set_payload(proto.payload)
-                loaded = True
-        elif motion is Motion.OPEN:
-            opened = robot.gripper(close=False)
-            if loaded:
-                robot.set_payload(0.0)
-                loaded = False
-            if phase is Phase.OPEN and opened.position < GRIPPER_OPEN - proto.open_tolerance:
-                raise GripperFault(
-                    f"the gripper did not open before the grasp (opening "
-                    f"{opened.position * 1000:.1f} mm of {GRIPPER_OPEN * 1000:.1f} mm): is it "
-                    "still holding something?"
-                )
-        else:
-            robot.wait(p.duration)
-        if phase is Phase.HOLD:  # what the fingers say after the lift and the hold
-            hold_done, held = True, robot.reading()
-            holding = closed is not None and intera.holding(
-                {"is_gripping": held.gripping, "position_response_m": held.position},
-                proto.holding_margin,
+    run = _RobotSteps(robot, plans, protocol or TrialProtocol())
+    run_sequence(run, [p.step for p in plans])
+    return run.outcome(judge)
+
+
+class _RobotSteps:
+    """A real robot's primitives running one checked plan (:class:`robot_core.runner.StepRobot`):
+    each step follows its plan's joint waypoints; the gripper's signals are read as Intera gives
+    them, and each phase is timed."""
+
+    def __init__(
+        self, robot: RobotPrimitives, plans: list[StepPlan], protocol: TrialProtocol
+    ) -> None:
+        self.robot, self.proto = robot, protocol
+        self.plans = {p.step.phase: p for p in plans}  # a sequence has each phase once
+        self.placing = Phase.TRANSPORT in self.plans
+        self.closed: GripperReading | None = None
+        self.holding, self.hold_done, self.loaded = False, False, False
+        self.seconds: dict[str, float] = {}
+        self.started = time.monotonic()
+        self.skipped = False
+
+    def move(self, step: Step) -> None:
+        self.started = time.monotonic()
+        if self.hold_done and not self.holding and step.motion is Motion.MOVE:
+            self.skipped = True  # nothing in the hand to carry or put back
+            return
+        plan = self.plans[step.phase]
+        self.robot.follow(plan.waypoints, plan.duration)
+
+    def gripper(self, step: Step, close: bool) -> None:
+        self.started = time.monotonic()
+        robot, duration = self.robot, self.plans[step.phase].duration
+        if close:
+            self.closed = robot.gripper(close=True, min_time=duration)
+            if self.proto.payload and self.closed.gripping:
+                robot.set_payload(self.proto.payload)
+                self.loaded = True
+            return
+        opened = robot.gripper(close=False)
+        if self.loaded:
+            robot.set_payload(0.0)
+            self.loaded = False
+        if step.phase is Phase.OPEN and opened.position < GRIPPER_OPEN - self.proto.open_tolerance:
+            raise GripperFault(
+                f"the gripper did not open before the grasp (opening "
+                f"{opened.position * 1000:.1f} mm of {GRIPPER_OPEN * 1000:.1f} mm): is it "
+                "still holding something?"
             )
-            seconds["held_opening_m"] = held.position
-        seconds[f"{phase.value}_s"] = time.monotonic() - started
-    placed = placing and holding
-    lifted, upright = judge(holding, placed)
-    failure = None if lifted else Failure.DROPPED
-    if lifted and placed and upright is False:
-        failure = Failure.TOPPLED
-    force = closed.force if closed else math.nan
-    seconds["gripper_opening_m"] = closed.position if closed else math.nan
-    return AttemptOutcome(
-        lifted, upright if placed else None, failure, grip_forces=(force, force), extra=seconds
-    )
+
+    def wait(self, step: Step) -> None:
+        self.started = time.monotonic()
+        self.robot.wait(self.plans[step.phase].duration)
+
+    def judge(self, step: Step) -> None:
+        """The robot's trial runs to its end (it puts back what it holds); the "holding" guess
+        after the hold decides what the remaining steps carry."""
+        if self.skipped:  # a skipped move is not timed
+            self.skipped = False
+            return
+        if step.phase is Phase.HOLD:  # what the fingers say after the lift and the hold
+            self.hold_done, held = True, self.robot.reading()
+            self.holding = self.closed is not None and intera.holding(
+                {"is_gripping": held.gripping, "position_response_m": held.position},
+                self.proto.holding_margin,
+            )
+            self.seconds["held_opening_m"] = held.position
+        self.seconds[f"{step.phase.value}_s"] = time.monotonic() - self.started
+
+    def outcome(self, judge: Judge) -> AttemptOutcome:
+        """The attempt's outcome: the gripper's guess, confirmed or corrected by ``judge``."""
+        placed = self.placing and self.holding
+        lifted, upright = judge(self.holding, placed)
+        failure = None if lifted else Failure.DROPPED
+        if lifted and placed and upright is False:
+            failure = Failure.TOPPLED
+        force = self.closed.force if self.closed else math.nan
+        self.seconds["gripper_opening_m"] = self.closed.position if self.closed else math.nan
+        return AttemptOutcome(
+            lifted,
+            upright if placed else None,
+            failure,
+            grip_forces=(force, force),
+            extra=self.seconds,
+        )
 
 
 @dataclass(frozen=True)

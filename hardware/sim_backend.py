@@ -3,10 +3,10 @@
 The simulated object rests where the simulator put it; a simulated AR tag on it is read
 ``readings`` times with ``tag_noise`` (m, and the same in radians) and calibrated like a real
 one, so the replay aims at the calibrated pose, as on the robot. Execution is the simulator's
-own run of the same grasp sequence (PyBullet's IK and motors); the outcome is measured (lift,
-upright placing), not guessed. Trials follow on from each other as on the robot: the object
-stays where the last trial put it back, placed or dropped it, and each calibration reads the
-tag where the object is now (not seen once it has left the table).
+run of the checked plan the robot would get (its joint motions, by PyBullet's motors); the
+outcome is measured (lift, upright placing), not guessed. Trials follow on from each other as
+on the robot: the object stays where the last trial put it back, placed or dropped it, and each
+calibration reads the tag where the object is now (not seen once it has left the table).
 """
 
 from __future__ import annotations
@@ -72,10 +72,10 @@ class SimBackend:
         return np.asarray(NEUTRAL, dtype=np.float64)
 
     def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
-        """The simulator runs the sequence's grasp (PyBullet's own IK and motors), following on
-        from the last trial."""
+        """The simulator follows the checked plan's joint motions (PyBullet's motors), following
+        on from the last trial."""
         T_grasp = sequence.step(Phase.APPROACH).T_base_tip
-        return self.sim.execute(T_grasp, follow_on=True, sequence=sequence)
+        return self.sim.execute(T_grasp, follow_on=True, sequence=sequence, plans=plans)
 
     def stop(self) -> None:
         """Nothing keeps moving between simulated steps."""

@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 
 from sawyer_grasp_common.errors import InputError
-from sawyer_grasp_env.sim.rgbd import CameraConfig, add_noise, camera_pose, render_depth
+from sawyer_grasp_env.sim.camera import CameraConfig, add_noise, camera_pose, render_depth
 from vision.pipeline import Perception, perceive
 
 SCENES = ("cube", "pawn", "nozzle")

@@ -42,8 +42,8 @@ def _cmd_perceive(args: argparse.Namespace) -> int:
     from analytic_planner.outputs import atomic_outputs, check_writable
     from sawyer_grasp_common.errors import InputError
     from sawyer_grasp_env.perceive import perceive_scene
+    from sawyer_grasp_env.sim.camera import CameraConfig
     from sawyer_grasp_env.sim.process import c_stdout_to_stderr
-    from sawyer_grasp_env.sim.rgbd import CameraConfig
 
     c_stdout_to_stderr()
     if args.png and not args.png.lower().endswith(".png"):

@@ -5,7 +5,7 @@ calibration error; :class:`~sawyer_grasp_env.config.EnvConfig` ``pose_noise``, `
 Nothing in the candidate slots tells how far off it is, so a residual policy has nothing to
 correct from. With ``pose_cue="camera"`` the env looks once per episode, at reset, with the wrist
 camera held ``wrist_height`` above the believed object position (a D435's 424 x 240 depth
-mode, its noise on; :mod:`sawyer_grasp_env.sim.rgbd`), segments the object
+mode, its noise on; :mod:`sawyer_grasp_env.sim.camera`), segments the object
 (:func:`vision.pipeline.perceive`) and refines the tag's pose on its points by planar ICP
 (:func:`vision.register.refine_on_table`). The observation then carries, for each offered slot,
 the residual (in the action's units) that moves the slot's tip from where the tag puts it to
@@ -28,7 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sawyer_grasp_common.errors import InputError
-from sawyer_grasp_env.sim.rgbd import CameraConfig, add_noise, camera_pose, render_depth
+from sawyer_grasp_env.sim.camera import CameraConfig, add_noise, camera_pose, render_depth
 from vision.depth import Intrinsics
 from vision.segment import SegmentConfig
 

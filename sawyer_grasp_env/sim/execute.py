@@ -17,15 +17,17 @@ from scipy.spatial.transform import Rotation
 
 from meshes.mass import require_solid
 from robot_core.feasibility import Feasibility, check_sequences, object_box
-from robot_core.motion import LIMITS
-from robot_core.sequence import GraspSequence, Motion, Phase, Step, grasp_sequence
+from robot_core.motion import LIMITS, StepPlan
+from robot_core.runner import run_sequence
+from robot_core.sequence import GraspSequence, Phase, grasp_sequence
 from sawyer_grasp_env.belief import CalibrationError, draw_error, offset_pose
 from sawyer_grasp_env.robot.urdf import NEUTRAL
 from sawyer_grasp_env.sim.camera import close_up, side_view
 from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.ik import solve_tip_ik, tip_pose
-from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure, judge_lift, judge_upright
+from sawyer_grasp_env.sim.outcome import AttemptOutcome, Failure
 from sawyer_grasp_env.sim.scene import SceneIds, build_scene, create_object_body
+from sawyer_grasp_env.sim.steps import SimSteps
 from sawyer_grasp_env.sim.torsion import PadTorsion
 
 ARM_EFFORT = np.array([80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0])
@@ -208,6 +210,7 @@ class GraspSimulator:
         follow_on: bool = False,
         sequence: GraspSequence | None = None,
         T_world_obj: np.ndarray | None = None,
+        plans: Sequence[StepPlan] | None = None,
     ) -> AttemptOutcome:
         """Execute one grasp given as a tip pose in the world, from the saved settled state.
 
@@ -219,65 +222,63 @@ class GraspSimulator:
         settle. The outcome is judged as without it. ``sequence`` gives the steps to run (a
         replay's, with its own place offset); by default they are built from ``T_grasp`` and
         the configured sequence. ``T_world_obj`` is where the robot believes the object is,
-        for the motion check (``check_motion``; default: where it starts)."""
+        for the motion check (``check_motion``; default: where it starts). ``plans`` are the
+        sequence's checked joint motions (:func:`robot_core.motion.plan_motion`, what a replay
+        sends the robot): the arm follows them instead of paths of its own, and they are not
+        checked again."""
         if follow_on:
             self._continue_world()
         else:
             self._reset_world()
         seq = sequence or grasp_sequence(T_grasp, self.cfg.motion, place=self.cfg.place)
-        verdict = self.feasibility(seq, T_world_obj) if self.cfg.check_motion else None
+        check = self.cfg.check_motion and plans is None
+        verdict = self.feasibility(seq, T_world_obj) if check else None
         if verdict is not None and not verdict.ok:
             assert verdict.limit is not None
             failure = Failure(LIMITS[verdict.limit])
             return AttemptOutcome(False, None, failure, refused=verdict.limit)
-        out = self._run_attempt(seq, T_grasp, planned_width)
+        by_phase = None if plans is None else {p.step.phase: p for p in plans}
+        out = self._run_attempt(seq, T_grasp, planned_width, by_phase)
         if follow_on:
-            if out.lifted and seq.reset_steps:
-                self._run_steps(seq.reset_steps, self._target.copy())
+            if out.lifted and seq.reset_steps:  # put the object back, as the robot does
+                back = SimSteps(self, seq, T_grasp, self._target.copy(), plans=by_phase)
+                run_sequence(back, seq.reset_steps)
             self._open_fingers()
             self._steps(int(CONTINUE_SETTLE_TIME / self.cfg.time_step))
         return out
 
     def _run_attempt(
-        self, seq: GraspSequence, T_grasp: np.ndarray, planned_width: float | None
+        self,
+        seq: GraspSequence,
+        T_grasp: np.ndarray,
+        planned_width: float | None,
+        plans: dict[Phase, StepPlan] | None = None,
     ) -> AttemptOutcome:
-        cfg = self.cfg
+        """The attempt's joint paths (PyBullet's IK, or the checked ``plans``), then its steps
+        up to the one that judges it, run by :func:`robot_core.runner.run_sequence` on this
+        simulator (:class:`SimSteps`)."""
+        judged = seq.phases.index(seq.judged_by)
+        if plans is not None:
+            run = SimSteps(self, seq, T_grasp, np.asarray(NEUTRAL), planned_width, plans)
+            q_pre = plans[Phase.PREGRASP].waypoints[-1]
+            approach = np.vstack([q_pre, plans[Phase.APPROACH].waypoints])
+            lift = np.vstack([approach[-1:], plans[Phase.LIFT].waypoints])
+            run.paths(approach, lift, math.nan, math.nan)  # solved by the plan's own IK
+            out = run_sequence(run, seq.steps[: judged + 1])
+            assert out is not None, "the judging step always gives an outcome"
+            return out
         T_pre = seq.step(Phase.PREGRASP).T_base_tip
         q_pre, err_pre = self.solve_ik(T_pre, seed=np.asarray(NEUTRAL))
         approach, err_grasp = self.cartesian_path(T_pre, T_grasp, q_pre)
         lift, err_lift = self.cartesian_path(T_grasp, seq.step(Phase.LIFT).T_base_tip, approach[-1])
         ik_error = max(err_pre, err_grasp)
-        if ik_error > cfg.ik_tolerance:
+        if ik_error > self.cfg.ik_tolerance:
             return AttemptOutcome(False, None, Failure.UNREACHABLE, ik_error=ik_error)
-        duration = seq.step(Phase.APPROACH).duration
-        velocity = None  # the approach starts at rest at the pre-grasp pose
-        if cfg.physics.skip_free_space:
-            skipped = len(approach)
-            approach, duration = self._skip_free_space(approach, duration)
-            if len(approach) < skipped:  # joined mid-way, moving as the approach moves there
-                velocity = (approach[1] - approach[0]) * (len(approach) - 1) / duration
-        self._reset_arm(approach[0], velocity)
-        self._open_fingers(reset=True)
-        self._capture("pre-grasp")
-        self.tip_trace.clear()
-        collided = self._follow(approach, duration, watch_contact=True, trace=cfg.record_tip_trace)
-        unstable = self._unstable()
-        if unstable:
-            return AttemptOutcome(False, None, Failure.UNSTABLE, collided, ik_error)
-        shortfall = float(np.linalg.norm(self.tip_pose()[:3, 3] - T_grasp[:3, 3]))
-        if shortfall > cfg.reach_tolerance:  # the arm ran into the table or the object
-            return AttemptOutcome(
-                False, None, Failure.BLOCKED, collided, ik_error, extra={"shortfall": shortfall}
-            )
-        self._close()
-        self._capture("closed")
-        contacts = self._finger_contacts()
-        contact_error = self._contact_error(contacts, T_grasp, planned_width)
-        if any(len(c) == 0 for c in contacts):
-            return AttemptOutcome(
-                False, None, Failure.MISSED, collided, ik_error, contact_error=contact_error
-            )
-        return self._lift_and_hold(seq, lift, collided, max(ik_error, err_lift), contact_error)
+        run = SimSteps(self, seq, T_grasp, approach[0], planned_width)
+        run.paths(approach, lift, ik_error, err_lift)
+        out = run_sequence(run, seq.steps[: judged + 1])
+        assert out is not None, "the judging step always gives an outcome"
+        return out
 
     def _continue_world(self) -> None:
         """The start of a follow-on attempt: the object where it is now, the arm at the safe
@@ -287,78 +288,6 @@ class GraspSimulator:
         self._torsion.reset(self.ids.obj, mass * self.ids.obj_shapes.inertia, friction)
         self._reset_arm(np.asarray(self.cfg.motion.safe_pose))
         self._open_fingers(reset=True)
-
-    def _lift_and_hold(
-        self,
-        seq: GraspSequence,
-        lift: np.ndarray,
-        collided: bool,
-        ik_error: float,
-        contact_error: float,
-    ) -> AttemptOutcome:
-        cfg = self.cfg
-        z0 = self.T_world_obj0[2, 3]
-        q_lift = lift[-1]
-        rel0 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
-        self._follow(lift, seq.step(Phase.LIFT).duration)
-        heights: list[float] = []
-        touching: list[bool] = []
-        n_hold = round(seq.step(Phase.HOLD).duration / cfg.time_step)
-        for k in range(n_hold):
-            if cfg.shake:
-                self._shake_step(q_lift, k)
-            self._step()
-            if k % 4 == 0 or k == n_hold - 1:
-                heights.append(float(self.object_pose()[2, 3] - z0))
-                touching.append(all(len(c) > 0 for c in self._finger_contacts()))
-        self._capture("held")
-        if self._unstable():
-            return AttemptOutcome(False, None, Failure.UNSTABLE, collided, ik_error)
-        rel1 = np.linalg.inv(self.tip_pose()) @ self.object_pose()
-        slip = float(np.linalg.norm(rel1[:3, 3] - rel0[:3, 3]))
-        forces = self._grip_forces()
-        lifted = judge_lift(heights, touching, cfg.lift_threshold)
-        common = dict(
-            collided_before_closing=collided,
-            ik_error=ik_error,
-            slip=slip,
-            min_height=min(heights, default=float("nan")),
-            grip_forces=forces,
-            contact_error=contact_error,
-        )
-        if not lifted:
-            return AttemptOutcome(False, None, Failure.DROPPED, **common)  # type: ignore[arg-type]
-        if not cfg.place:
-            return AttemptOutcome(True, None, None, **common)  # type: ignore[arg-type]
-        upright = self._place(seq, q_lift)
-        return AttemptOutcome(True, upright, None if upright else Failure.TOPPLED, **common)  # type: ignore[arg-type]
-
-    # ----------------------------------------------------------------- phases
-    def _place(self, seq: GraspSequence, q_lift: np.ndarray) -> bool:
-        """Transport, lower, release, retreat and settle (the sequence's place steps)."""
-        cfg = self.cfg
-        phases = (Phase.TRANSPORT, Phase.LOWER, Phase.RELEASE, Phase.RETREAT, Phase.SETTLE)
-        self._run_steps([seq.step(phase) for phase in phases], q_lift)
-        self._capture("placed")
-        if self._unstable():
-            return False
-        return judge_upright(
-            self.T_world_obj0, self.object_pose(), cfg.upright_tolerance, cfg.rest_height_tolerance
-        )
-
-    def _run_steps(self, steps: Sequence[Step], q: np.ndarray) -> None:
-        """Joint moves (each solved from the last), gripper openings and waits, from arm
-        angles ``q``."""
-        cfg = self.cfg
-        for step in steps:
-            if step.motion is Motion.MOVE:
-                q, _ = self.solve_ik(step.T_base_tip, seed=q)
-                self._move(q, step.duration)
-            elif step.motion is Motion.OPEN:
-                self._open_fingers()
-                self._steps(int(step.duration / cfg.time_step))
-            else:
-                self._steps(int(step.duration / cfg.time_step))
 
     def _close(self) -> None:
         cfg = self.cfg

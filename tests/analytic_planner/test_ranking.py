@@ -84,3 +84,17 @@ def test_ties_fall_to_robust_force_closure_then_ferrari_canny(rfc: list[float]) 
 def test_an_unknown_metric_names_the_choices() -> None:
     with pytest.raises(InputError, match="gravity, ferrari_canny, robust_force_closure, combined"):
         ranking_key(G, FC, RFC, "epsilon")
+
+
+def test_each_metrics_feature_is_its_score_on_a_unit_scale() -> None:
+    """The numbers models and the env read: gravity's load ratio (1 when the normal forces
+    alone carry the weight, 0 when nothing holds it, capped at 10), Ferrari-Canny over 0.02
+    (capped at 1), robust force closure as it is."""
+    from analytic_planner.ranking import REGISTRY
+
+    g, fc, rfc = (REGISTRY[m].feature for m in ("gravity", "ferrari_canny", "robust_force_closure"))
+    weight = 2.4525
+    assert g(weight, weight) == 1.0 and g(2 * weight, weight) == 0.5
+    assert g(float("inf"), weight) == 0.0 and g(weight / 100, weight) == 10.0
+    assert fc(0.01, weight) == 0.5 and fc(0.05, weight) == 1.0 and fc(0.0, weight) == 0.0
+    assert rfc(0.37, weight) == 0.37

@@ -29,7 +29,7 @@ from hardware.replay import (
 from robot_core.motion import SafetyConfig, StepPlan
 from robot_core.outcome import AttemptOutcome, Failure
 from robot_core.robot import NEUTRAL
-from robot_core.sequence import GraspSequence, SequenceConfig
+from robot_core.sequence import GraspSequence, Phase, SequenceConfig
 from robot_core.trial_log import TrialWriter, read_log, summarize, to_course_npz
 from sawyer_grasp_cli import main
 
@@ -425,9 +425,10 @@ def test_to_course_npz_needs_trials_of_thecube_plan(tmp_path: Path) -> None:
         to_course_npz(read_log(path), cube_plan(), tmp_path / "x.npz")
 
 
-def test_the_sim_backend_gives_the_simulators_own_outcomes() -> None:
-    """With an exact tag, replaying a plan on the sim backend is the simulator's attempt at the
-    same pose, outcome for outcome (one sequence, one simulator)."""
+def test_the_sim_backend_runs_the_checked_plan_in_the_simulator() -> None:
+    """With an exact tag, replaying a plan on the sim backend is the simulator's run of the
+    replay's own checked plan (its joint motions, not paths of the simulator's), outcome for
+    outcome: one sequence, one plan, one simulator."""
     import meshes
     from hardware.sim_backend import SimBackend
     from robot_core.sequence import SequenceConfig
@@ -439,16 +440,24 @@ def test_the_sim_backend_gives_the_simulators_own_outcomes() -> None:
     T[0, 3] += 0.01  # off centre: a grasp with a measurable slip
     plan.grasps[0] = dataclasses.replace(plan.grasps[0], T_obj_tip=T)
     backend = SimBackend(mesh, SequenceConfig(), True, np.random.default_rng(0), tag_noise=0.0)
+    sent: list[tuple[object, object]] = []
+    execute = backend.execute
+
+    def spy(plans, sequence):  # type: ignore[no-untyped-def]
+        sent.append((plans, sequence))
+        return execute(plans, sequence)
+
+    backend.execute = spy  # type: ignore[method-assign]
     try:
-        cal = backend.calibrate()
         out = replay(plan, backend, ReplayConfig(execute=True, place=True), None, say=print)
     finally:
         backend.close()
+    [(plans, seq)] = sent
+    T_grasp = seq.step(Phase.APPROACH).T_base_tip  # type: ignore[attr-defined]
     with GraspSimulator(mesh, SimConfig(place=True)) as sim:
-        direct = sim.execute(cal.T_base_obj @ T)
+        direct = sim.execute(T_grasp, follow_on=True, sequence=seq, plans=plans)  # type: ignore[arg-type]
     np.testing.assert_equal(dataclasses.asdict(out[0][2]), dataclasses.asdict(direct))
-    assert direct.lifted and direct.placed_upright
-    np.testing.assert_allclose(cal.T_base_obj, sim.T_world_obj0, atol=1e-12)
+    assert direct.lifted and direct.placed_upright and direct.slip > 0
 
 
 def test_robot_trials_record_each_phase(tmp_path: Path) -> None:

@@ -110,8 +110,8 @@ def test_two_instances_do_not_interfere() -> None:
                 obs, _ = env.reset()
                 log.append((obs.copy(),))
     assert _same(ra, inter_a) and _same(rb, inter_b)
-    clients_a = {s.client._client for s in a.unwrapped._sims.values()}  # type: ignore[attr-defined]
-    clients_b = {s.client._client for s in b.unwrapped._sims.values()}  # type: ignore[attr-defined]
+    clients_a = {s.client._client for s in a.unwrapped.objects.sims.values()}  # type: ignore[attr-defined]
+    clients_b = {s.client._client for s in b.unwrapped.objects.sims.values()}  # type: ignore[attr-defined]
     assert clients_a and clients_b and not clients_a & clients_b
     for env in (a_alone, b_alone, a, b):
         env.close()
@@ -226,8 +226,8 @@ def test_gravity_scores_follow_the_episodes_resting_pose() -> None:
     for seed in range(40):
         env.reset(seed=seed)
         T = base._T_believed  # yaw error only: the same gravity direction as the true pose
-        cands = base._cands[base._current]
-        mesh = base._meshes[base._current]
+        cands = base.objects.candidates[base._current]
+        mesh = base.objects.meshes[base._current]
         g_obj = T[:3, :3].T @ np.array([0.0, 0.0, -1.0])
         if g_obj[2] > -0.99:
             tilted += 1
@@ -251,7 +251,7 @@ def test_believed_pose_carries_the_configured_calibration_error() -> None:
     shifts, yaws = [], []
     for seed in range(50):
         env.reset(seed=seed)
-        T_true = base._sims[base._current].T_world_obj0
+        T_true = base.objects.sims[base._current].T_world_obj0
         T_b = base._T_believed
         shifts.append(T_b[:3, 3] - T_true[:3, 3])
         R = T_b[:3, :3] @ T_true[:3, :3].T
@@ -337,7 +337,7 @@ def test_the_env_offers_candidates_in_the_planners_order(
     env = _make(metric=metric, weights=weights).unwrapped
     for seed in (0, 1):
         env.reset(seed=seed)
-        c = env._cands[env._current]  # type: ignore[attr-defined]
+        c = env.objects.candidates[env._current]  # type: ignore[attr-defined]
         gravity = c.pose_gravity_resistance[env._pose]  # type: ignore[attr-defined]
         order = list(rank_order(gravity, c.ferrari_canny, c.robust_force_closure, metric, weights))
         offered = [o["index"] for o in env.offered]  # type: ignore[attr-defined]
@@ -359,7 +359,7 @@ def test_the_feature_layout_is_the_named_function() -> None:
     assert len(FEATURE_NAMES) == SLOT
     env = _make().unwrapped
     obs, _ = env.reset(seed=2)
-    c = env._cands[env._current]  # type: ignore[attr-defined]
+    c = env.objects.candidates[env._current]  # type: ignore[attr-defined]
     gravity = c.pose_gravity_resistance[env._pose]  # type: ignore[attr-defined]
     T_obj = env._T_believed  # type: ignore[attr-defined]
     for k, info in enumerate(env.offered):  # type: ignore[attr-defined]
@@ -383,7 +383,7 @@ def test_simulators_are_bounded_and_a_candidate_can_be_tried_without_a_step() ->
     env = _make(max_simulators=2).unwrapped
     for seed in range(6):
         env.reset(seed=seed)
-        assert len(env._sims) <= 2  # type: ignore[attr-defined]
+        assert len(env.objects.sims) <= 2  # type: ignore[attr-defined]
     tried = env.simulate_candidate(0)  # type: ignore[attr-defined]
     _, _, _, _, info = env.step(np.eye(env.config.top_k + 6, dtype=np.float32)[0])  # type: ignore[attr-defined]
     assert info["is_success"] == tried.lifted and info["attempts"] == 1
@@ -400,8 +400,8 @@ def test_objects_in_memory_are_bounded_and_a_dropped_one_comes_back_the_same() -
     first, _ = env.reset(seed=5, options={"object": 0})
     for idx in (1, 2, 1):
         env.reset(seed=5, options={"object": idx})
-        assert len(env._cands) <= 2 and len(env._meshes) <= 2  # type: ignore[attr-defined]
-    assert sorted(env._cands) == [1, 2]  # type: ignore[attr-defined]
+        assert len(env.objects.candidates) <= 2 and len(env.objects.meshes) <= 2  # type: ignore[attr-defined]
+    assert sorted(env.objects.candidates) == [1, 2]  # type: ignore[attr-defined]
     again, _ = env.reset(seed=5, options={"object": 0})
     np.testing.assert_array_equal(first, again)
     with pytest.raises(ValueError, match="max_cached_objects"):
@@ -414,7 +414,7 @@ def test_with_placing_success_needs_the_object_upright() -> None:
 
     env = _make(place=True).unwrapped
     env.reset(seed=0)
-    sim = env._sims[env._current]  # type: ignore[attr-defined]
+    sim = env.objects.sims[env._current]  # type: ignore[attr-defined]
     sim.execute = lambda T, planned_width=None, **_: AttemptOutcome(True, False, Failure.TOPPLED)
     _, reward, _, _, info = env.step(np.eye(env.config.top_k + 6, dtype=np.float32)[0])  # type: ignore[attr-defined]
     assert not info["is_success"] and reward == 1.0  # lifted, not placed
@@ -434,7 +434,7 @@ def test_reset_can_name_the_object() -> None:
     try:
         for which, name in ((2, "cube"), ("pawn", "pawn")):
             _, info = env.reset(seed=4, options={"object": which})
-            assert info["object"] == name and env._files[info["object_index"]].stem == name
+            assert info["object"] == name and env.objects.files[info["object_index"]].stem == name
         T = env.true_object_pose
         assert T.shape == (4, 4) and env.simulator.mesh is not None
         with pytest.raises(InputError, match="options\\['object'\\] must be"):
@@ -552,13 +552,14 @@ def test_the_offer_is_the_first_top_k_each_checked_alone_would_pass() -> None:
     from robot_core.sequence import grasp_sequence
     from sawyer_grasp_env.config import EnvConfig
     from sawyer_grasp_env.env import SawyerGraspEnv
+    from sawyer_grasp_env.offer import first_feasible
     from sawyer_grasp_env.sim import SimConfig
 
     cfg = EnvConfig(objects="bundled", sim=SimConfig(safety=SafetyConfig(table_clearance=0.02)))
     env = SawyerGraspEnv(cfg)
     env.reset(seed=1)
     sim, believed = env.simulator, env._T_believed  # type: ignore[attr-defined]
-    c = env._cands[env._current]  # type: ignore[attr-defined]
+    c = env.objects.candidates[env._current]  # type: ignore[attr-defined]
     T_world = believed @ c.T_obj_tip
     eligible = list(range(60))
     expected = []
@@ -571,7 +572,7 @@ def test_the_offer_is_the_first_top_k_each_checked_alone_would_pass() -> None:
             break
     refused = eligible.index(expected[-1]) + 1 - len(expected)
     sim._feasible.clear()  # the batch plans anew instead of reading the answers kept above
-    got = env._first_feasible(sim, T_world, eligible)  # type: ignore[attr-defined]
+    got = first_feasible(sim, T_world, believed, iter(eligible), env.config)
     env.close()
     assert got == expected and len(got) == cfg.top_k and refused > 10
 

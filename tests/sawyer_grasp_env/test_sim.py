@@ -231,3 +231,33 @@ def test_the_motion_check_of_a_sequence_is_answered_once() -> None:
         kept, new, again = sim.feasibility_many([seq, far, far])
         assert kept is first and new is again and new.limit == "workspace"
         assert sim.feasibility(far) is new
+
+
+def test_a_checked_plan_is_followed_as_planned() -> None:
+    """Given the checked plan of a replay, the arm follows its joint angles, not paths of its
+    own: the sequence's own plan lifts the cube; the plan of the same grasp 1.5 cm further along
+    x ends the approach there, which the simulator judges short of the sequence's grasp
+    (beyond ``reach_tolerance``, 1 cm)."""
+    import dataclasses
+
+    from robot_core.motion import plan_motion
+    from robot_core.sequence import grasp_sequence
+
+    cfg = SimConfig(record_tip_trace=True)
+    with GraspSimulator(CUBE, cfg) as sim:
+        T = sim.T_world_obj0 @ CENTRE
+        seq = grasp_sequence(T, sim.cfg.motion, place=False)
+        safety = dataclasses.replace(sim.cfg.safety, table_z=sim.cfg.table_height)
+
+        def plans_for(T_aim: np.ndarray) -> list:  # type: ignore[type-arg]
+            aimed = grasp_sequence(T_aim, sim.cfg.motion, place=False)
+            return plan_motion(aimed, np.asarray(NEUTRAL), safety, sim.cfg.motion.path_step)
+
+        own = sim.execute(T, sequence=seq, plans=plans_for(T))
+        assert own.lifted, own
+        np.testing.assert_allclose(sim.tip_trace[-1], T[:3, 3], atol=2e-3)
+        shifted = T + _shift(0.015)
+        off = sim.execute(T, sequence=seq, plans=plans_for(shifted))
+        end = sim.tip_trace[-1]
+        assert np.linalg.norm(end - shifted[:3, 3]) < 2e-3 < 0.01 < np.linalg.norm(end - T[:3, 3])
+        assert sim.cfg.reach_tolerance < 0.015 and off.failure is Failure.BLOCKED, off

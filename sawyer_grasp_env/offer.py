@@ -1,0 +1,117 @@
+"""The env's offer: which of an object's candidates an episode puts in its slots.
+
+The candidates (object frame) are moved into the world under the believed object pose and ranked
+by the configured metric, with gravity for the episode's resting pose. A candidate is offered
+when it approaches from above, is in force closure, keeps the gripper clear of the table (the
+planner's check, :func:`analytic_planner.candidates.clears_table`, each with its own width), its
+grasp sequence passes the robot's motion check (:mod:`robot_core.feasibility`) and the
+simulated arm reaches its pre-grasp: the first ``top_k`` such, best first.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from analytic_planner.candidates import clears_table
+from analytic_planner.config import TABLE_MARGIN
+from analytic_planner.ranking import rank_order
+from sawyer_grasp_env.candidates import ObjectCandidates
+from sawyer_grasp_env.config import EnvConfig
+from sawyer_grasp_env.observation import candidate_features
+
+#: A candidate approaches from above when its tip z axis points below this (world z).
+DOWNWARD = -0.2
+
+
+def offer(
+    c: ObjectCandidates, sim: Any, T_believed: np.ndarray, pose: int, cfg: EnvConfig
+) -> list[dict[str, Any]]:
+    """The offered candidates, best first: per slot ``index`` (into ``c``), the three scores
+    (gravity for resting pose ``pose``, N), ``width`` (m), ``T_world_tip`` and ``T_obj_tip``
+    ((4, 4)) and ``features`` (the slot's observation numbers).
+
+    Parameters
+    ----------
+    c : ObjectCandidates
+    sim : GraspSimulator
+        The object's simulator (motion check, pre-grasp reach).
+    T_believed : (4, 4) float
+        The believed object pose in the world.
+    pose : int
+        The episode's stable resting pose (an index of ``c.stable_poses``).
+    """
+    T_world = T_believed @ c.T_obj_tip
+    gravity = c.pose_gravity_resistance[pose]
+    order = rank_order(gravity, c.ferrari_canny, c.robust_force_closure, cfg.metric, cfg.weights)
+    chosen = first_feasible(sim, T_world, T_believed, _eligible(c, T_world, order, cfg), cfg)
+    return [
+        {
+            "index": i,
+            "gravity_resistance": float(gravity[i]),
+            "ferrari_canny": float(c.ferrari_canny[i]),
+            "robust_force_closure": float(c.robust_force_closure[i]),
+            "width": float(c.width[i]),
+            "T_world_tip": T_world[i],
+            "T_obj_tip": c.T_obj_tip[i],
+            "features": candidate_features(c, gravity, i, T_world[i], T_believed),
+        }
+        for i in chosen
+    ]
+
+
+def _eligible(
+    c: ObjectCandidates, T_world: np.ndarray, order: np.ndarray, cfg: EnvConfig
+) -> Iterator[int]:
+    """The candidates of ``order`` that approach from above, are in force closure and clear
+    the table; the table check is asked lazily, only as far as the slots need (a few dozen of
+    the thousands of candidates)."""
+    spec = cfg.sim.gripper  # the simulated gripper's slot, as the candidates were planned
+    downward = T_world[:, 2, 2] < DOWNWARD
+    for i in order:
+        if not (downward[i] and c.force_closure[i]):
+            continue
+        clear = clears_table(
+            spec,
+            float(c.width[i]),
+            T_world[i : i + 1],
+            travel=cfg.sim.sequence.pregrasp_offset,
+            table_z=cfg.sim.table_height,
+            margin=TABLE_MARGIN,
+        )
+        if clear[0]:
+            yield int(i)
+
+
+def first_feasible(
+    sim: Any, T_world: np.ndarray, T_believed: np.ndarray, eligible: Iterator[int], cfg: EnvConfig
+) -> list[int]:
+    """The first ``cfg.top_k`` of ``eligible`` (candidate indices, best first) the executor
+    will try: their sequences pass the motion check (under the believed object pose, as the
+    attempt is aimed) and, as the attempt's first step, the simulated arm's inverse kinematics
+    reaches the pre-grasp.
+
+    The motion checks run for twice the open slots at a time (one batch, at about the cost of
+    one check); the pre-grasp reach is asked, in ranking order, of those that pass until the
+    slots are full: the same candidates as asking each in turn."""
+    from robot_core.sequence import grasp_sequence
+
+    need, tolerance = cfg.top_k, cfg.sim.ik_tolerance
+    kept: list[int] = []
+    while len(kept) < need:
+        batch = list(itertools.islice(eligible, 2 * (need - len(kept))))
+        if not batch:
+            break
+        if sim.cfg.check_motion:
+            seqs = [grasp_sequence(T_world[i], sim.cfg.motion, place=sim.cfg.place) for i in batch]
+            verdicts = sim.feasibility_many(seqs, T_believed)
+            batch = [i for i, v in zip(batch, verdicts, strict=True) if v.ok]
+        for i in batch:
+            if sim.pregrasp_reach(T_world[i]) <= tolerance:
+                kept.append(i)
+                if len(kept) == need:
+                    break
+    return kept
