@@ -121,21 +121,21 @@ def side_view(client: Any, target: np.ndarray, width: int = 480, height: int = 3
     """(height, width, 3) uint8 image looking at ``target`` from the front left, above the table."""
     eye = (target[0] + 0.55, target[1] - 0.75, target[2] + 0.45)
     look = (target[0], target[1] - 0.05, target[2] + 0.08)
-    return _rgb(client, eye, look, (0, 0, 1), width, height, far=4.0)
+    return _rgb(client, eye, look, (width, height), far=4.0)
 
 
 def close_up(client: Any, target: np.ndarray, width: int = 480, height: int = 360) -> np.ndarray:
     """(height, width, 3) uint8 image of ``target`` (the pads) from 25 cm, front left and a
     little above: where the pads touch the object is visible."""
     eye = (target[0] + 0.12, target[1] - 0.2, target[2] + 0.08)
-    return _rgb(client, eye, tuple(target), (0, 0, 1), width, height, far=4.0)
+    return _rgb(client, eye, tuple(target), (width, height), far=4.0)
 
 
 def scene_view(client: Any, target: np.ndarray, width: int, height: int) -> np.ndarray:
     """(height, width, 3) uint8: the env's ``render()`` picture of ``target`` (the believed
     object position) from the front left."""
     eye = (target[0] + 0.5, target[1] - 0.7, target[2] + 0.45)
-    return _rgb(client, eye, tuple(target), (0, 0, 1), width, height, far=2.0)
+    return _rgb(client, eye, tuple(target), (width, height), far=2.0)
 
 
 def overhead_depth(client: Any, target: np.ndarray, size: int) -> np.ndarray:
@@ -153,12 +153,12 @@ def _rgb(
     client: Any,
     eye: tuple[float, ...],
     target: tuple[float, ...],
-    up: tuple[float, ...],
-    width: int,
-    height: int,
+    size: tuple[int, int],
     far: float,
 ) -> np.ndarray:
-    rgba, _ = _render(client, eye, target, up, width, height, 0.05, far)
+    """(height, width, 3) uint8 picture, z up, of ``size`` (width, height) pixels."""
+    width, height = size
+    rgba, _ = _render(client, eye, target, (0, 0, 1), width, height, 0.05, far)
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
