@@ -44,7 +44,7 @@ def offer(
     pose : int
         The episode's stable resting pose (an index of ``c.stable_poses``).
     """
-    T_world = T_believed @ c.T_obj_tip
+    T_world = c.grasps.in_frame(T_believed).T_obj_tip  # the tip poses in the world
     gravity = c.pose_gravity_resistance[pose]
     order = rank_order(gravity, c.ferrari_canny, c.robust_force_closure, cfg.metric, cfg.weights)
     chosen = first_feasible(sim, T_world, T_believed, _eligible(c, T_world, order, cfg), cfg)
