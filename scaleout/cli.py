@@ -92,6 +92,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--params",
         help="sim-params.yaml of 'sawyer-grasp calibrate': simulate with the fitted physics",
     )
+    d.add_argument(
+        "--pose-cue",
+        choices=("none", "camera"),
+        default="none",
+        help=(
+            "camera: try each candidate aimed where the wrist camera sees the object (the "
+            "residual of the corrected:POLICY policies), from the same scenes; the rows gain "
+            "a residual column (none)"
+        ),
+    )
     d.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     backend_args(d)
     d.set_defaults(func=_cmd_dataset)
@@ -152,6 +162,8 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         load_sim_params(args.params)
         digest = hashlib.sha256(Path(args.params).read_bytes()).hexdigest()
         settings["sim_params_sha256"] = digest
+    if args.pose_cue != "none":  # only then: datasets made before the option still resume
+        settings["pose_cue"] = args.pose_cue
     job: Callable[..., Any]
     if args.episodes:
         settings["episodes"] = args.episodes
@@ -163,9 +175,9 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
     else:
         settings["trials"] = args.trials or 4
         job, tasks = scene_rows, [(args.objects, i, settings["trials"]) for i in range(len(files))]
-    store = ShardStore(Path(args.out), settings, row_schema())
+    store = ShardStore(Path(args.out), settings, row_schema(args.pose_cue))
     todo = [k for k in range(len(tasks)) if not store.done(k)]
-    rest = (args.grasps_per_object, args.seed, args.place, args.profile, args.params)
+    rest = (args.grasps_per_object, args.seed, args.place, args.profile, args.params, args.pose_cue)
     pending = [(*tasks[k], *rest) for k in todo]
     start, rows, written = time.perf_counter(), 0, 0
     try:

@@ -10,11 +10,14 @@
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from sawyer_grasp_env.sim.config import ENV_PROFILE
+
+if TYPE_CHECKING:
+    from sawyer_grasp_env.config import PoseCue
 
 #: Bump when a row's meaning changes (stored in the dataset manifest).
 ROW_VERSION = 2
@@ -74,14 +77,19 @@ def _vhacd_client() -> Any:
     return BulletClient(connection_mode=pybullet.DIRECT)
 
 
-def row_schema() -> Any:
-    """The pyarrow schema of a :func:`scene_rows` shard."""
+def row_schema(pose_cue: str = "none") -> Any:
+    """The pyarrow schema of a :func:`scene_rows` shard.
+
+    Rows tried with the camera's aim (``pose_cue="camera"``) have one more column,
+    ``residual``: the tip-frame residual (6 numbers, action units, clipped to [-1, 1]) each
+    candidate was tried with; ``T_world_tip`` stays the pose as offered.
+    """
     import pyarrow as pa
 
     from analytic_planner.features import FEATURE_NAMES
 
     mat = pa.list_(pa.float64(), 16)
-    return pa.schema(
+    schema = pa.schema(
         [
             ("object", pa.string()),
             ("object_index", pa.int32()),
@@ -107,6 +115,9 @@ def row_schema() -> Any:
             ("slip", pa.float64()),
         ]
     )
+    if pose_cue == "camera":
+        schema = schema.append(pa.field("residual", pa.list_(pa.float64(), 6)))
+    return schema
 
 
 def scene_rows(
@@ -118,13 +129,14 @@ def scene_rows(
     place: bool,
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
+    pose_cue: str = "none",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
     scenes: list[tuple[int, int, int | None]] = [
         (t, scene_seed(seed, index, t), index) for t in range(trials)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile, sim_params)
+    return scenes_rows(objects, scenes, top_k, place, profile, sim_params, pose_cue)
 
 
 def episode_rows(
@@ -136,6 +148,7 @@ def episode_rows(
     place: bool,
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
+    pose_cue: str = "none",
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -143,7 +156,7 @@ def episode_rows(
     scenes: list[tuple[int, int, int | None]] = [
         (i, seed + i, None) for i in range(first, first + count)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile, sim_params)
+    return scenes_rows(objects, scenes, top_k, place, profile, sim_params, pose_cue)
 
 
 def scenes_rows(
@@ -153,6 +166,7 @@ def scenes_rows(
     place: bool,
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
+    pose_cue: str = "none",
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -166,6 +180,10 @@ def scenes_rows(
     sim_params : str or None
         A ``sim-params.yaml`` of ``sawyer-grasp calibrate``: the fitted physics
         (:meth:`sawyer_grasp_env.config.EnvConfig.calibrated`).
+    pose_cue : {"none", "camera"}
+        ``"camera"``: each candidate is tried aimed where the wrist camera sees the object
+        (the residual ``corrected:`` policies act with, :attr:`SawyerGraspEnv.camera_residuals`),
+        from the same scenes as without it (the camera draws from a child generator).
 
     Returns
     -------
@@ -186,9 +204,10 @@ def scenes_rows(
         eager_check_limit=0,
         sim=SimConfig(physics=physics_profile(profile)),
         sim_params=sim_params,
+        pose_cue=cast("PoseCue", pose_cue),
     )
     env = SawyerGraspEnv(cfg)
-    cols: dict[str, list[Any]] = {name: [] for name in row_schema().names}
+    cols: dict[str, list[Any]] = {name: [] for name in row_schema(pose_cue).names}
     try:
         for trial, s, index in scenes:
             try:
@@ -207,9 +226,13 @@ def _scene_columns(env: Any, info: dict[str, Any], trial: int, seed: int) -> dic
 
     mesh = env.simulator.mesh
     digest = mesh_digest(mesh)  # once per scene, not per slot
+    aimed = env.config.pose_cue == "camera"
+    # float32 as a policy's action carries it, so that evaluate meets exactly these residuals
+    residuals = np.clip(env.camera_residuals, -1.0, 1.0).astype(np.float32) if aimed else None
     cols: dict[str, list[Any]] = {}
     for slot, offered in enumerate(env.offered):
-        outcome = env.simulate_candidate(slot)
+        residual = None if residuals is None else residuals[slot]
+        outcome = env.simulate_candidate(slot, residual)
         values = {
             "object": info["object"],
             "object_index": info["object_index"],
@@ -230,6 +253,8 @@ def _scene_columns(env: Any, info: dict[str, Any], trial: int, seed: int) -> dic
             "collided_before_closing": bool(outcome.collided_before_closing),
             "slip": float(outcome.slip),
         }
+        if residual is not None:
+            values["residual"] = residual.astype(float).tolist()
         for key in ("gravity_resistance", "ferrari_canny", "robust_force_closure", "width"):
             values[key] = float(offered[key])
         for key, value in values.items():

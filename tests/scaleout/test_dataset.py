@@ -323,3 +323,45 @@ def test_episode_rows_agree_with_evaluate_on_the_same_episodes() -> None:
     oracle = evaluate("oracle", "bundled", 6, seed=3).success
     assert [by_episode[i][0] for i in range(6)] == top
     assert [any(by_episode[i]) for i in range(6)] == oracle
+
+
+def test_rows_aimed_by_the_camera_are_what_corrected_policies_execute() -> None:
+    """``--pose-cue camera``: the same scenes as without it, each candidate tried with the
+    residual a ``corrected:`` policy acts with, and that residual stored beside the row."""
+    import numpy as np
+
+    from agents.policies import corrected_policy
+    from sawyer_grasp_env.config import EnvConfig
+    from sawyer_grasp_env.env import SawyerGraspEnv
+    from scaleout.jobs import episode_rows
+
+    episodes, seed = 3, 3
+    aimed, _ = episode_rows("bundled", 0, episodes, 8, seed, False, pose_cue="camera")
+    plain, _ = episode_rows("bundled", 0, episodes, 8, seed, False)
+    assert set(aimed) == set(row_schema("camera").names) == set(plain) | {"residual"}
+    for name in ("object", "seed", "slot", "T_world_tip", "T_world_obj", "features"):
+        assert aimed[name] == plain[name]
+    # the aim moves the grasps: the slip checks below have teeth
+    assert not np.array_equal(aimed["slip"], plain["slip"], equal_nan=True)
+
+    act = corrected_policy("robust_force_closure")
+    env = SawyerGraspEnv(EnvConfig(objects="bundled", pose_cue="camera", eager_check_limit=0))
+    try:
+        for i in range(episodes):
+            obs, _ = env.reset(seed=seed + i)
+            rows = [j for j, t in enumerate(aimed["trial"]) if t == i]
+            assert len(rows) == len(env.offered) > 0
+            aims = np.clip(env.camera_residuals, -1.0, 1.0).astype(np.float32)
+            assert [aimed["residual"][j] for j in rows] == aims.astype(float).tolist()
+            # what the policy executes, as step() decodes its action
+            k, residual = env.codec.decode(act(env, obs, np.random.default_rng(0)))
+            assert np.any(residual != 0.0)
+            outcome = env.simulate_candidate(k, residual)
+            row = rows[k]
+            assert aimed["residual"][row] == residual.tolist()
+            assert aimed["success"][row] == env.is_success(outcome)
+            assert aimed["slip"][row] == outcome.slip or (
+                math.isnan(outcome.slip) and math.isnan(aimed["slip"][row])
+            )
+    finally:
+        env.close()
