@@ -103,6 +103,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="none",
         help="camera: the observation shows the wrist camera's view of the calibration error",
     )
+    t.add_argument(
+        "--slot-model",
+        metavar="MODEL",
+        help=(
+            "a success model ('sawyer-grasp predictor' file, or 'shipped') whose P(success) "
+            "of each offered candidate the observation carries"
+        ),
+    )
     t.add_argument("--out", required=True, help="run folder")
     t.set_defaults(func=_cmd_train)
     _register_predictor(sub)
@@ -197,6 +205,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         warm_start=args.warm_start,
         bc_episodes=args.bc_episodes,
         pose_cue=args.pose_cue,
+        slot_model=args.slot_model,
     )
     check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())

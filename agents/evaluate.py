@@ -166,8 +166,8 @@ def episode_outcomes(
 
 def model_env(policy: str) -> dict[str, str]:
     """The env settings a model policy was trained with, from its run's ``config.json``:
-    ``action_mode`` and ``pose_cue`` (``{}`` for a policy that is not a model; a run
-    recorded before the pose cue existed had none)."""
+    ``action_mode``, ``pose_cue`` and, when it had one, ``slot_model`` (``{}`` for a policy
+    that is not a model; a run recorded before the pose cue existed had none)."""
     import json
     from pathlib import Path
 
@@ -181,7 +181,10 @@ def model_env(policy: str) -> dict[str, str]:
     if not record.is_file():
         return {}
     config = json.loads(record.read_text())["config"]
-    return {"action_mode": str(config["action_mode"]), "pose_cue": config.get("pose_cue", "none")}
+    env = {"action_mode": str(config["action_mode"]), "pose_cue": config.get("pose_cue", "none")}
+    if config.get("slot_model") is not None:
+        env["slot_model"] = str(config["slot_model"])
+    return env
 
 
 #: Object sets up to this size get a row per object in :func:`table` (larger: in ``--json``).

@@ -152,21 +152,11 @@ def predictor_policy(path: str) -> Policy:
 
 
 def offer_inputs(model: Any, env: Any) -> np.ndarray:
-    """(k, f) float: the success model's inputs for the env's ``k`` offered candidates (with
-    what the pads meet under the believed object pose when the model uses geometry)."""
-    from analytic_planner.learned import model_inputs
+    """(k, f) float: the success model's inputs for the env's ``k`` offered candidates
+    (:func:`sawyer_grasp_env.offer.offer_model_inputs`)."""
+    from sawyer_grasp_env.offer import offer_model_inputs
 
-    offered, mesh = env.offered, env.simulator.mesh
-    features = np.array([o["features"] for o in offered])
-    geometry = None
-    if model.uses_geometry:
-        from analytic_planner.pad_geometry import pad_geometry
-
-        T_obj_tip = np.array([o["T_obj_tip"] for o in offered])
-        T_world_tip = np.array([o["T_world_tip"] for o in offered])
-        R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
-        geometry = pad_geometry(mesh, T_obj_tip, R_believed, env.config.sim.gripper)
-    return model_inputs(features, mesh.extents, geometry)
+    return offer_model_inputs(model, env.offered, env.simulator.mesh, env.config.sim.gripper)
 
 
 def model_policy(path: str) -> Policy:

@@ -53,6 +53,10 @@ class TrainConfig:
     pose_cue : {"none", "camera"}
         The env's pose cue (:class:`sawyer_grasp_env.config.EnvConfig`): ``"camera"`` lets a
         residual see the calibration error.
+    slot_model : str or None
+        A success-model file (or ``shipped``) whose P(success) of each offered slot the
+        observation carries (``EnvConfig.slot_model``), so that a policy sees what the model
+        ranks with.
     """
 
     algo: str = "ppo"
@@ -69,6 +73,7 @@ class TrainConfig:
     warm_start: str | None = None
     bc_episodes: int = 400
     pose_cue: str = "none"
+    slot_model: str | None = None
 
     def __post_init__(self) -> None:
         if self.pose_cue not in ("none", "camera"):
@@ -170,6 +175,7 @@ def _make_env(objects: str, config: TrainConfig) -> Any:
                 objects=objects,
                 action_mode=config.action_mode,  # type: ignore[arg-type]
                 pose_cue=config.pose_cue,  # type: ignore[arg-type]
+                slot_model=config.slot_model,
             )
         )
         return Monitor(env, info_keywords=("is_success",))  # SB3 seeds worker i with seed + i
@@ -250,6 +256,7 @@ def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
         config.bc_episodes,
         config.seed + 20_000,
         config.pose_cue,
+        config.slot_model,
     )
     agreement = clone(model, demos)
     return {

@@ -60,6 +60,7 @@ def collect(
     episodes: int,
     seed: int,
     pose_cue: str = "none",
+    slot_model: str | None = None,
 ) -> Demonstrations:
     """Reset ``episodes`` seeded episodes (seed ``seed + i``) and record the teacher's action:
     a success model's choice (``teacher`` a model file or ``shipped``), or ``corrected:METRIC``'s
@@ -69,7 +70,12 @@ def collect(
 
     act = _teacher(teacher)
     env = SawyerGraspEnv(
-        EnvConfig(objects=objects, action_mode=action_mode, pose_cue=pose_cue)  # type: ignore[arg-type]
+        EnvConfig(
+            objects=objects,
+            action_mode=action_mode,  # type: ignore[arg-type]
+            pose_cue=pose_cue,  # type: ignore[arg-type]
+            slot_model=slot_model,
+        )
     )
     rows: dict[str, list[Any]] = {k: [] for k in ("obs", "masks", "choice", "actions", "value")}
     try:

@@ -44,6 +44,11 @@ class EnvConfig:
         (:mod:`sawyer_grasp_env.pose_cue`), looked at once per episode.
     cue : CueConfig
         The camera and the fit's trust threshold of ``pose_cue="camera"``.
+    slot_model : str or None
+        A success-model file of ``sawyer-grasp predictor`` (``"shipped"``: the shipped one):
+        the observation also carries, per slot, the model's P(success) of the offered
+        candidate (with what the pads meet, for a geometry model), so that a policy sees what
+        the model ranks with. None: not carried.
     reward : RewardConfig
         The reward's weights.
     max_attempts : int
@@ -96,6 +101,7 @@ class EnvConfig:
     obs_mode: ObsMode = "state"
     pose_cue: PoseCue = "none"
     cue: CueConfig = field(default_factory=CueConfig)
+    slot_model: str | None = None
     reward: RewardConfig = field(default_factory=RewardConfig)
     max_attempts: int = 1
     place: bool = False

@@ -31,7 +31,8 @@ then: object extents (3, decimetres), believed object position relative to the w
 (3, decimetres), cos and sin of the believed yaw. With ``pose_cue="camera"``, then ``top_k``
 times 6 numbers (per slot, the tip-frame residual, in action units, that aims it where the wrist
 camera sees the object; 0 for an empty slot or an untrusted fit) and 2 (the fit is trusted, its
-RMSE in mm): :mod:`sawyer_grasp_env.pose_cue`.
+RMSE in mm): :mod:`sawyer_grasp_env.pose_cue`. With ``slot_model``, then ``top_k`` numbers: the
+success model's P(success) of each offered slot (0 for an empty slot).
 
 Action (``action_mode``): ``"select_residual"``: Box(-1, 1, (K + 6,)); argmax of the first K
 picks the candidate, the last 6 are a tip-frame offset (translation times
@@ -71,7 +72,7 @@ from sawyer_grasp_env.observation import (
     state_observation,
     state_size,
 )
-from sawyer_grasp_env.offer import offer
+from sawyer_grasp_env.offer import offer, offer_model_inputs
 from sawyer_grasp_env.pose_cue import SLOT_CUE, CameraEstimate
 from sawyer_grasp_env.reward import is_success, reward_terms
 
@@ -101,6 +102,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             raise InputError(f"render_mode must be None, rgb_array or human, got {render_mode!r}")
         self.render_mode = render_mode
         self.objects = ObjectSet(self.config)
+        self._slot_model = _load_slot_model(self.config.slot_model)
         k = self.config.top_k
         state = spaces.Box(-BOUND, BOUND, (self._state_size(),), np.float32)
         if self.config.obs_mode == "depth":
@@ -119,6 +121,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         self._slots: list[np.ndarray] = []
         self._slot_info: list[dict[str, Any]] = []
         self._seen = CameraEstimate(None, math.nan, "no episode yet")
+        self._slot_success = np.zeros(0)
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(
@@ -236,6 +239,12 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         return [dict(info) for info in self._slot_info]
 
     @property
+    def slot_success(self) -> np.ndarray:
+        """(n,) float: the ``slot_model``'s P(success) of each offered candidate (zeros
+        without a slot model)."""
+        return self._slot_success.copy()
+
+    @property
     def camera_residuals(self) -> np.ndarray:
         """(n, 6) float: per offered candidate, the residual (action units, unclipped) that aims
         it where the wrist camera sees the object (``pose_cue="camera"``); zeros when the
@@ -308,9 +317,17 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         c, sim = self.objects.candidates[self._current], self.objects.sims[self._current]
         self._slot_info = offer(c, sim, self._T_believed, self._pose, self.config)
         self._slots = [info["T_world_tip"] for info in self._slot_info]
+        if self._slot_model is not None and self._slot_info:
+            inputs = offer_model_inputs(
+                self._slot_model, self._slot_info, sim.mesh, self.config.sim.gripper
+            )
+            self._slot_success = self._slot_model.predict(inputs)
+        else:
+            self._slot_success = np.zeros(len(self._slot_info))
 
     def _state_size(self) -> int:
-        return state_size(self.config.top_k, self.config.pose_cue == "camera")
+        cfg = self.config
+        return state_size(cfg.top_k, cfg.pose_cue == "camera", cfg.slot_model is not None)
 
     def _observation(self) -> Any:
         cfg = self.config
@@ -325,7 +342,8 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
             seen = self._seen
             cue = cue_numbers(self.camera_residuals, seen.valid, seen.rmse, cfg.top_k, cfg.cue.clip)
         slots = [info["features"] for info in self._slot_info]
-        obs = state_observation(slots, cfg.top_k, objects, cue)
+        success = self._slot_success if cfg.slot_model is not None else None
+        obs = state_observation(slots, cfg.top_k, objects, cue, success)
         if cfg.obs_mode == "depth":
             from sawyer_grasp_env.sim.camera import overhead_depth
 
@@ -339,3 +357,12 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         T[:3, :3] = Rotation.from_rotvec(r[3:] * self.config.residual_rotation).as_matrix()
         T[:3, 3] = r[:3] * self.config.residual_translation
         return T
+
+
+def _load_slot_model(path: str | None) -> Any:
+    """The ``slot_model`` config's success model (None: none)."""
+    if path is None:
+        return None
+    from analytic_planner.learned import load_model
+
+    return load_model(path)

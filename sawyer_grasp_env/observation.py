@@ -4,7 +4,8 @@ Layout (:mod:`sawyer_grasp_env.env` documents each number): ``top_k`` slots of
 :data:`SLOT` candidate features, best first (zeros for an empty slot), then
 :data:`OBJECT_FEATURES` object numbers, then with the pose cue ``top_k`` times
 :data:`~sawyer_grasp_env.pose_cue.SLOT_CUE` and :data:`~sawyer_grasp_env.pose_cue.OBJECT_CUE`
-numbers; everything clipped to [-10, 10].
+numbers, then with a slot model ``top_k`` success probabilities; everything clipped to
+[-10, 10].
 """
 
 from __future__ import annotations
@@ -26,9 +27,10 @@ OBJECT_FEATURES = 8
 BOUND = 10.0
 
 
-def state_size(top_k: int, cue: bool) -> int:
+def state_size(top_k: int, cue: bool, slot_model: bool = False) -> int:
     """Length of the state observation."""
-    return top_k * SLOT + OBJECT_FEATURES + (top_k * SLOT_CUE + OBJECT_CUE if cue else 0)
+    cue_size = top_k * SLOT_CUE + OBJECT_CUE if cue else 0
+    return top_k * SLOT + OBJECT_FEATURES + cue_size + (top_k if slot_model else 0)
 
 
 def object_numbers(
@@ -60,16 +62,25 @@ def cue_numbers(
 
 
 def state_observation(
-    slots: Sequence[np.ndarray], top_k: int, objects: np.ndarray, cue: np.ndarray | None
+    slots: Sequence[np.ndarray],
+    top_k: int,
+    objects: np.ndarray,
+    cue: np.ndarray | None,
+    success: np.ndarray | None = None,
 ) -> np.ndarray:
     """(state_size,) float32: the offered slots' features ((17,) each, best first), the
-    object numbers and the cue block (None: no pose cue), clipped to [-10, 10]."""
-    obs = np.zeros(state_size(top_k, cue is not None), dtype=np.float32)
+    object numbers, the cue block (None: no pose cue) and the slot model's P(success) of each
+    offered slot ((n,); 0 for the empty slots; None: no slot model), clipped to [-10, 10]."""
+    obs = np.zeros(state_size(top_k, cue is not None, success is not None), dtype=np.float32)
     for k, features in enumerate(slots):
         obs[k * SLOT : (k + 1) * SLOT] = features
-    obs[top_k * SLOT : top_k * SLOT + OBJECT_FEATURES] = objects
+    end = top_k * SLOT + OBJECT_FEATURES
+    obs[top_k * SLOT : end] = objects
     if cue is not None:
-        obs[top_k * SLOT + OBJECT_FEATURES :] = cue
+        obs[end : end + cue.size] = cue
+        end += cue.size
+    if success is not None:
+        obs[end : end + len(success)] = success
     return np.clip(obs, -BOUND, BOUND)
 
 

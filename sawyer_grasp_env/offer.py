@@ -115,3 +115,34 @@ def first_feasible(
                 if len(kept) == need:
                     break
     return kept
+
+
+def offer_model_inputs(
+    model: Any, offered: list[dict[str, Any]], mesh: Any, gripper: Any
+) -> np.ndarray:
+    """(k, f) float: a success model's inputs for ``k`` offered candidates (:func:`offer`'s
+    dicts), with what the pads meet under the believed object pose when the model uses
+    geometry (the attempt is aimed with that pose; the features depend only on which way is
+    up, which the calibration error's x, y and yaw leave as it is).
+
+    Parameters
+    ----------
+    model : analytic_planner.learned.SuccessModel
+    offered : list of dict
+    mesh : trimesh.Trimesh
+        The object, metres, object frame.
+    gripper : GripperSpec
+        The simulated gripper (its pads' faces).
+    """
+    from analytic_planner.learned import model_inputs
+
+    features = np.array([o["features"] for o in offered])
+    geometry = None
+    if model.uses_geometry:
+        from analytic_planner.pad_geometry import pad_geometry
+
+        T_obj_tip = np.array([o["T_obj_tip"] for o in offered])
+        T_world_tip = np.array([o["T_world_tip"] for o in offered])
+        R_believed = (T_world_tip @ np.linalg.inv(T_obj_tip))[:, :3, :3]
+        geometry = pad_geometry(mesh, T_obj_tip, R_believed, gripper)
+    return model_inputs(features, mesh.extents, geometry)

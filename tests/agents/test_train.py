@@ -18,11 +18,12 @@ TINY = {"objects": "bundled", "eval_objects": "bundled", "eval_episodes": 2, "n_
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("algo", "mode", "hp", "cue"),
+    ("algo", "mode", "hp", "cue", "slot_model"),
     [
-        ("ppo", "residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "camera"),
-        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}, "none"),
-        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "none"),
+        ("ppo", "residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "camera", None),
+        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}, "none", None),
+        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "none", None),
+        ("ppo", "select_residual", {"n_steps": 32, "batch_size": 32}, "camera", "shipped"),
     ],
 )
 def test_each_algorithm_trains_and_its_model_acts(
@@ -30,10 +31,11 @@ def test_each_algorithm_trains_and_its_model_acts(
     mode: str,
     hp: dict,  # type: ignore[type-arg]
     cue: str,
+    slot_model: str | None,
     tmp_path: Path,
 ) -> None:
-    """... and acts in its own env: its action mode, and the pose cue it was trained with (a
-    model trained with the cue reads a longer observation)."""
+    """... and acts in its own env: its action mode, and the pose cue and slot model it was
+    trained with (a model trained with either reads a longer observation)."""
     cfg = TrainConfig(
         algo,
         mode,
@@ -41,6 +43,7 @@ def test_each_algorithm_trains_and_its_model_acts(
         eval_freq=32,
         overrides=hp,
         pose_cue=cue,
+        slot_model=slot_model,
         **TINY,  # type: ignore[arg-type]
     )
     path = train(cfg, tmp_path / "run")
@@ -52,6 +55,7 @@ def test_each_algorithm_trains_and_its_model_acts(
     result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode and cue
     assert len(result.success) == 2
     assert record["config"]["pose_cue"] == cue
+    assert record["config"]["slot_model"] == slot_model
     # beside policies evaluated with the other cue setting, the model keeps its own env
     other = "none" if cue == "camera" else "camera"
     assert len(evaluate(str(path), "bundled", 1, seed=0, pose_cue=other).success) == 1
