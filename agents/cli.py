@@ -111,6 +111,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "of each offered candidate the observation carries"
         ),
     )
+    t.add_argument(
+        "--policy-arch",
+        choices=("mlp", "slots"),
+        default="mlp",
+        help=(
+            "slots: one network shared by the offered slots scores each and gives its residual "
+            "(agents/slot_policy.py; PPO, select_residual); mlp: one MLP over the whole "
+            "observation (mlp)"
+        ),
+    )
     t.add_argument("--out", required=True, help="run folder")
     t.set_defaults(func=_cmd_train)
     _register_predictor(sub)
@@ -206,6 +216,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         bc_episodes=args.bc_episodes,
         pose_cue=args.pose_cue,
         slot_model=args.slot_model,
+        policy_arch=args.policy_arch,
     )
     check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())

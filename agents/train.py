@@ -57,6 +57,10 @@ class TrainConfig:
         A success-model file (or ``shipped``) whose P(success) of each offered slot the
         observation carries (``EnvConfig.slot_model``), so that a policy sees what the model
         ranks with.
+    policy_arch : {"mlp", "slots"}
+        ``"slots"``: one network shared by the slots scores each and gives its residual
+        (:mod:`agents.slot_policy`; PPO in the ``select_residual`` mode); ``"mlp"``: SB3's
+        MLP over the whole observation.
     """
 
     algo: str = "ppo"
@@ -74,8 +78,19 @@ class TrainConfig:
     bc_episodes: int = 400
     pose_cue: str = "none"
     slot_model: str | None = None
+    policy_arch: str = "mlp"
 
     def __post_init__(self) -> None:
+        if self.policy_arch not in ("mlp", "slots"):
+            raise InputError(f"policy_arch must be mlp or slots, got {self.policy_arch!r}")
+        if self.policy_arch == "slots" and (self.algo, self.action_mode) != (
+            "ppo",
+            "select_residual",
+        ):
+            raise InputError(
+                "--policy-arch slots is PPO in the select_residual action mode, got "
+                f"{self.algo} in {self.action_mode}"
+            )
         if self.pose_cue not in ("none", "camera"):
             raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
         corrected = (self.warm_start or "").startswith("corrected:")
@@ -195,6 +210,22 @@ def _vec_env(objects: str, config: TrainConfig, n: int, subprocess: bool | None 
     return SubprocVecEnv(builders, start_method="forkserver")
 
 
+def _arch(hp: dict[str, Any], config: TrainConfig) -> dict[str, Any]:
+    """``hp`` with the slot policy's ``policy_kwargs`` when ``config.policy_arch`` asks."""
+    if config.policy_arch != "slots":
+        return hp
+    from agents.slot_policy import slot_policy_kwargs
+    from sawyer_grasp_env.config import EnvConfig
+
+    kwargs = slot_policy_kwargs(
+        dict(hp.get("policy_kwargs", {})),
+        EnvConfig().top_k,
+        config.pose_cue == "camera",
+        config.slot_model is not None,
+    )
+    return {**hp, "policy_kwargs": kwargs}
+
+
 def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     """Train and save; returns the final model's path (``out/model.zip``)."""
     require_rl()
@@ -222,8 +253,17 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     ]
     policy = hp.pop("policy")
     model = algorithm(config.algo)(
-        policy, env, seed=config.seed, tensorboard_log=str(out / "tb"), verbose=0, **hp
+        policy,
+        env,
+        seed=config.seed,
+        tensorboard_log=str(out / "tb"),
+        verbose=0,
+        **_arch(hp, config),
     )
+    if config.policy_arch == "slots":
+        from agents.slot_policy import fix_identity_head
+
+        fix_identity_head(model)
     facts: dict[str, Any] = {}
     if config.warm_start is not None:
         facts = _warm_start(model, config)

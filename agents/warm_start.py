@@ -138,15 +138,20 @@ def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 
     target = torch.as_tensor(
         demos.choice if discrete else demos.actions, dtype=torch.long if discrete else torch.float32
     )
-    opt = torch.optim.Adam(policy.parameters(), lr=lr)
+    slots = hasattr(policy.features_extractor, "imitation_loss")  # agents.slot_policy
+    choice = torch.as_tensor(demos.choice, dtype=torch.long, device=device)
+    opt = torch.optim.Adam(_parameter_groups(policy, slots), lr=lr)
     maskable = "Maskable" in type(sb3_model).__name__
     for _ in range(epochs):
         kwargs = {"action_masks": masks} if maskable else {}
-        dist = policy.get_distribution(obs, **kwargs)
-        if discrete:
-            loss = -dist.log_prob(target).mean()
+        if slots:  # the slot scorer learns the choice as an order of the slots
+            loss = policy.features_extractor.imitation_loss(obs, choice, target[:, -6:])
         else:
-            loss = ((dist.distribution.mean - target) ** 2).mean()
+            dist = policy.get_distribution(obs, **kwargs)
+            if discrete:
+                loss = -dist.log_prob(target).mean()
+            else:
+                loss = ((dist.distribution.mean - target) ** 2).mean()
         known = torch.isfinite(value)
         if bool(known.any()):
             v = policy.predict_values(obs).squeeze(1)
@@ -155,6 +160,20 @@ def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 
         loss.backward()
         opt.step()
     return agreement(sb3_model, demos)
+
+
+def _parameter_groups(policy: Any, slots: bool) -> list[dict[str, Any]]:
+    """What cloning trains: every parameter; for a slot policy, the scorer with weight decay
+    (:data:`agents.slot_policy.IMITATION_WEIGHT_DECAY`) and the rest but the action noise
+    (which its loss does not involve, and decay would widen)."""
+    if not slots:
+        return [{"params": list(policy.parameters())}]
+    from agents.slot_policy import IMITATION_WEIGHT_DECAY
+
+    scorer = list(policy.features_extractor.parameters())
+    mine = {id(p) for p in scorer}
+    rest = [p for n, p in policy.named_parameters() if id(p) not in mine and n != "log_std"]
+    return [{"params": scorer, "weight_decay": IMITATION_WEIGHT_DECAY}, {"params": rest}]
 
 
 def agreement(sb3_model: Any, demos: Demonstrations) -> float:

@@ -18,12 +18,26 @@ TINY = {"objects": "bundled", "eval_objects": "bundled", "eval_episodes": 2, "n_
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("algo", "mode", "hp", "cue", "slot_model"),
+    ("algo", "mode", "hp", "cue", "slot_model", "arch"),
     [
-        ("ppo", "residual", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "camera", None),
-        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}, "none", None),
-        ("maskable_ppo", "select", {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "none", None),
-        ("ppo", "select_residual", {"n_steps": 32, "batch_size": 32}, "camera", "shipped"),
+        (
+            "ppo",
+            "residual",
+            {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+            "camera",
+            None,
+            "mlp",
+        ),
+        ("sac", "select_residual", {"learning_starts": 16, "batch_size": 16}, "none", None, "mlp"),
+        (
+            "maskable_ppo",
+            "select",
+            {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+            "none",
+            None,
+            "mlp",
+        ),
+        ("ppo", "select_residual", {"n_steps": 32, "batch_size": 32}, "camera", "shipped", "slots"),
     ],
 )
 def test_each_algorithm_trains_and_its_model_acts(
@@ -32,6 +46,7 @@ def test_each_algorithm_trains_and_its_model_acts(
     hp: dict,  # type: ignore[type-arg]
     cue: str,
     slot_model: str | None,
+    arch: str,
     tmp_path: Path,
 ) -> None:
     """... and acts in its own env: its action mode, and the pose cue and slot model it was
@@ -44,6 +59,7 @@ def test_each_algorithm_trains_and_its_model_acts(
         overrides=hp,
         pose_cue=cue,
         slot_model=slot_model,
+        policy_arch=arch,
         **TINY,  # type: ignore[arg-type]
     )
     path = train(cfg, tmp_path / "run")
@@ -56,6 +72,13 @@ def test_each_algorithm_trains_and_its_model_acts(
     assert len(result.success) == 2
     assert record["config"]["pose_cue"] == cue
     assert record["config"]["slot_model"] == slot_model
+    if arch == "slots":  # trained with its head kept the identity: it acts as its scorer says
+        from agents.slot_policy import SlotScorer
+
+        policy = load_model(path).policy
+        assert isinstance(policy.features_extractor, SlotScorer)
+        head = policy.action_net.weight.detach().numpy()
+        np.testing.assert_array_equal(head, np.eye(len(head)))
     # beside policies evaluated with the other cue setting, the model keeps its own env
     other = "none" if cue == "camera" else "camera"
     assert len(evaluate(str(path), "bundled", 1, seed=0, pose_cue=other).success) == 1

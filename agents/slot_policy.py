@@ -1,0 +1,174 @@
+"""A policy that scores each offered slot with one shared network (``train --policy-arch slots``).
+
+The env's observation is a list of candidate slots (:mod:`sawyer_grasp_env.observation`). A
+plain MLP over the flattened list has to learn the same judgement once per slot position, and
+from a few hundred demonstrations it learns the training objects' lists rather than the rule: a
+clone of the success model's choice agreed with every training demonstration and lost 5-12
+points to its teacher on held-out objects. Here one small network reads one slot at a time
+(its 17 features, its camera residual and the slot model's P(success) when the observation has
+them, and the object's numbers) and gives that slot a score and a residual (with the pose cue, a
+correction to the camera's aim); the scores of all
+slots are the selection part of the action, and the residual is the softmax-weighted mix of
+the slots' residuals (in effect the best slot's). The same rule applies to every slot, so it
+cannot depend on where a candidate sits in the list, only on what it is (the slot-equivariant
+scorers of pointer networks; Vinyals et al., NeurIPS 2015).
+
+It is a stable-baselines3 features extractor whose output already is the action's mean: the
+actor's head over it is the identity and is not trained (:func:`fix_identity_head`); the
+critic has its own layers over the same output.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+from sawyer_grasp_env.actions import RESIDUAL
+from sawyer_grasp_env.observation import OBJECT_FEATURES, SLOT
+from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE
+
+#: Empty slots get this score (tanh(-10) is -1 to float precision: never chosen).
+EMPTY_SCORE = -10.0
+#: L2 weight decay of the scorer while cloning. Cloned from 300 synthetic lists of 6 slots to
+#: take the highest-P slot, its agreement on 300 other lists was 0.66 without decay and 0.85
+#: with 0.1 (hidden width 32; tests/agents/test_slot_policy.py): the scorer has the inputs to
+#: memorize each list, and decay leaves it the rule.
+IMITATION_WEIGHT_DECAY = 0.1
+
+
+class SlotScorer(BaseFeaturesExtractor):
+    """Per slot, a score and a residual from one shared MLP; out: ``top_k`` scores in (-1, 1)
+    then the 6 residual numbers (the ``select_residual`` action's layout).
+
+    Parameters
+    ----------
+    observation_space : gym.spaces.Box
+        The env's state observation.
+    top_k : int
+    cue : bool
+        The observation carries the pose cue (``pose_cue="camera"``).
+    slot_model : bool
+        The observation carries the slot model's P(success) (``slot_model`` set).
+    hidden : int
+        Width of the shared network's two hidden layers.
+    temperature : float
+        Of the softmax that mixes the slots' residuals by their scores.
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.spaces.Box,
+        top_k: int,
+        cue: bool,
+        slot_model: bool,
+        hidden: int = 32,
+        temperature: float = 0.1,
+    ) -> None:
+        super().__init__(observation_space, top_k + RESIDUAL)
+        self.top_k, self.cue, self.slot_model = top_k, cue, slot_model
+        self.temperature = temperature
+        expected = top_k * SLOT + OBJECT_FEATURES
+        expected += top_k * SLOT_CUE + OBJECT_CUE if cue else 0
+        expected += top_k if slot_model else 0
+        if observation_space.shape != (expected,):
+            raise ValueError(
+                f"the slot policy expected an observation of {expected} numbers (top_k "
+                f"{top_k}, cue {cue}, slot model {slot_model}), got {observation_space.shape}"
+            )
+        per_slot = SLOT + OBJECT_FEATURES + (SLOT_CUE + OBJECT_CUE if cue else 0) + slot_model
+        self.net = nn.Sequential(
+            nn.Linear(per_slot, hidden),
+            nn.Tanh(),
+            nn.Linear(hidden, hidden),
+            nn.Tanh(),
+            nn.Linear(hidden, 1 + RESIDUAL),
+        )
+
+    def slot_inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        """(b, top_k, per_slot): each slot's numbers beside the object's (and the cue's)."""
+        k, b = self.top_k, obs.shape[0]
+        slots = obs[:, : k * SLOT].reshape(b, k, SLOT)
+        end = k * SLOT + OBJECT_FEATURES
+        shared = [obs[:, k * SLOT : end]]
+        parts = [slots]
+        if self.cue:
+            parts.append(obs[:, end : end + k * SLOT_CUE].reshape(b, k, SLOT_CUE))
+            end += k * SLOT_CUE
+            shared.append(obs[:, end : end + OBJECT_CUE])
+            end += OBJECT_CUE
+        if self.slot_model:
+            parts.append(obs[:, end : end + k].reshape(b, k, 1))
+        context = torch.cat(shared, dim=1).unsqueeze(1).expand(b, k, -1)
+        return torch.cat([*parts, context], dim=2)
+
+    def scores_and_residuals(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(b, top_k) raw scores (:data:`EMPTY_SCORE` for empty slots) and (b, top_k, 6)
+        residuals, one per slot: with the pose cue, the slot's camera residual (clipped to
+        the action's [-1, 1]) plus the network's correction, so that the camera's aim is
+        where a residual starts, not something to learn."""
+        inputs = self.slot_inputs(obs)
+        out = self.net(inputs)  # (b, k, 7)
+        valid = obs[:, : self.top_k * SLOT : SLOT] > 0.5  # each slot's first number
+        score = torch.where(valid, out[..., 0], torch.full_like(out[..., 0], EMPTY_SCORE))
+        residual = out[..., 1:]
+        if self.cue:  # the camera's aim, within the action's bounds, plus what is learned
+            residual = residual + inputs[..., SLOT : SLOT + SLOT_CUE].clamp(-1.0, 1.0)
+        return score, residual
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        score, residuals = self.scores_and_residuals(obs)
+        weight = torch.softmax(score / self.temperature, dim=1).unsqueeze(2)
+        residual = (weight * residuals).sum(dim=1)
+        return torch.cat([torch.tanh(score), residual], dim=1)
+
+    def imitation_loss(
+        self, obs: torch.Tensor, choice: torch.Tensor, residual: torch.Tensor
+    ) -> torch.Tensor:
+        """Behaviour-cloning loss: the cross-entropy of the demonstrated slot under the softmax
+        of the scores (a choice is learned as an order of the slots, whatever the scores'
+        scale), plus the squared miss of that slot's residual.
+
+        Parameters
+        ----------
+        obs : (b, d) float
+        choice : (b,) long
+            The demonstrated slot.
+        residual : (b, 6) float
+            The demonstrated residual, action units.
+        """
+        score, residuals = self.scores_and_residuals(obs)
+        ce = nn.functional.cross_entropy(score, choice)
+        mine = residuals[torch.arange(len(choice)), choice]
+        return ce + ((mine - residual) ** 2).mean()
+
+
+def slot_policy_kwargs(
+    base: dict[str, Any], top_k: int, cue: bool, slot_model: bool
+) -> dict[str, Any]:
+    """``policy_kwargs`` for a :class:`SlotScorer` policy: ``base``'s (``log_std_init``, the
+    critic's ``net_arch``) with the extractor, an actor of no layers and no orthogonal init."""
+    arch = base.get("net_arch", [64, 64])
+    vf = arch.get("vf", [64, 64]) if isinstance(arch, dict) else list(arch)
+    kwargs = {k: v for k, v in base.items() if k != "net_arch"}
+    kwargs.update(
+        features_extractor_class=SlotScorer,
+        features_extractor_kwargs={"top_k": top_k, "cue": cue, "slot_model": slot_model},
+        net_arch={"pi": [], "vf": vf},
+        ortho_init=False,
+    )
+    return kwargs
+
+
+def fix_identity_head(sb3_model: Any) -> None:
+    """Make the actor's linear head the identity and keep it so (the scorer's output is the
+    action's mean)."""
+    head = sb3_model.policy.action_net
+    with torch.no_grad():
+        head.weight.copy_(torch.eye(head.weight.shape[0], head.weight.shape[1]))
+        head.bias.zero_()
+    head.weight.requires_grad_(False)
+    head.bias.requires_grad_(False)
