@@ -3,8 +3,9 @@
 The env's observation is a list of candidate slots (:mod:`sawyer_grasp_env.observation`). A
 plain MLP over the flattened list has to learn the same judgement once per slot position, and
 from a few hundred demonstrations it learns the training objects' lists rather than the rule: a
-clone of the success model's choice agreed with every training demonstration and lost 5-12
-points to its teacher on held-out objects. Here one small network reads one slot at a time
+clone of the success model's choice agreed with every training demonstration and lost 7 and 12
+points to its teacher on held-out objects (two runs, without and with the slot model's P in
+the observation). Here one small network reads one slot at a time
 (its 17 features, its camera residual and the slot model's P(success) when the observation has
 them, and the object's numbers) and gives that slot a score and a residual (with the pose cue, a
 correction to the camera's aim); the scores of all
@@ -34,7 +35,7 @@ from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE
 #: Empty slots get this score (tanh(-10) is -1 to float precision: never chosen).
 EMPTY_SCORE = -10.0
 #: L2 weight decay of the scorer while cloning. Cloned from 300 synthetic lists of 6 slots to
-#: take the highest-P slot, its agreement on 300 other lists was 0.66 without decay and 0.85
+#: take the highest-P slot, its agreement on 300 other lists was 0.60 without decay and 0.85
 #: with 0.1 (hidden width 32; tests/agents/test_slot_policy.py): the scorer has the inputs to
 #: memorize each list, and decay leaves it the rule.
 IMITATION_WEIGHT_DECAY = 0.1
