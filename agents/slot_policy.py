@@ -16,7 +16,7 @@ scorers of pointer networks; Vinyals et al., NeurIPS 2015).
 
 It is a stable-baselines3 features extractor whose output already is the action's mean: the
 actor's head over it is the identity and is not trained (:func:`fix_identity_head`); the
-critic has its own layers over the same output.
+critic has a scorer of its own and its layers over that one's output.
 """
 
 from __future__ import annotations
@@ -151,7 +151,8 @@ def slot_policy_kwargs(
     base: dict[str, Any], top_k: int, cue: bool, slot_model: bool
 ) -> dict[str, Any]:
     """``policy_kwargs`` for a :class:`SlotScorer` policy: ``base``'s (``log_std_init``, the
-    critic's ``net_arch``) with the extractor, an actor of no layers and no orthogonal init."""
+    critic's ``net_arch``) with the extractor, an actor of no layers, no orthogonal init, and a
+    scorer of its own for the critic."""
     arch = base.get("net_arch", [64, 64])
     vf = arch.get("vf", [64, 64]) if isinstance(arch, dict) else list(arch)
     kwargs = {k: v for k, v in base.items() if k != "net_arch"}
@@ -160,6 +161,7 @@ def slot_policy_kwargs(
         features_extractor_kwargs={"top_k": top_k, "cue": cue, "slot_model": slot_model},
         net_arch={"pi": [], "vf": vf},
         ortho_init=False,
+        share_features_extractor=False,  # the critic's loss does not move the actor's scores
     )
     return kwargs
 
