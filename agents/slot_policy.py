@@ -39,6 +39,10 @@ EMPTY_SCORE = -10.0
 #: with 0.1 (hidden width 32; tests/agents/test_slot_policy.py): the scorer has the inputs to
 #: memorize each list, and decay leaves it the rule.
 IMITATION_WEIGHT_DECAY = 0.1
+#: The slot model's P(success) also enters each slot's input relative to the best offered one,
+#: times this: the offered candidates' P often differ by a few hundredths, which a small
+#: network with weight decay would otherwise barely tell apart.
+RELATIVE_SCALE = 10.0
 
 
 class SlotScorer(BaseFeaturesExtractor):
@@ -80,7 +84,8 @@ class SlotScorer(BaseFeaturesExtractor):
                 f"the slot policy expected an observation of {expected} numbers (top_k "
                 f"{top_k}, cue {cue}, slot model {slot_model}), got {observation_space.shape}"
             )
-        per_slot = SLOT + OBJECT_FEATURES + (SLOT_CUE + OBJECT_CUE if cue else 0) + slot_model
+        per_slot = SLOT + OBJECT_FEATURES + (SLOT_CUE + OBJECT_CUE if cue else 0)
+        per_slot += 2 if slot_model else 0
         self.net = nn.Sequential(
             nn.Linear(per_slot, hidden),
             nn.Tanh(),
@@ -90,7 +95,9 @@ class SlotScorer(BaseFeaturesExtractor):
         )
 
     def slot_inputs(self, obs: torch.Tensor) -> torch.Tensor:
-        """(b, top_k, per_slot): each slot's numbers beside the object's (and the cue's)."""
+        """(b, top_k, per_slot): each slot's numbers (with the slot model, its P and its P
+        minus the best offered slot's, times :data:`RELATIVE_SCALE`) beside the object's (and
+        the cue's)."""
         k, b = self.top_k, obs.shape[0]
         slots = obs[:, : k * SLOT].reshape(b, k, SLOT)
         end = k * SLOT + OBJECT_FEATURES
@@ -102,7 +109,10 @@ class SlotScorer(BaseFeaturesExtractor):
             shared.append(obs[:, end : end + OBJECT_CUE])
             end += OBJECT_CUE
         if self.slot_model:
-            parts.append(obs[:, end : end + k].reshape(b, k, 1))
+            p = obs[:, end : end + k].reshape(b, k, 1)
+            valid = obs[:, : k * SLOT : SLOT].reshape(b, k, 1) > 0.5
+            best = torch.where(valid, p, torch.full_like(p, -1.0)).amax(dim=1, keepdim=True)
+            parts += [p, RELATIVE_SCALE * (p - best)]
         context = torch.cat(shared, dim=1).unsqueeze(1).expand(b, k, -1)
         return torch.cat([*parts, context], dim=2)
 

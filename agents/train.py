@@ -266,7 +266,7 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
         fix_identity_head(model)
     facts: dict[str, Any] = {}
     if config.warm_start is not None:
-        facts = _warm_start(model, config)
+        facts = _warm_start(model, config, out)
         model.save(out / "warm_start.zip")  # the cloned policy: step 0 of the learning curve
     record = {**hp, "policy": policy, "n_envs": n_envs, "n_timesteps": steps}
     _write_run_record(config, out, record, facts)
@@ -279,10 +279,12 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     return out / "model.zip"
 
 
-def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
+def _warm_start(model: Any, config: TrainConfig, out: Path) -> dict[str, Any]:
     """Behaviour-clone the success model's choices into ``model``; what happened, for the
     run record."""
     import time
+
+    import numpy as np
 
     from agents.warm_start import clone, collect, residual_error
 
@@ -298,6 +300,8 @@ def _warm_start(model: Any, config: TrainConfig) -> dict[str, Any]:
         config.pose_cue,
         config.slot_model,
     )
+    # kept beside the run: cloning again (other settings) needs no new episodes
+    np.savez_compressed(out / "demonstrations.npz", **asdict(demos))
     agreement = clone(model, demos)
     return {
         "warm_start": {
