@@ -35,8 +35,9 @@ from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE
 #: Empty slots get this score (tanh(-10) is -1 to float precision: never chosen).
 EMPTY_SCORE = -10.0
 #: L2 weight decay of the scorer while cloning. Cloned from 300 synthetic lists of 6 slots to
-#: take the highest-P slot, its agreement on 300 other lists was 0.60 without decay and 0.85
-#: with 0.1 (hidden width 32; tests/agents/test_slot_policy.py): the scorer has the inputs to
+#: take the highest-P slot, its agreement on 300 other lists was 0.93 without decay and 0.96
+#: with 0.1 (hidden width 32; tests/agents/test_slot_policy.py); 0.60 and 0.85 before P also
+#: entered relative to the best slot (:data:`RELATIVE_SCALE`). The scorer has the inputs to
 #: memorize each list, and decay leaves it the rule.
 IMITATION_WEIGHT_DECAY = 0.1
 #: The slot model's P(success) also enters each slot's input relative to the best offered one,

@@ -144,7 +144,7 @@ def test_a_clone_of_the_highest_rated_slot_holds_on_new_lists() -> None:
     seen, new, (model, held) = _cloned_agreement(kwargs)
     mlp_seen, mlp_new, _ = _cloned_agreement({"net_arch": [64, 64], "log_std_init": -1.6})
     assert seen >= 0.9 and mlp_seen >= 0.9
-    assert new >= 0.8 > mlp_new + 0.2
+    assert new >= 0.9 > mlp_new + 0.2
     action, _ = model.predict(held.obs, deterministic=True)  # type: ignore[attr-defined]
     right = np.argmax(action[:, :K], axis=1) == held.choice  # type: ignore[attr-defined]
     miss = np.abs(action[right, K:] - held.actions[right, K:])  # type: ignore[attr-defined]
