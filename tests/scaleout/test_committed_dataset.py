@@ -73,3 +73,47 @@ def test_a_model_with_geometry_trains_on_the_sample() -> None:
     model = fit_model(data, FitConfig(hidden=(8,), epochs=50, seed=0), {})
     p = model.predict(data.X)
     assert p.shape == data.y.shape and np.all((p > 0) & (p < 1))
+
+
+TEST300 = ROOT / "datasets" / "random_urdfs-test300"
+
+
+@pytest.mark.parametrize(
+    "folder",
+    [
+        TEST300,
+        ROOT / "datasets" / "random_urdfs-test300-camera",
+        ROOT / "datasets" / "random_urdfs-test100-camera",
+        ROOT / "datasets" / "random_urdfs-test100-camera-k32",
+    ],
+)
+def test_each_episode_datasets_summary_is_its_shards(folder: Path) -> None:
+    table = read_dataset(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert summary["rows"] == table.num_rows
+    assert summary["success_rate"] == pytest.approx(np.mean(table["success"].to_numpy()))
+    assert summary["shards"] == -(-manifest["episodes"] // 10)
+    assert ("residual" in table.schema.names) == (manifest.get("pose_cue") == "camera")
+
+
+def test_the_aimed_episodes_are_the_same_scenes_and_offers() -> None:
+    """The camera's aim changes how each candidate is tried, not which scenes or candidates."""
+    plain = read_dataset(TEST300)
+    aimed = read_dataset(ROOT / "datasets" / "random_urdfs-test300-camera")
+    for name in ("object", "trial", "seed", "slot", "candidate", "T_world_tip", "T_world_obj"):
+        assert plain[name].to_pylist() == aimed[name].to_pylist()
+    assert aimed["success"].to_numpy().mean() > plain["success"].to_numpy().mean()
+
+
+def test_a_wider_offer_begins_with_the_narrower_one() -> None:
+    """The env offers the first top_k candidates that pass, in ranking order: the rows of the
+    32-slot episodes' first 8 slots are the 8-slot episodes' rows, outcomes included."""
+    k8 = read_dataset(ROOT / "datasets" / "random_urdfs-test100-camera")
+    k32 = read_dataset(ROOT / "datasets" / "random_urdfs-test100-camera-k32")
+    first = np.asarray(k32["slot"].to_numpy()) < 8
+    for name in ("trial", "slot", "candidate", "T_world_tip", "success", "slip", "residual"):
+        wide = [v for v, keep in zip(k32[name].to_pylist(), first, strict=True) if keep]
+        narrow = k8[name].to_pylist()
+        assert len(wide) == len(narrow)
+        assert all(a == b or (a != a and b != b) for a, b in zip(wide, narrow, strict=True))
