@@ -21,7 +21,8 @@
   tried; in the ``residual`` mode, on the top candidate alone).
 
 ``pretrained`` (the shipped RL policy) and ``pretrained:NAME`` (one shipped in
-``agents/pretrained/NAME/``; ``residual-camera`` reads the camera's pose cue) act in the env they
+``agents/pretrained/NAME/``; ``residual-camera`` reads the camera's pose cue,
+``select-residual-slots`` also the shipped success model's P of each slot) act in the env they
 were trained in.
 
 A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.

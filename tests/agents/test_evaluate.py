@@ -68,6 +68,9 @@ def test_the_shipped_policy_runs_an_episode() -> None:
         model_env("pretrained:nothing")
     result = evaluate("pretrained", "bundled", 1, seed=0)
     assert len(result.success) == 1
+    slots = {"action_mode": "select_residual", "pose_cue": "camera", "slot_model": "shipped"}
+    assert model_env("pretrained:select-residual-slots") == slots
+    assert len(evaluate("pretrained:select-residual-slots", "bundled", 1, seed=0).success) == 1
 
 
 class _FakeEnv:
