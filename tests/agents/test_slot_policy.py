@@ -151,4 +151,4 @@ def test_a_clone_of_the_highest_rated_slot_holds_on_new_lists() -> None:
     assert miss.mean() < 0.05  # the chosen slot's camera residual
     policy = model.policy  # type: ignore[attr-defined]
     assert torch.equal(policy.action_net.weight, torch.eye(K + 6))  # still the identity
-    assert float(policy.log_std.mean()) == pytest.approx(-1.6)  # the noise left alone
+    assert float(policy.log_std.detach().mean()) == pytest.approx(-1.6)  # the noise left alone
