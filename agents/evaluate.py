@@ -193,13 +193,15 @@ TABLE_OBJECTS = 30
 
 def table(results: list[Evaluation]) -> str:
     """Policies side by side: success rate, 95% interval, episodes; then a row per object and
-    policy (for sets of up to :data:`TABLE_OBJECTS` objects)."""
-    head = f"{'policy':<30} {'objects':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}"
+    policy (for sets of up to :data:`TABLE_OBJECTS` objects). The policy column is as wide
+    as its longest name (30 at least), so the columns stay aligned."""
+    w = max([30, *(len(r.policy) for r in results)])
+    head = f"{'policy':<{w}} {'objects':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}"
     lines = [head, "-" * len(head)]
     for r in results:
         lo, hi = r.ci95
         lines.append(
-            f"{r.policy:<30} {r.objects:<20} {r.success_rate:>8.2f} "
+            f"{r.policy:<{w}} {r.objects:<20} {r.success_rate:>8.2f} "
             f"{f'{lo:.2f}-{hi:.2f}':>13} {len(r.success):>8}"
         )
     names = sorted({o for r in results for o in r.object_names})
@@ -208,7 +210,7 @@ def table(results: list[Evaluation]) -> str:
         return "\n".join(lines)
     lines += [
         "",
-        f"{'per object':<30} {'object':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}",
+        f"{'per object':<{w}} {'object':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}",
     ]
     for name in names:
         for r in results:
@@ -216,7 +218,7 @@ def table(results: list[Evaluation]) -> str:
             if mine:
                 lo, hi = wilson(sum(mine), len(mine))
                 lines.append(
-                    f"{r.policy:<30} {name:<20} {np.mean(mine):>8.2f} "
+                    f"{r.policy:<{w}} {name:<20} {np.mean(mine):>8.2f} "
                     f"{f'{lo:.2f}-{hi:.2f}':>13} {len(mine):>8}"
                 )
     return "\n".join(lines)

@@ -163,6 +163,11 @@ def test_the_table_has_a_row_per_object_and_policy() -> None:
     ]  # fmt: skip
     many = Evaluation("random", "set", 0, [True] * 40, [f"o{k}" for k in range(40)])
     assert "(40 objects: per object in --json)" in table([many])
+    long = Evaluation("pretrained:select-residual-slots", "bundled", 0, [True], ["cube"])
+    lines = table([a, long]).splitlines()
+    starts = {line.index("bundled") for line in lines if "bundled" in line}
+    assert len(starts) == 1  # the objects column starts at one place, however long a name
+    assert {line.index("cube") for line in lines if " cube " in line} == starts
 
 
 def test_an_evaluation_record_by_hand() -> None:
