@@ -29,7 +29,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sawyer_grasp_env.actions import RESIDUAL
-from sawyer_grasp_env.observation import OBJECT_FEATURES, SLOT
+from sawyer_grasp_env.observation import OBJECT_FEATURES, SLOT, state_size
 from sawyer_grasp_env.pose_cue import OBJECT_CUE, SLOT_CUE
 
 #: Empty slots get this score (tanh(-10) is -1 to float precision: never chosen).
@@ -77,9 +77,7 @@ class SlotScorer(BaseFeaturesExtractor):
         super().__init__(observation_space, top_k + RESIDUAL)
         self.top_k, self.cue, self.slot_model = top_k, cue, slot_model
         self.temperature = temperature
-        expected = top_k * SLOT + OBJECT_FEATURES
-        expected += top_k * SLOT_CUE + OBJECT_CUE if cue else 0
-        expected += top_k if slot_model else 0
+        expected = state_size(top_k, cue, slot_model)
         if observation_space.shape != (expected,):
             raise ValueError(
                 f"the slot policy expected an observation of {expected} numbers (top_k "
@@ -94,6 +92,10 @@ class SlotScorer(BaseFeaturesExtractor):
             nn.Tanh(),
             nn.Linear(hidden, 1 + RESIDUAL),
         )
+
+    def valid(self, obs: torch.Tensor) -> torch.Tensor:
+        """(b, top_k) bool: the offered slots (each slot's first number)."""
+        return obs[:, : self.top_k * SLOT : SLOT] > 0.5
 
     def slot_inputs(self, obs: torch.Tensor) -> torch.Tensor:
         """(b, top_k, per_slot): each slot's numbers (with the slot model, its P and its P
@@ -111,7 +113,7 @@ class SlotScorer(BaseFeaturesExtractor):
             end += OBJECT_CUE
         if self.slot_model:
             p = obs[:, end : end + k].reshape(b, k, 1)
-            valid = obs[:, : k * SLOT : SLOT].reshape(b, k, 1) > 0.5
+            valid = self.valid(obs).unsqueeze(2)
             best = torch.where(valid, p, torch.full_like(p, -1.0)).amax(dim=1, keepdim=True)
             parts += [p, RELATIVE_SCALE * (p - best)]
         context = torch.cat(shared, dim=1).unsqueeze(1).expand(b, k, -1)
@@ -124,8 +126,7 @@ class SlotScorer(BaseFeaturesExtractor):
         where a residual starts, not something to learn."""
         inputs = self.slot_inputs(obs)
         out = self.net(inputs)  # (b, k, 7)
-        valid = obs[:, : self.top_k * SLOT : SLOT] > 0.5  # each slot's first number
-        score = torch.where(valid, out[..., 0], torch.full_like(out[..., 0], EMPTY_SCORE))
+        score = torch.where(self.valid(obs), out[..., 0], torch.full_like(out[..., 0], EMPTY_SCORE))
         residual = out[..., 1:]
         if self.cue:  # the camera's aim, within the action's bounds, plus what is learned
             residual = residual + inputs[..., SLOT : SLOT + SLOT_CUE].clamp(-1.0, 1.0)
