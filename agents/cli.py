@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from analytic_planner.cli_args import nonnegative_int, positive_int
 from scaleout.cli import backend_args as _backend_args
+from scaleout.cli import candidate_rounds_arg
 
 if TYPE_CHECKING:
     from agents.predictor import GraspTable
@@ -59,6 +60,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "read it (a model trained with it gets it anyway)"
         ),
     )
+    candidate_rounds_arg(e)
     _backend_args(e)
     e.set_defaults(func=_cmd_evaluate)
     t = sub.add_parser(
@@ -169,7 +171,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for name in args.policy:
         policy_named(name)  # refuse a bad name before any episode runs
     backend = Backend(args.backend, args.workers, args.address)
-    env = {"pose_cue": "camera"} if args.pose_cue == "camera" else {}
+    env: dict[str, Any] = {"pose_cue": "camera"} if args.pose_cue == "camera" else {}
+    env["candidate_rounds"] = args.candidate_rounds
     results = []
     for name in args.policy:
         with progress_bar(args.episodes, name) as advance:

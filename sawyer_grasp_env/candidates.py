@@ -1,27 +1,45 @@
 """Per-object grasp candidates and resting poses, computed once and cached on disk.
 
-Candidates are every collision-free (contact pair, approach) of one round of the analytic
-planner's pipeline (:func:`analytic_planner.candidates.scored_candidates`) in the object frame,
-without the table check (the table depends on the resting pose, so the environment applies it in
-the world at each reset), scored with all three metrics.
+Candidates are every collision-free (contact pair, approach) of rounds of the analytic planner's
+pipeline (:func:`analytic_planner.candidates.scored_candidates`) in the object frame, without the
+table check (the table depends on the resting pose, so the environment applies it in the world at
+each reset), scored with all three metrics. Rounds are drawn (:class:`CandidateBudget`) until
+each likely resting pose has enough candidates the environment could offer in it: on a bulky or
+bumpy object a few hundred contact pairs can leave a resting pose with none that approaches from
+above and clears the table, and every episode in that pose would offer nothing. This is the
+sample-until-enough-grasps rule of antipodal samplers such as Dex-Net's (Mahler et al., 2017),
+counted per resting pose.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
 import re
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from analytic_planner.candidates import PLAN_STAGES, Candidates, for_gripper, scored_candidates
-from analytic_planner.config import GraspConfig, PlannerConfig, RobustConfig
+from analytic_planner.candidates import (
+    PLAN_STAGES,
+    Candidates,
+    clears_table,
+    for_gripper,
+    scored_candidates,
+)
+from analytic_planner.config import (
+    PREGRASP_OFFSET,
+    TABLE_MARGIN,
+    GraspConfig,
+    PlannerConfig,
+    RobustConfig,
+)
 from analytic_planner.gripper import GripperSpec
 from analytic_planner.progress import stage_bar
 from analytic_planner.scoring import Scores
@@ -31,6 +49,116 @@ from sawyer_grasp_env.sim.process import cache_dir
 
 #: The arrays of a cache file beside the table's: the resting poses and per-pose gravity.
 POSE_FIELDS = ("stable_poses", "stable_probs", "pose_gravity_resistance")
+
+#: A candidate approaches from above when its tip z axis points below this (world z).
+DOWNWARD = -0.2
+#: The environment sets its object down this far above the table (metres) and lets it settle.
+DROP_HEIGHT = 5e-4
+
+
+@dataclass(frozen=True)
+class CandidateBudget:
+    """How many contact pairs an object's cached candidates are drawn from.
+
+    Attributes
+    ----------
+    pairs : int
+        Contact pairs sampled per round.
+    rounds : int
+        Rounds at most. 1 is a single round of ``pairs`` (the candidates before refills).
+    per_pose : int
+        More rounds are drawn while a likely resting pose has fewer than this many candidates
+        the environment could offer in it (:func:`offerable`); 0 never draws more than one.
+    min_pose_probability : float
+        Resting poses less likely than this do not ask for more rounds.
+    """
+
+    pairs: int = 300
+    rounds: int = 10
+    per_pose: int = 16
+    min_pose_probability: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("pairs", "rounds"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise InputError(f"{name} must be a positive integer, got {value!r}")
+        if int(self.per_pose) != self.per_pose or self.per_pose < 0:
+            raise InputError(f"per_pose must be a whole number >= 0, got {self.per_pose!r}")
+        if not 0 <= self.min_pose_probability <= 1:
+            raise InputError(
+                f"min_pose_probability must be in [0, 1], got {self.min_pose_probability!r}"
+            )
+
+
+def offerable(
+    T_world_tip: np.ndarray,
+    width: np.ndarray,
+    force_closure: np.ndarray,
+    order: Iterator[int] | np.ndarray,
+    spec: GripperSpec,
+    *,
+    table_z: float,
+    travel: float = PREGRASP_OFFSET,
+) -> Iterator[int]:
+    """The candidates of ``order`` the environment may offer before its robot check: those
+    that approach from above, are in force closure and keep every gripper part clear of the
+    table (:func:`analytic_planner.candidates.clears_table`, each with its own width), lazily,
+    so that a caller wanting a few asks the table check of only as many as it takes.
+
+    Parameters
+    ----------
+    T_world_tip : (n, 4, 4) float
+        Tip poses in the world (or any frame with z up and the table at ``table_z``).
+    width : (n,) float
+        Contact distances, metres.
+    force_closure : (n,) bool
+    order : iterable of int
+        Candidate indices, in the order asked.
+    spec : GripperSpec
+    table_z : float
+        The table plane's height in the frame of ``T_world_tip``, metres.
+    travel : float
+        The approach's length from the pre-grasp pose, metres.
+    """
+    downward = T_world_tip[:, 2, 2] < DOWNWARD
+    for i in order:
+        if not (downward[i] and force_closure[i]):
+            continue
+        clear = clears_table(
+            spec,
+            float(width[i]),
+            T_world_tip[i : i + 1],
+            travel=travel,
+            table_z=table_z,
+            margin=TABLE_MARGIN,
+        )
+        if clear[0]:
+            yield int(i)
+
+
+def offerable_per_pose(
+    table: Candidates, poses: np.ndarray, spec: GripperSpec, at_most: int
+) -> np.ndarray:
+    """(p,) int: per resting pose ((p, 4, 4), object to table frame, resting on z = 0), how
+    many of ``table``'s candidates are :func:`offerable` in it, counted up to ``at_most``.
+
+    The environment asks the same of the believed pose at each reset; yaw and position on the
+    table change neither the approach's tilt nor the gripper's height, so this is the count it
+    finds, up to how the object settles."""
+    counts = []
+    for T in poses:
+        world = T @ table.T_obj_tip
+        found = offerable(
+            world,
+            table.width,
+            np.asarray(table.scores.force_closure),
+            np.arange(len(table)),
+            spec,
+            table_z=-DROP_HEIGHT,
+        )
+        counts.append(sum(1 for _ in itertools.islice(found, at_most)))
+    return np.array(counts, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -113,18 +241,19 @@ class ObjectCandidates:
         return cls(table, *(data[k] for k in POSE_FIELDS))
 
 
-def _key(mesh: trimesh.Trimesh, pairs: int, gripper: GripperSpec) -> str:
+def _key(mesh: trimesh.Trimesh, budget: CandidateBudget, gripper: GripperSpec) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices).tobytes())
     h.update(np.ascontiguousarray(mesh.faces).tobytes())
-    planner = asdict(_planner(pairs))
+    planner = asdict(_planner(budget.pairs))
     del planner["refill_rounds"]  # plan_grasps' ranking loop: the candidates do not use it
     settings = {
-        "pairs": pairs,
+        "pairs": budget.pairs,
+        "budget": asdict(budget),
         "planner": planner,
         "grasp": asdict(for_gripper(_grasp_model(mesh), gripper)),
         "gripper": asdict(gripper),
-        "v": 3,  # 3: the whole table (every score) in the file
+        "v": 4,  # 3: the whole table (every score) in the file; 4: rounds until every pose has some
     }
     h.update(json.dumps(settings, sort_keys=True, default=str).encode())
     return h.hexdigest()[:20]
@@ -141,24 +270,30 @@ def _grasp_model(mesh: trimesh.Trimesh) -> GraspConfig:
 
 
 def candidates_cached(
-    mesh: trimesh.Trimesh, pairs: int = 300, gripper: GripperSpec | None = None
+    mesh: trimesh.Trimesh,
+    budget: CandidateBudget | None = None,
+    gripper: GripperSpec | None = None,
 ) -> bool:
     """Whether :func:`object_candidates` would read this mesh's candidates from the cache."""
-    key = _key(mesh, pairs, gripper or GripperSpec())
+    key = _key(mesh, budget or CandidateBudget(), gripper or GripperSpec())
     return (cache_dir() / f"candidates-{key}.npz").exists()
 
 
 def object_candidates(
-    mesh: trimesh.Trimesh, pairs: int = 300, gripper: GripperSpec | None = None
+    mesh: trimesh.Trimesh,
+    budget: CandidateBudget | None = None,
+    gripper: GripperSpec | None = None,
 ) -> ObjectCandidates:
-    """The object's candidates for ``gripper`` (default: slot 3), from the cache when this
-    mesh, gripper and configuration were seen."""
+    """The object's candidates for ``gripper`` (default: slot 3) drawn within ``budget``
+    (default :class:`CandidateBudget`), from the cache when this mesh, gripper and
+    configuration were seen."""
     spec = gripper or GripperSpec()
-    path = cache_dir() / f"candidates-{_key(mesh, pairs, spec)}.npz"
+    budget = budget or CandidateBudget()
+    path = cache_dir() / f"candidates-{_key(mesh, budget, spec)}.npz"
     if path.exists():
         with np.load(path) as data:
             return ObjectCandidates.from_arrays(data)
-    cands = _compute(mesh, pairs, spec)
+    cands = _compute(mesh, budget, spec)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
     os.close(fd)
     np.savez(tmp, allow_pickle=False, **cands.arrays())
@@ -166,29 +301,39 @@ def object_candidates(
     return cands
 
 
-def _compute(mesh: trimesh.Trimesh, pairs: int, spec: GripperSpec) -> ObjectCandidates:
+def _compute(mesh: trimesh.Trimesh, budget: CandidateBudget, spec: GripperSpec) -> ObjectCandidates:
     """The object's candidates (first use; a progress bar on a terminal)."""
     with stage_bar(PLAN_STAGES, "SawyerGrasp-v0: grasp candidates (first use)") as say:
-        return _plan_candidates(mesh, pairs, spec, say)
+        return _plan_candidates(mesh, budget, spec, say)
 
 
 def _plan_candidates(
-    mesh: trimesh.Trimesh, pairs: int, spec: GripperSpec, say: Callable[[str], None]
+    mesh: trimesh.Trimesh, budget: CandidateBudget, spec: GripperSpec, say: Callable[[str], None]
 ) -> ObjectCandidates:
+    """Rounds of the planner's pipeline, one generator through them all (so the first round is
+    the same whatever the budget), until every resting pose at least
+    ``budget.min_pose_probability`` likely has ``budget.per_pose`` offerable candidates, or
+    ``budget.rounds`` are drawn."""
     rng = np.random.default_rng(0)  # candidates are a property of the object: fixed seed
     gcfg = _grasp_model(mesh)
-    table, _ = scored_candidates(
-        mesh, _planner(pairs), gcfg, spec, rng, say=say, first_only=False, mc_samples=0
-    )
-    if table is None:
-        raise InputError("no collision-free grasp candidate on this object")
     poses, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, threshold=0.02)
-    return ObjectCandidates(
-        table,
-        np.asarray(poses),
-        np.asarray(probs) / np.sum(probs),
-        table.pose_gravity(gcfg, poses),
-    )
+    poses, probs = np.asarray(poses), np.asarray(probs) / np.sum(probs)
+    likely = poses[probs >= budget.min_pose_probability]
+    rounds: list[Candidates] = []
+    counts = np.zeros(len(likely), dtype=np.int64)
+    for _ in range(budget.rounds):
+        found, _ = scored_candidates(
+            mesh, _planner(budget.pairs), gcfg, spec, rng, say=say, first_only=False, mc_samples=0
+        )
+        if found is not None:
+            rounds.append(found)
+            counts += offerable_per_pose(found, likely, spec, budget.per_pose)
+        if rounds and np.all(counts >= budget.per_pose):
+            break
+    if not rounds:
+        raise InputError("no collision-free grasp candidate on this object")
+    table = Candidates.concat(rounds)
+    return ObjectCandidates(table, poses, probs, table.pose_gravity(gcfg, poses))
 
 
 def object_files(spec: str) -> list[Path]:

@@ -8,6 +8,7 @@ from typing import Literal
 
 from analytic_planner.ranking import RankMetric
 from sawyer_grasp_common.errors import InputError
+from sawyer_grasp_env.candidates import CandidateBudget
 from sawyer_grasp_env.pose_cue import CueConfig
 from sawyer_grasp_env.reward import RewardConfig
 from sawyer_grasp_env.sim.config import ENV_PROFILE, SimConfig
@@ -69,8 +70,12 @@ class EnvConfig:
     eager_check_limit : int
         Object sets this small are checked for graspable objects when the env is built (a set
         with none is a ValueError then); larger ones object by object on first draw.
-    candidate_pairs : int
-        Contact pairs sampled per object when building its cached candidates.
+    candidate_pairs, candidate_rounds, candidates_per_pose : int
+        How an object's cached candidates are drawn (:class:`sawyer_grasp_env.candidates.
+        CandidateBudget`, :attr:`candidate_budget`): contact pairs per round, and rounds at
+        most, drawn until each likely resting pose has ``candidates_per_pose`` candidates that
+        approach from above, are in force closure and clear the table.
+        ``candidate_rounds=1`` gives the candidates of the tables measured before refills.
     max_simulators : int
         PyBullet clients kept at once (one per object; the least recently used is closed).
     max_cached_objects : int
@@ -114,7 +119,9 @@ class EnvConfig:
     friction_range: tuple[float, float] = (0.4, 0.6)
     mass_range: tuple[float, float] = (0.2, 0.3)
     grip_force_range: tuple[float, float] = (18.0, 20.0)
-    candidate_pairs: int = 300
+    candidate_pairs: int = CandidateBudget.pairs
+    candidate_rounds: int = CandidateBudget.rounds
+    candidates_per_pose: int = CandidateBudget.per_pose
     eager_check_limit: int = 16
     skip_unreadable: bool = True
     max_simulators: int = 4
@@ -123,6 +130,14 @@ class EnvConfig:
     depth_size: int = 64
     sim: SimConfig = field(default_factory=lambda: SimConfig(physics=ENV_PROFILE))
     sim_params: str | None = None
+
+    @property
+    def candidate_budget(self) -> CandidateBudget:
+        """The objects' candidate budget of ``candidate_pairs``, ``candidate_rounds`` and
+        ``candidates_per_pose``."""
+        return CandidateBudget(
+            self.candidate_pairs, self.candidate_rounds, self.candidates_per_pose
+        )
 
     def calibrated(self) -> EnvConfig:
         """This config with ``sim_params`` applied (itself without): the simulator's physics
@@ -163,12 +178,15 @@ class EnvConfig:
             raise InputError(f"weights must be 3 finite numbers >= 0, got {self.weights!r}")
         if sum(self.weights) <= 0:
             raise InputError("weights must not all be 0")
+        if self.candidates_per_pose < 0:
+            raise InputError(f"candidates_per_pose must be >= 0, got {self.candidates_per_pose!r}")
         if self.eager_check_limit < 0:
             raise InputError(f"eager_check_limit must be >= 0, got {self.eager_check_limit!r}")
         for name in (
             "top_k",
             "max_attempts",
             "candidate_pairs",
+            "candidate_rounds",
             "depth_size",
             "max_simulators",
             "max_cached_objects",

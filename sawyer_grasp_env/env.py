@@ -63,6 +63,7 @@ from scipy.spatial.transform import Rotation
 from robot_core.outcome import AttemptOutcome, Failure
 from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.actions import ActionCodec
+from sawyer_grasp_env.candidates import DROP_HEIGHT
 from sawyer_grasp_env.config import EnvConfig
 from sawyer_grasp_env.objects import ObjectSet
 from sawyer_grasp_env.observation import (
@@ -144,7 +145,7 @@ class SawyerGraspEnv(gym.Env[Any, Any]):
         x, y = rng.uniform(*cfg.workspace_x), rng.uniform(*cfg.workspace_y)
         T_place = np.eye(4)
         T_place[:3, :3] = Rotation.from_rotvec([0, 0, yaw]).as_matrix()
-        T_place[:3, 3] = (x, y, cfg.sim.table_height + 5e-4)
+        T_place[:3, 3] = (x, y, cfg.sim.table_height + DROP_HEIGHT)
         T_true = sim.place_object(
             T_place @ cands.stable_poses[pose],
             mass=float(rng.uniform(*cfg.mass_range)),

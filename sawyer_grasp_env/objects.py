@@ -116,7 +116,7 @@ class ObjectSet:
         self._announce_first_use(idx, mesh)
         try:
             self.candidates[idx] = object_candidates(
-                mesh, self.config.candidate_pairs, self.config.sim.gripper
+                mesh, self.config.candidate_budget, self.config.sim.gripper
             )
         except ValueError as err:  # too large or small, no collision-free approach
             return self._exclude(idx, err)
@@ -136,7 +136,7 @@ class ObjectSet:
             work.append(
                 "its collision shape (CoACD: 13 s median for a random_urdfs object, 1 s-2.5 min)"
             )
-        if not candidates_cached(mesh, self.config.candidate_pairs, self.config.sim.gripper):
+        if not candidates_cached(mesh, self.config.candidate_budget, self.config.sim.gripper):
             work.append("its grasp candidates (1-3 s)")
         if work:
             print(

@@ -16,15 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from analytic_planner.candidates import clears_table
-from analytic_planner.config import TABLE_MARGIN
 from analytic_planner.ranking import rank_order
-from sawyer_grasp_env.candidates import ObjectCandidates
+from sawyer_grasp_env.candidates import ObjectCandidates, offerable
 from sawyer_grasp_env.config import EnvConfig
 from sawyer_grasp_env.observation import candidate_features
-
-#: A candidate approaches from above when its tip z axis points below this (world z).
-DOWNWARD = -0.2
 
 
 def offer(
@@ -67,23 +62,17 @@ def _eligible(
     c: ObjectCandidates, T_world: np.ndarray, order: np.ndarray, cfg: EnvConfig
 ) -> Iterator[int]:
     """The candidates of ``order`` that approach from above, are in force closure and clear
-    the table; the table check is asked lazily, only as far as the slots need (a few dozen of
-    the thousands of candidates)."""
-    spec = cfg.sim.gripper  # the simulated gripper's slot, as the candidates were planned
-    downward = T_world[:, 2, 2] < DOWNWARD
-    for i in order:
-        if not (downward[i] and c.force_closure[i]):
-            continue
-        clear = clears_table(
-            spec,
-            float(c.width[i]),
-            T_world[i : i + 1],
-            travel=cfg.sim.sequence.pregrasp_offset,
-            table_z=cfg.sim.table_height,
-            margin=TABLE_MARGIN,
-        )
-        if clear[0]:
-            yield int(i)
+    the table (:func:`sawyer_grasp_env.candidates.offerable`); the table check is asked
+    lazily, only as far as the slots need (a few dozen of the thousands of candidates)."""
+    return offerable(
+        T_world,
+        c.width,
+        c.force_closure,
+        order,
+        cfg.sim.gripper,  # the simulated gripper's slot, as the candidates were planned
+        table_z=cfg.sim.table_height,
+        travel=cfg.sim.sequence.pregrasp_offset,
+    )
 
 
 def first_feasible(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import sys
 import time
@@ -25,6 +26,25 @@ def backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default="local", help=_BACKEND_HELP)
     p.add_argument("--workers", type=positive_int, help="worker processes (the CPU count)")
     p.add_argument("--address", help="Ray cluster address (ray://HOST:10001 or auto)")
+
+
+def candidate_rounds_arg(p: argparse.ArgumentParser) -> None:
+    """Add --candidate-rounds (how many rounds of contact pairs an object's candidates may
+    take; :class:`sawyer_grasp_env.candidates.CandidateBudget`)."""
+    from sawyer_grasp_env.candidates import CandidateBudget
+
+    rounds = CandidateBudget.rounds
+    p.add_argument(
+        "--candidate-rounds",
+        type=positive_int,
+        default=rounds,
+        help=(
+            f"rounds of contact pairs an object's candidates may draw, until each likely "
+            f"resting pose has {CandidateBudget.per_pose} that approach from above and clear "
+            f"the table ({rounds}; 1 gives the candidates of results measured before the "
+            "refill rounds, README 'Results')"
+        ),
+    )
 
 
 def profile_arg(p: argparse.ArgumentParser) -> None:
@@ -57,7 +77,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     c.add_argument("--objects", required=True, help="bundled, random_urdfs[:train|:test][:N], DIR")
-    c.add_argument("--pairs", type=positive_int, default=300, help="contact pairs sampled (300)")
+    c.add_argument("--pairs", type=positive_int, help="contact pairs per round (300)")
+    candidate_rounds_arg(c)
     backend_args(c)
     c.set_defaults(func=_cmd_candidates)
     d = sub.add_parser(
@@ -88,6 +109,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     d.add_argument("--seed", type=nonnegative_int, default=0, help="seed (0)")
     d.add_argument("--place", action="store_true", help="success needs an upright placement")
     profile_arg(d)
+    candidate_rounds_arg(d)
     d.add_argument(
         "--params",
         help="sim-params.yaml of 'sawyer-grasp calibrate': simulate with the fitted physics",
@@ -116,12 +138,15 @@ def _backend(args: argparse.Namespace) -> Any:
 def _cmd_candidates(args: argparse.Namespace) -> int:
     from analytic_planner.progress import progress_bar
     from sawyer_grasp_common.parallel import run_tasks
-    from sawyer_grasp_env.candidates import object_files
+    from sawyer_grasp_env.candidates import CandidateBudget, object_files
     from scaleout.jobs import warm_object
 
     files = object_files(args.objects)
     backend = _backend(args)
-    tasks = [(args.objects, i, args.pairs) for i in range(len(files))]
+    budget = CandidateBudget(rounds=args.candidate_rounds)
+    if args.pairs is not None:
+        budget = dataclasses.replace(budget, pairs=args.pairs)
+    tasks = [(args.objects, i, budget) for i in range(len(files))]
     results: dict[int, dict[str, Any]] = {}
     start = time.perf_counter()
     with progress_bar(len(tasks), "objects") as advance:
@@ -164,6 +189,8 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         settings["sim_params_sha256"] = digest
     if args.pose_cue != "none":  # only then: datasets made before the option still resume
         settings["pose_cue"] = args.pose_cue
+    if args.candidate_rounds != 1:  # datasets made before the refill rounds had 1
+        settings["candidate_rounds"] = args.candidate_rounds
     job: Callable[..., Any]
     if args.episodes:
         settings["episodes"] = args.episodes
@@ -177,7 +204,15 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         job, tasks = scene_rows, [(args.objects, i, settings["trials"]) for i in range(len(files))]
     store = ShardStore(Path(args.out), settings, row_schema(args.pose_cue))
     todo = [k for k in range(len(tasks)) if not store.done(k)]
-    rest = (args.grasps_per_object, args.seed, args.place, args.profile, args.params, args.pose_cue)
+    rest = (
+        args.grasps_per_object,
+        args.seed,
+        args.place,
+        args.profile,
+        args.params,
+        args.pose_cue,
+        args.candidate_rounds,
+    )
     pending = [(*tasks[k], *rest) for k in todo]
     start, rows, written = time.perf_counter(), 0, 0
     try:

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from sawyer_grasp_env.candidates import CandidateBudget
 from sawyer_grasp_env.sim.config import ENV_PROFILE
 
 if TYPE_CHECKING:
@@ -35,7 +36,7 @@ def scene_seed(seed: int, object_index: int, trial: int) -> int:
     return (int(state[0]) >> 1) << 32 | int(state[1])  # < 2**63: fits an int64 column
 
 
-def warm_object(objects: str, index: int, pairs: int) -> dict[str, Any]:
+def warm_object(objects: str, index: int, budget: CandidateBudget) -> dict[str, Any]:
     """Compute (or find) object ``index`` of ``objects``' collision compound and candidates.
 
     Returns
@@ -53,7 +54,7 @@ def warm_object(objects: str, index: int, pairs: int) -> dict[str, Any]:
     start = time.perf_counter()
     try:
         mesh = load_object_mesh(path)
-        cands = object_candidates(mesh, pairs)
+        cands = object_candidates(mesh, budget)
     except ValueError as err:  # unreadable, outside the gripper's range, no approach
         return {"object": path.stem, "candidates": 0, "excluded": str(err), "seconds": 0.0}
     collision_shape(mesh, cache_dir(), SimConfig().decomposition, _vhacd_client())
@@ -130,13 +131,16 @@ def scene_rows(
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
     pose_cue: str = "none",
+    candidate_rounds: int = CandidateBudget.rounds,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of ``trials`` scenes of object ``index`` (trial ``t`` reset with
     :func:`scene_seed`); every offered candidate tried once in each."""
     scenes: list[tuple[int, int, int | None]] = [
         (t, scene_seed(seed, index, t), index) for t in range(trials)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile, sim_params, pose_cue)
+    return scenes_rows(
+        objects, scenes, top_k, place, profile, sim_params, pose_cue, candidate_rounds
+    )
 
 
 def episode_rows(
@@ -149,6 +153,7 @@ def episode_rows(
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
     pose_cue: str = "none",
+    candidate_rounds: int = CandidateBudget.rounds,
 ) -> tuple[dict[str, list[Any]], str]:
     """Rows of the evaluation episodes ``first .. first + count - 1`` (episode ``i`` reset
     with seed ``seed + i`` and its drawn object, as :func:`agents.evaluate.evaluate` runs
@@ -156,7 +161,9 @@ def episode_rows(
     scenes: list[tuple[int, int, int | None]] = [
         (i, seed + i, None) for i in range(first, first + count)
     ]
-    return scenes_rows(objects, scenes, top_k, place, profile, sim_params, pose_cue)
+    return scenes_rows(
+        objects, scenes, top_k, place, profile, sim_params, pose_cue, candidate_rounds
+    )
 
 
 def scenes_rows(
@@ -167,6 +174,7 @@ def scenes_rows(
     profile: str = ENV_PROFILE.name,
     sim_params: str | None = None,
     pose_cue: str = "none",
+    candidate_rounds: int = CandidateBudget.rounds,
 ) -> tuple[dict[str, list[Any]], str]:
     """Every offered candidate of each scene tried once from the scene's settled state.
 
@@ -184,6 +192,8 @@ def scenes_rows(
         ``"camera"``: each candidate is tried aimed where the wrist camera sees the object
         (the residual ``corrected:`` policies act with, :attr:`SawyerGraspEnv.camera_residuals`),
         from the same scenes as without it (the camera draws from a child generator).
+    candidate_rounds : int
+        The objects' candidate rounds at most (:attr:`EnvConfig.candidate_rounds`).
 
     Returns
     -------
@@ -205,6 +215,7 @@ def scenes_rows(
         sim=SimConfig(physics=physics_profile(profile)),
         sim_params=sim_params,
         pose_cue=cast("PoseCue", pose_cue),
+        candidate_rounds=candidate_rounds,
     )
     env = SawyerGraspEnv(cfg)
     cols: dict[str, list[Any]] = {name: [] for name in row_schema(pose_cue).names}

@@ -598,3 +598,39 @@ def test_the_offer_drops_what_the_motion_check_refuses() -> None:
         counts.append(len(env.offered))
         env.close()
     assert 0 < counts[1] < counts[0]
+
+
+def test_the_candidates_budget_counts_what_the_offer_can_choose_from() -> None:
+    """The cache's per-pose count of offerable candidates (which decides its refill rounds,
+    counted with the object resting on z = 0) equals what the offer's rule passes in the
+    world at a reset, derived here from the table check under the believed pose, and every
+    offered candidate is one of them."""
+    from analytic_planner.candidates import clears_table
+    from analytic_planner.config import TABLE_MARGIN
+    from sawyer_grasp_env.candidates import offerable_per_pose
+
+    env = _make(**CUBE_ONLY).unwrapped
+    cfg = env.config  # type: ignore[attr-defined]
+    for seed, name in ((0, "cube"), (1, "nozzle"), (2, "pawn"), (3, "pawn"), (4, "nozzle")):
+        env.reset(seed=seed, options={"object": name})
+        c = env.objects.candidates[env._current]  # type: ignore[attr-defined]
+        T_world = env._T_believed @ c.T_obj_tip  # type: ignore[attr-defined]
+        passes = [
+            i
+            for i in range(len(c.width))
+            if T_world[i, 2, 2] < -0.2
+            and c.force_closure[i]
+            and clears_table(
+                cfg.sim.gripper,
+                float(c.width[i]),
+                T_world[i : i + 1],
+                travel=cfg.sim.sequence.pregrasp_offset,
+                table_z=cfg.sim.table_height,
+                margin=TABLE_MARGIN,
+            )[0]
+        ]
+        pose = c.stable_poses[env._pose][None]  # type: ignore[attr-defined]
+        counted = offerable_per_pose(c.grasps, pose, cfg.sim.gripper, at_most=10**9)
+        assert counted.tolist() == [len(passes)], (name, seed)
+        assert {o["index"] for o in env.offered} <= set(passes)  # type: ignore[attr-defined]
+    env.close()
