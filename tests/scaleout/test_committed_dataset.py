@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -85,6 +86,8 @@ TEST300 = ROOT / "datasets" / "random_urdfs-test300"
         ROOT / "datasets" / "random_urdfs-test300-camera",
         ROOT / "datasets" / "random_urdfs-test100-camera",
         ROOT / "datasets" / "random_urdfs-test100-camera-k32",
+        ROOT / "datasets" / "random_urdfs-test300-rounds10",
+        ROOT / "datasets" / "random_urdfs-test300-rounds10-camera",
     ],
 )
 def test_each_episode_datasets_summary_is_its_shards(folder: Path) -> None:
@@ -97,10 +100,11 @@ def test_each_episode_datasets_summary_is_its_shards(folder: Path) -> None:
     assert ("residual" in table.schema.names) == (manifest.get("pose_cue") == "camera")
 
 
-def test_the_aimed_episodes_are_the_same_scenes_and_offers() -> None:
+@pytest.mark.parametrize("name", ["random_urdfs-test300", "random_urdfs-test300-rounds10"])
+def test_the_aimed_episodes_are_the_same_scenes_and_offers(name: str) -> None:
     """The camera's aim changes how each candidate is tried, not which scenes or candidates."""
-    plain = read_dataset(TEST300)
-    aimed = read_dataset(ROOT / "datasets" / "random_urdfs-test300-camera")
+    plain = read_dataset(ROOT / "datasets" / name)
+    aimed = read_dataset(ROOT / "datasets" / f"{name}-camera")
     for name in ("object", "trial", "seed", "slot", "candidate", "T_world_tip", "T_world_obj"):
         assert plain[name].to_pylist() == aimed[name].to_pylist()
     assert aimed["success"].to_numpy().mean() > plain["success"].to_numpy().mean()
@@ -117,3 +121,37 @@ def test_a_wider_offer_begins_with_the_narrower_one() -> None:
         narrow = k8[name].to_pylist()
         assert len(wide) == len(narrow)
         assert all(a == b or (a != a and b != b) for a, b in zip(wide, narrow, strict=True))
+
+
+def test_refill_rounds_keep_the_first_round_and_every_offer() -> None:
+    """The 300 episodes with one round of contact pairs per object and with the refill
+    rounds: where an episode draws the same object (two objects with no collision-free
+    candidate in one round join the set with the refills, which moves 9 draws), it rests the
+    same way and offers something again; and a candidate index names the same grasp in both,
+    the one-round table being the start of the refilled one."""
+    once = read_dataset(TEST300)
+    refilled = read_dataset(ROOT / "datasets" / "random_urdfs-test300-rounds10")
+    manifest = json.loads(
+        (ROOT / "datasets/random_urdfs-test300-rounds10/manifest.json").read_text()
+    )
+    assert manifest["candidate_rounds"] == 10
+    assert "candidate_rounds" not in json.loads((TEST300 / "manifest.json").read_text())
+
+    def episodes(t: Any) -> dict[int, tuple[str, list[float]]]:
+        cols = (t["trial"].to_pylist(), t["object"].to_pylist(), t["T_world_obj"].to_pylist())
+        return {e: (o, T) for e, o, T in zip(*cols, strict=True)}
+
+    def grasps(t: Any) -> dict[tuple[str, int], list[float]]:
+        cols = (t["object"].to_pylist(), t["candidate"].to_pylist(), t["T_obj_tip"].to_pylist())
+        return {(o, c): T for o, c, T in zip(*cols, strict=True)}
+
+    a, b = episodes(once), episodes(refilled)
+    same = [e for e in a if e in b and a[e][0] == b[e][0]]
+    moved = [e for e in a if e not in b]
+    assert len(same) >= 230 and len(same) + len(moved) == len(a)
+    assert all(np.allclose(a[e][1], b[e][1]) for e in same)
+    ga, gb = grasps(once), grasps(refilled)
+    shared = set(ga) & set(gb)
+    assert len(shared) > 100
+    assert all(np.allclose(ga[k], gb[k]) for k in shared)
+    assert len(b) > len(a) + 20  # the refills' purpose: episodes that offered nothing do
