@@ -137,7 +137,7 @@ class ObjectSet:
                 "its collision shape (CoACD: 13 s median for a random_urdfs object, 1 s-2.5 min)"
             )
         if not candidates_cached(mesh, self.config.candidate_budget, self.config.sim.gripper):
-            work.append("its grasp candidates (1-3 s)")
+            work.append("its grasp candidates (1-15 s)")
         if work:
             print(
                 f"SawyerGrasp-v0: first use of {self.files[idx].name}: building "

@@ -71,7 +71,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description=(
             "Compute what SawyerGrasp-v0 otherwise computes the first time it meets an object: "
             "its fitted collision compound (CoACD: 1-45 s for a random_urdfs object, median "
-            "13 s) and its scored grasp candidates (1-3 s), for every object of --objects, in "
+            "13 s) and its scored grasp candidates (1-15 s), for every object of --objects, in "
             "parallel, into the same on-disk cache (SAWYER_GRASP_CACHE, default "
             "~/.cache/sawyer-grasp). Objects already cached take no time."
         ),

@@ -502,7 +502,7 @@ def test_first_use_of_an_object_says_what_it_builds_once(
         said = [line for line in err.splitlines() if "first use of" in line]
         if first:
             assert len(said) == 1 and "block.obj" in said[0]
-            assert "collision shape (CoACD" in said[0] and "grasp candidates (1-3 s)" in said[0]
+            assert "collision shape (CoACD" in said[0] and "grasp candidates (1-15 s)" in said[0]
         else:
             assert said == []
 

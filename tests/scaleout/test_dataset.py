@@ -365,3 +365,22 @@ def test_rows_aimed_by_the_camera_are_what_corrected_policies_execute() -> None:
             )
     finally:
         env.close()
+
+
+def test_one_candidate_round_is_recorded_and_the_bundled_rows_do_not_change(
+    tmp_path: Path, reference: list[tuple[object, ...]]
+) -> None:
+    """The bundled objects' first round already gives every likely resting pose 16 offerable
+    candidates, so --candidate-rounds 1 gives the default run's rows exactly. One round is not
+    recorded (the datasets made before the refill rounds record none), and a re-run with the
+    default rounds into that folder is refused rather than mixed."""
+    import json
+
+    out = tmp_path / "ds"
+    _run(out, "--workers", "1", "--candidate-rounds", "1")
+    assert "candidate_rounds" not in json.loads((out / "manifest.json").read_text())
+    assert _rows(out) == reference
+    proc = _cli(out, "--workers", "1")
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 2
+    assert "other settings (candidate_rounds differ)" in stderr and "Traceback" not in stderr
