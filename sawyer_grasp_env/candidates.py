@@ -19,7 +19,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -95,7 +95,7 @@ def offerable(
     T_world_tip: np.ndarray,
     width: np.ndarray,
     force_closure: np.ndarray,
-    order: Iterator[int] | np.ndarray,
+    order: Iterable[int],
     spec: GripperSpec,
     *,
     table_z: float,

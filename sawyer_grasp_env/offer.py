@@ -3,9 +3,11 @@
 The candidates (object frame) are moved into the world under the believed object pose and ranked
 by the configured metric, with gravity for the episode's resting pose. A candidate is offered
 when it approaches from above, is in force closure, keeps the gripper clear of the table (the
-planner's check, :func:`analytic_planner.candidates.clears_table`, each with its own width), its
-grasp sequence passes the robot's motion check (:mod:`robot_core.feasibility`) and the
-simulated arm reaches its pre-grasp: the first ``top_k`` such, best first.
+planner's check, :func:`analytic_planner.candidates.clears_table`, each with its own width; the
+three together are :func:`sawyer_grasp_env.candidates.offerable`, which the object's candidate
+budget counts per resting pose), its grasp sequence passes the robot's motion check
+(:mod:`robot_core.feasibility`) and the simulated arm reaches its pre-grasp: the first ``top_k``
+such, best first.
 """
 
 from __future__ import annotations
