@@ -179,6 +179,19 @@ def test_a_link_that_stops_answering_stops_the_run(folder: Path, tmp_path: Path,
     assert ended - frozen[0] < 1.0
 
 
+def _wait_until_moving(watch: Observer, timeout: float) -> None:
+    """Return once the observed arm has moved more than 0.01 rad within the last 0.5 s (the
+    replay calibrates first, ~1.5 s on an idle machine and several times that on a loaded
+    one); fail after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        now = time.monotonic()
+        if watch.moved(now - 0.5, now) > 0.01:
+            return
+        time.sleep(0.05)
+    pytest.fail(f"the arm did not start moving within {timeout} s")
+
+
 def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
     """Ctrl-C in the replay's terminal: the replay commands the angles the arm is at (as
     intera_interface's exit_control_mode does) and the arm stays there. (Intera's own 0.2 s
@@ -194,7 +207,7 @@ def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
     ]  # fmt: skip
     try:
         replay = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        time.sleep(5.5)  # mid-motion to the pre-grasp
+        _wait_until_moving(watch, timeout=60.0)  # mid-motion to the pre-grasp, however loaded
         replay.send_signal(signal.SIGINT)
         pressed = time.monotonic()
         out, _ = replay.communicate(timeout=30)
