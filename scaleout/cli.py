@@ -65,6 +65,8 @@ def profile_arg(p: argparse.ArgumentParser) -> None:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``candidates`` and ``dataset`` to the ``sawyer-grasp`` parser."""
+    from sawyer_grasp_env.candidates import CandidateBudget
+
     c = sub.add_parser(
         "candidates",
         help="fill the env's per-object caches (collision shape, candidates) for an object set",
@@ -77,7 +79,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     c.add_argument("--objects", required=True, help="bundled, random_urdfs[:train|:test][:N], DIR")
-    c.add_argument("--pairs", type=positive_int, help="contact pairs per round (300)")
+    c.add_argument(
+        "--pairs", type=positive_int, help=f"contact pairs per round ({CandidateBudget.pairs})"
+    )
     candidate_rounds_arg(c)
     backend_args(c)
     c.set_defaults(func=_cmd_candidates)
