@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from analytic_planner.cli_args import nonnegative_int, positive_int
+from sawyer_grasp_common.errors import InputError
 from scaleout.cli import backend_args as _backend_args
 from scaleout.cli import candidate_rounds_arg
 
@@ -124,8 +125,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "observation (mlp)"
         ),
     )
-    t.add_argument("--out", required=True, help="run folder")
+    t.add_argument(
+        "--checkpoint-freq",
+        type=positive_int,
+        help=(
+            "environment steps between checkpoints, over all workers (4096; with --resume, "
+            "the run's own unless given)"
+        ),
+    )
+    t.add_argument("--out", help="run folder to make")
+    t.add_argument(
+        "--resume",
+        metavar="RUN",
+        help=(
+            "continue the run folder RUN to --timesteps steps in all, from its furthest "
+            "checkpoint, with its own settings (a long run in several sittings; the other "
+            "settings may not be given)"
+        ),
+    )
     t.set_defaults(func=_cmd_train)
+    t.set_defaults(run_defaults={name: t.get_default(name) for name in _RUN_SETTINGS})
     _register_predictor(sub)
 
 
@@ -205,6 +224,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
     require_rl()  # before any folder is made
     c_stdout_to_stderr()
+    if args.resume is not None:
+        return _cmd_resume(args)
+    if args.out is None:
+        raise InputError("train needs --out RUN (a new run folder) or --resume RUN")
     config = TrainConfig(
         algo=args.algo,
         action_mode=args.action_mode,
@@ -215,6 +238,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         eval_objects=args.eval_objects,
         eval_freq=args.eval_freq,
         eval_episodes=args.eval_episodes,
+        **({} if args.checkpoint_freq is None else {"checkpoint_freq": args.checkpoint_freq}),
         overrides=parse_overrides(args.hp),
         warm_start=args.warm_start,
         bc_episodes=args.bc_episodes,
@@ -224,6 +248,50 @@ def _cmd_train(args: argparse.Namespace) -> int:
     )
     check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())
+    print(f"wrote {path}")
+    return 0
+
+
+#: train's options that set up a new run; --resume takes the run's own.
+_RUN_SETTINGS = (
+    "algo",
+    "action_mode",
+    "n_envs",
+    "seed",
+    "objects",
+    "eval_objects",
+    "eval_freq",
+    "eval_episodes",
+    "hp",
+    "warm_start",
+    "bc_episodes",
+    "pose_cue",
+    "slot_model",
+    "policy_arch",
+    "out",
+)
+
+
+def _cmd_resume(args: argparse.Namespace) -> int:
+    import sys
+
+    from agents.train import resume
+
+    given = [name for name in _RUN_SETTINGS if getattr(args, name) != args.run_defaults[name]]
+    if given:
+        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        raise InputError(
+            f"--resume continues a run with the settings it was made with; {flags} cannot "
+            "be given with it"
+        )
+    if args.timesteps is None:
+        raise InputError("--resume needs --timesteps: the environment steps to reach in all")
+    path = resume(
+        Path(args.resume),
+        args.timesteps,
+        checkpoint_freq=args.checkpoint_freq,
+        progress_bar=sys.stderr.isatty(),
+    )
     print(f"wrote {path}")
     return 0
 

@@ -10,12 +10,11 @@ intervals, a line per run (labelled by its folder's name).
 from __future__ import annotations
 
 import argparse
-import json
-import re
 from pathlib import Path
 from typing import Any
 
 from agents.evaluate import Evaluation, evaluate
+from agents.train import checkpoints, read_run_record
 from sawyer_grasp_common.parallel import Backend
 
 
@@ -24,12 +23,10 @@ def run_models(run: Path) -> list[tuple[int, Path]]:
     found = []
     if (run / "warm_start.zip").is_file():
         found.append((0, run / "warm_start.zip"))
-    for path in (run / "checkpoints").glob("*_steps.zip"):
-        match = re.search(r"_(\d+)_steps\.zip$", path.name)
-        if match:
-            found.append((int(match.group(1)), path))
-    record = json.loads((run / "config.json").read_text())
-    found.append((int(record["hyperparameters"]["n_timesteps"]), run / "model.zip"))
+    found.extend(checkpoints(run))
+    if (run / "model.zip").is_file():  # none yet while a run's first segment goes on
+        steps = int(read_run_record(run)["hyperparameters"]["n_timesteps"])
+        found.append((steps, run / "model.zip"))
     return sorted(dict(found).items())
 
 

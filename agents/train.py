@@ -13,8 +13,9 @@ Run as ``sawyer-grasp train ...``.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -226,31 +227,59 @@ def _arch(hp: dict[str, Any], config: TrainConfig) -> dict[str, Any]:
     return {**hp, "policy_kwargs": kwargs}
 
 
+def _callbacks(config: TrainConfig, out: Path, n_envs: int, eval_env: Any) -> list[Any]:
+    """Checkpoints every ``config.checkpoint_freq`` steps and held-out evaluations every
+    ``config.eval_freq`` (both counted over all workers), into ``out``. The evaluations
+    already in ``out/eval`` (an earlier segment of a resumed run) are kept and added to."""
+    import numpy as np
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+    evaluations = EvalCallback(
+        eval_env,
+        n_eval_episodes=config.eval_episodes,
+        eval_freq=max(1, config.eval_freq // n_envs),
+        log_path=str(out / "eval"),
+        best_model_save_path=str(out / "best"),
+        deterministic=True,
+        verbose=0,
+    )
+    earlier = out / "eval" / "evaluations.npz"
+    if earlier.is_file():  # EvalCallback rewrites the file from its own lists
+        with np.load(earlier) as data:
+            evaluations.evaluations_timesteps = [int(t) for t in data["timesteps"]]
+            evaluations.evaluations_results = [list(r) for r in data["results"]]
+            evaluations.evaluations_length = [list(n) for n in data["ep_lengths"]]
+            if "successes" in data:
+                evaluations.evaluations_successes = [list(s) for s in data["successes"]]
+            if len(data["results"]):
+                evaluations.best_mean_reward = float(np.max(np.mean(data["results"], axis=1)))
+    checkpoints = CheckpointCallback(
+        max(1, config.checkpoint_freq // n_envs), str(out / "checkpoints")
+    )
+    return [checkpoints, evaluations]
+
+
+def _envs(config: TrainConfig, n_envs: int) -> tuple[Any, Any]:
+    """The training workers and the held-out evaluation env (seeded apart, the same every
+    run and every segment)."""
+    env = _vec_env(config.objects, config, n_envs)
+    eval_env = _vec_env(config.eval_objects, config, 1, subprocess=n_envs > 1)
+    eval_env.seed(config.seed + 10_000)  # held-out episodes of their own, the same every run
+    return env, eval_env
+
+
 def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     """Train and save; returns the final model's path (``out/model.zip``)."""
+    import time
+
     require_rl()
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.utils import set_random_seed
 
     hp = hyperparameters(config)
     n_envs, steps = int(hp.pop("n_envs")), int(hp.pop("n_timesteps"))
     out.mkdir(parents=True, exist_ok=True)
     set_random_seed(config.seed)
-    env = _vec_env(config.objects, config, n_envs)
-    eval_env = _vec_env(config.eval_objects, config, 1, subprocess=n_envs > 1)
-    eval_env.seed(config.seed + 10_000)  # held-out episodes of their own, the same every run
-    callbacks = [
-        CheckpointCallback(max(1, config.checkpoint_freq // n_envs), str(out / "checkpoints")),
-        EvalCallback(
-            eval_env,
-            n_eval_episodes=config.eval_episodes,
-            eval_freq=max(1, config.eval_freq // n_envs),
-            log_path=str(out / "eval"),
-            best_model_save_path=str(out / "best"),
-            deterministic=True,
-            verbose=0,
-        ),
-    ]
+    env, eval_env = _envs(config, n_envs)
     policy = hp.pop("policy")
     model = algorithm(config.algo)(
         policy,
@@ -270,13 +299,141 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
         model.save(out / "warm_start.zip")  # the cloned policy: step 0 of the learning curve
     record = {**hp, "policy": policy, "n_envs": n_envs, "n_timesteps": steps}
     _write_run_record(config, out, record, facts)
+    start = time.perf_counter()
     try:
-        model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress_bar)
+        model.learn(
+            total_timesteps=steps,
+            callback=_callbacks(config, out, n_envs, eval_env),
+            progress_bar=progress_bar,
+        )
         model.save(out / "model.zip")
     finally:
         env.close()
         eval_env.close()
+    _record_segment(out, 0, int(model.num_timesteps), time.perf_counter() - start)
     return out / "model.zip"
+
+
+def checkpoints(run: Path) -> list[tuple[int, Path]]:
+    """(environment steps, file) of the run's checkpoints, in step order."""
+    found = []
+    for path in (run / "checkpoints").glob("*_steps.zip"):
+        match = re.search(r"_(\d+)_steps\.zip$", path.name)
+        if match:
+            found.append((int(match.group(1)), path))
+    return sorted(found)
+
+
+def latest_snapshot(run: Path) -> tuple[Path, int]:
+    """The run's furthest saved model and its environment steps: ``model.zip`` (at the steps
+    its record gives) or a later checkpoint (a segment stopped before its end).
+
+    Raises
+    ------
+    InputError
+        When ``run`` is not a run folder of ``sawyer-grasp train`` or holds no model yet.
+    """
+    record = read_run_record(run)
+    found = checkpoints(run)
+    if (run / "model.zip").is_file():
+        found.append((int(record["hyperparameters"]["n_timesteps"]), run / "model.zip"))
+    if not found:
+        raise InputError(
+            f"{run}: no model.zip nor checkpoint to resume from (the run stopped before its "
+            "first checkpoint; start it again)"
+        )
+    steps, path = max(found)
+    return path, steps
+
+
+def read_run_record(run: Path) -> dict[str, Any]:
+    """The run folder's ``config.json``.
+
+    Raises
+    ------
+    InputError
+        When there is none or it is not a run record.
+    """
+    path = run / "config.json"
+    try:
+        record = json.loads(path.read_text())
+        record["config"], record["hyperparameters"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise InputError(
+            f"{run}: not a run folder of 'sawyer-grasp train' (expected its config.json)"
+        ) from None
+    return dict(record)
+
+
+def resume(
+    run: Path, timesteps: int, checkpoint_freq: int | None = None, progress_bar: bool = False
+) -> Path:
+    """Continue a run to ``timesteps`` environment steps in all, from its furthest snapshot
+    (:func:`latest_snapshot`), with the settings its record holds; returns ``run/model.zip``.
+
+    The segment adds to the run's checkpoints, held-out evaluations and TensorBoard log, and
+    appends itself to the record's ``segments``. Its workers are seeded with the run's seed
+    plus the steps resumed from, so that it meets new episodes and the same resume gives the
+    same model. ``checkpoint_freq`` replaces the run's own for this segment (the record keeps
+    the latest). A run trained in segments is not the model an unbroken run would give: the
+    workers' generators and a partly collected rollout are not part of a snapshot.
+
+    Raises
+    ------
+    InputError
+        When ``run`` is not a run folder, or is at ``timesteps`` already.
+    """
+    import time
+
+    require_rl()
+    record = read_run_record(run)
+    config = TrainConfig(**record["config"])
+    if checkpoint_freq is not None:
+        config = replace(config, checkpoint_freq=checkpoint_freq)
+    path, done = latest_snapshot(run)
+    if timesteps <= done:
+        raise InputError(
+            f"{run} is at {done} steps already; --timesteps is the total to reach, got {timesteps}"
+        )
+    n_envs = int(record["hyperparameters"]["n_envs"])
+    env, eval_env = _envs(config, n_envs)
+    try:
+        model = algorithm(config.algo).load(
+            path, env=env, device="cpu", tensorboard_log=str(run / "tb")
+        )
+        if config.policy_arch == "slots":
+            from agents.slot_policy import fix_identity_head
+
+            fix_identity_head(model)  # not part of the saved state: kept the identity again
+        done = int(model.num_timesteps)  # the snapshot's own count
+        model.set_random_seed(config.seed + done)
+        start = time.perf_counter()
+        model.learn(
+            total_timesteps=timesteps - done,
+            callback=_callbacks(config, run, n_envs, eval_env),
+            reset_num_timesteps=False,
+            progress_bar=progress_bar,
+        )
+        model.save(run / "model.zip")
+    finally:
+        env.close()
+        eval_env.close()
+    _record_segment(run, done, int(model.num_timesteps), time.perf_counter() - start, config)
+    return run / "model.zip"
+
+
+def _record_segment(
+    run: Path, start: int, end: int, seconds: float, config: TrainConfig | None = None
+) -> None:
+    """Add a finished segment to the run record; ``n_timesteps`` becomes ``model.zip``'s
+    (and the config ``config``, when a segment changed it)."""
+    record = read_run_record(run)
+    if config is not None:
+        record["config"] = asdict(config)
+    record["hyperparameters"]["n_timesteps"] = end
+    segment = {"from_step": start, "to_step": end, "seconds": round(seconds, 1)}
+    record["segments"] = [*record.get("segments", []), {**segment, "git_revision": _revision()}]
+    (run / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
 
 
 def _warm_start(model: Any, config: TrainConfig, out: Path) -> dict[str, Any]:
@@ -314,11 +471,9 @@ def _warm_start(model: Any, config: TrainConfig, out: Path) -> dict[str, Any]:
     }
 
 
-def _write_run_record(
-    config: TrainConfig, out: Path, hp: dict[str, Any], facts: dict[str, Any]
-) -> None:
+def _revision() -> str:
     try:
-        revision = subprocess.run(
+        return subprocess.run(
             ["git", "rev-parse", "HEAD"],
             capture_output=True,
             text=True,
@@ -326,6 +481,11 @@ def _write_run_record(
             cwd=Path(__file__).resolve().parent,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        revision = "unknown"
-    record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision, **facts}
+        return "unknown"
+
+
+def _write_run_record(
+    config: TrainConfig, out: Path, hp: dict[str, Any], facts: dict[str, Any]
+) -> None:
+    record = {"config": asdict(config), "hyperparameters": hp, "git_revision": _revision(), **facts}
     (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")

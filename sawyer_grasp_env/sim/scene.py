@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -183,8 +184,17 @@ def object_model(
     path = cache_dir() / f"object-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.exists():
         atomic_write_text(path, text)
-    largest = max(len(part.vertices) for part in read_parts(shape.path))
+    largest = largest_part(shape.path)
     return ObjectModel(path, frame.T_obj_principal, frame.inertia, largest)
+
+
+@functools.lru_cache(maxsize=4096)
+def largest_part(path: Path) -> int:
+    """Vertices of the largest convex part of a cached compound. The file is named by its
+    content's cache key and never rewritten, so the count is kept for the process: an env
+    that draws many objects rebuilds a simulator at most resets, and re-reading every part
+    cost about 45 ms of each (half the rebuild)."""
+    return max(len(part.vertices) for part in read_parts(path))
 
 
 _PALETTE = ("0.2 0.45 0.85 1", "0.9 0.5 0.1 1", "0.3 0.7 0.3 1", "0.8 0.25 0.3 1", "0.6 0.4 0.8 1")

@@ -104,3 +104,66 @@ def test_hyperparameters_resolve_with_overrides() -> None:
     assert hp["n_steps"] == 16 and hp["n_timesteps"] == 500 and hp["policy"] == "MlpPolicy"
     with pytest.raises(ValueError, match="sac takes action modes"):
         TrainConfig("sac", "select")
+
+
+def _params(model: object) -> np.ndarray:
+    return np.concatenate([p.detach().numpy().ravel() for p in model.policy.parameters()])  # type: ignore[attr-defined]
+
+
+@pytest.mark.slow
+def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(tmp_path: Path) -> None:
+    """Resuming continues the step count, the checkpoints, the held-out evaluations and the
+    TensorBoard run; the same resume gives the same model; a run at its target is refused."""
+    import shutil
+
+    from agents.train import resume
+    from sawyer_grasp_common.errors import InputError
+
+    hp = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    cfg = TrainConfig(
+        "ppo",
+        "select",
+        timesteps=64,
+        eval_freq=64,
+        checkpoint_freq=32,
+        overrides=hp,
+        **TINY,  # type: ignore[arg-type]
+    )
+    first = load_model(train(cfg, tmp_path / "run"))
+    assert first.num_timesteps == 64
+    shutil.copytree(tmp_path / "run", tmp_path / "again")
+    models = [load_model(resume(tmp_path / r, 128)) for r in ("run", "again")]
+    assert models[0].num_timesteps == 128
+    np.testing.assert_array_equal(_params(models[0]), _params(models[1]))
+    assert not np.array_equal(_params(models[0]), _params(first))  # it did learn on
+    run = tmp_path / "run"
+    steps = sorted(int(p.name.split("_")[2]) for p in (run / "checkpoints").glob("*.zip"))
+    assert steps == [32, 64, 96, 128]
+    with np.load(run / "eval" / "evaluations.npz") as data:
+        assert list(data["timesteps"]) == [64, 128]  # the first segment's evaluation kept
+    assert len(list((run / "tb").iterdir())) == 1  # one TensorBoard run, continued
+    record = json.loads((run / "config.json").read_text())
+    assert record["hyperparameters"]["n_timesteps"] == 128
+    assert [(s["from_step"], s["to_step"]) for s in record["segments"]] == [(0, 64), (64, 128)]
+    with pytest.raises(InputError, match="at 128 steps already"):
+        resume(run, 128)
+
+
+def test_the_furthest_snapshot_is_resumed_from(tmp_path: Path) -> None:
+    """A segment stopped before its end leaves checkpoints beyond model.zip: the furthest one
+    is taken; with none beyond, model.zip at its recorded steps."""
+    from agents.train import latest_snapshot
+    from sawyer_grasp_common.errors import InputError
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    record = {"config": {}, "hyperparameters": {"n_timesteps": 64}}
+    (run / "config.json").write_text(json.dumps(record))
+    with pytest.raises(InputError, match=r"no model\.zip nor checkpoint"):
+        latest_snapshot(run)
+    (run / "model.zip").write_bytes(b"")
+    for steps in (32, 64):
+        (run / "checkpoints" / f"rl_model_{steps}_steps.zip").write_bytes(b"")
+    assert latest_snapshot(run)[1] == 64
+    (run / "checkpoints" / "rl_model_96_steps.zip").write_bytes(b"")
+    assert latest_snapshot(run) == (run / "checkpoints" / "rl_model_96_steps.zip", 96)

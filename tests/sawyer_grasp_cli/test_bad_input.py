@@ -412,6 +412,26 @@ CASES: dict[str, Case] = {
         2,
         "--hp learning_rate: expected a number, got 'abc'",
     ),
+    "train neither out nor resume": (
+        lambda d: ["train", "--timesteps", "64"],
+        2,
+        "train needs --out RUN (a new run folder) or --resume RUN",
+    ),
+    "train resume not a run": (
+        lambda d: ["train", "--resume", str(d), "--timesteps", "64"],
+        2,
+        "not a run folder of 'sawyer-grasp train' (expected its config.json)",
+    ),
+    "train resume with a setting": (
+        lambda d: ["train", "--resume", str(d), "--timesteps", "64", "--seed", "3"],
+        2,
+        "--seed cannot be given with it",
+    ),
+    "train resume without timesteps": (
+        lambda d: ["train", "--resume", str(d)],
+        2,
+        "--resume needs --timesteps",
+    ),
     "replay port out of range": (
         lambda d: ["replay", "p.json", "--port", "70000"],
         2,
