@@ -45,7 +45,7 @@ from analytic_planner.progress import stage_bar
 from analytic_planner.scoring import Scores
 from meshes.mass import center_of_mass
 from sawyer_grasp_common.errors import InputError
-from sawyer_grasp_env.sim.process import cache_dir
+from sawyer_grasp_env.sim.process import atomic_write_text, cache_dir
 
 #: The arrays of a cache file beside the table's: the resting poses and per-pose gravity.
 POSE_FIELDS = ("stable_poses", "stable_probs", "pose_gravity_resistance")
@@ -274,9 +274,29 @@ def candidates_cached(
     budget: CandidateBudget | None = None,
     gripper: GripperSpec | None = None,
 ) -> bool:
-    """Whether :func:`object_candidates` would read this mesh's candidates from the cache."""
-    key = _key(mesh, budget or CandidateBudget(), gripper or GripperSpec())
-    return (cache_dir() / f"candidates-{key}.npz").exists()
+    """Whether :func:`object_candidates` would answer from the cache (its candidates, or its
+    refusal of an object without any)."""
+    path = _cache_path(mesh, budget or CandidateBudget(), gripper or GripperSpec())
+    return path.exists() or _refusal_path(path).exists()
+
+
+def cached_refusal(
+    mesh: trimesh.Trimesh,
+    budget: CandidateBudget | None = None,
+    gripper: GripperSpec | None = None,
+) -> str | None:
+    """Why :func:`object_candidates` refused this object before (it has no candidate for the
+    gripper), or None when it did not."""
+    path = _refusal_path(_cache_path(mesh, budget or CandidateBudget(), gripper or GripperSpec()))
+    return path.read_text().strip() if path.exists() else None
+
+
+def _cache_path(mesh: trimesh.Trimesh, budget: CandidateBudget, spec: GripperSpec) -> Path:
+    return cache_dir() / f"candidates-{_key(mesh, budget, spec)}.npz"
+
+
+def _refusal_path(path: Path) -> Path:
+    return path.with_suffix(".refused.txt")
 
 
 def object_candidates(
@@ -286,14 +306,29 @@ def object_candidates(
 ) -> ObjectCandidates:
     """The object's candidates for ``gripper`` (default: slot 3) drawn within ``budget``
     (default :class:`CandidateBudget`), from the cache when this mesh, gripper and
-    configuration were seen."""
+    configuration were seen.
+
+    Raises
+    ------
+    InputError
+        When the object has no collision-free candidate for the gripper. The reason is cached
+        too (the candidates are drawn with a fixed seed, so it is a property of the mesh,
+        budget and gripper): every later process refuses the object at once.
+    """
     spec = gripper or GripperSpec()
     budget = budget or CandidateBudget()
-    path = cache_dir() / f"candidates-{_key(mesh, budget, spec)}.npz"
+    path = _cache_path(mesh, budget, spec)
     if path.exists():
         with np.load(path) as data:
             return ObjectCandidates.from_arrays(data)
-    cands = _compute(mesh, budget, spec)
+    refused = cached_refusal(mesh, budget, spec)
+    if refused is not None:
+        raise InputError(refused)
+    try:
+        cands = _compute(mesh, budget, spec)
+    except ValueError as err:
+        atomic_write_text(_refusal_path(path), f"{err}\n")
+        raise
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
     os.close(fd)
     np.savez(tmp, allow_pickle=False, **cands.arrays())

@@ -20,6 +20,7 @@ import numpy as np
 from sawyer_grasp_common.errors import InputError
 from sawyer_grasp_env.candidates import (
     ObjectCandidates,
+    cached_refusal,
     load_object_mesh,
     object_candidates,
     object_files,
@@ -113,6 +114,9 @@ class ObjectSet:
                     "with EnvConfig(skip_unreadable=True), such files are left out)"
                 ) from None
             return self._exclude(idx, err)
+        refused = cached_refusal(mesh, self.config.candidate_budget, self.config.sim.gripper)
+        if refused is not None:  # refused by an earlier process: no work to announce
+            return self._exclude(idx, InputError(refused))
         self._announce_first_use(idx, mesh)
         try:
             self.candidates[idx] = object_candidates(

@@ -94,3 +94,29 @@ def test_only_likely_resting_poses_ask_for_more_rounds() -> None:
 def test_a_bad_budget_is_refused(bad: dict[str, float]) -> None:
     with pytest.raises(ValueError, match=next(iter(bad))):
         CandidateBudget(**bad)  # type: ignore[arg-type]
+
+
+def test_an_object_without_candidates_is_refused_once_and_then_from_the_cache(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A 12 cm cube has no pair the 3.6-7.4 cm opening fits: the refusal is cached with its
+    reason, so a later process refuses it at once (no pair search) and with the same words."""
+    import sawyer_grasp_env.candidates as candidates
+    from sawyer_grasp_env.candidates import cached_refusal
+
+    big = trimesh.creation.box((0.121, 0.122, 0.123))  # a size no other test uses
+    budget = CandidateBudget(pairs=50)
+    assert cached_refusal(big, budget) is None and not candidates_cached(big, budget)
+    with pytest.raises(ValueError, match="apart") as first:
+        object_candidates(big, budget)
+    assert cached_refusal(big, budget) == str(first.value)
+    assert candidates_cached(big, budget)
+    assert cached_refusal(big, CandidateBudget(pairs=60)) is None  # its own budget only
+
+    def no_search(*args: object) -> None:
+        raise AssertionError("searched again")
+
+    monkeypatch.setattr(candidates, "_compute", no_search)
+    with pytest.raises(ValueError) as again:
+        object_candidates(big, budget)
+    assert str(again.value) == str(first.value)

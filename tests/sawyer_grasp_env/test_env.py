@@ -487,24 +487,31 @@ def test_first_use_of_an_object_says_what_it_builds_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """A fresh cache: one line per object before its collision shape and candidates are built
-    (when stderr is not a terminal too), with an estimate; nothing once they are cached."""
+    (when stderr is not a terminal too), with an estimate; nothing once they are cached. An
+    object too large for the gripper is said once too, and later left out at once, for the
+    same reason, with no line about building."""
     import trimesh
 
     monkeypatch.setenv("SAWYER_GRASP_CACHE", str(tmp_path / "cache"))
     objects = tmp_path / "objects"
     objects.mkdir()
     trimesh.creation.box((0.05, 0.05, 0.05)).export(objects / "block.obj")
+    trimesh.creation.box((0.12, 0.12, 0.12)).export(objects / "crate.obj")
+    reasons = []
     for first in (True, False):
-        env = _make(objects=str(objects))
+        with pytest.warns(UserWarning, match="leaving out .*crate.obj"):
+            env = _make(objects=str(objects))
         env.reset(seed=0)
+        reasons.append(env.unwrapped.objects.excluded)
         env.close()
         err = capsys.readouterr().err
         said = [line for line in err.splitlines() if "first use of" in line]
         if first:
-            assert len(said) == 1 and "block.obj" in said[0]
+            assert len(said) == 2 and "block.obj" in said[0] and "crate.obj" in said[1]
             assert "collision shape (CoACD" in said[0] and "grasp candidates (1-15 s)" in said[0]
         else:
             assert said == []
+    assert reasons[0] == reasons[1] and "apart" in reasons[0][1]
 
 
 def test_a_slot_2_simulation_is_offered_only_what_slot_2_can_grasp() -> None:
