@@ -18,12 +18,13 @@ from agents.train import checkpoints, read_run_record
 from sawyer_grasp_common.parallel import Backend
 
 
-def run_models(run: Path) -> list[tuple[int, Path]]:
-    """(environment steps, model file) of a run folder, in step order."""
+def run_models(run: Path, every: int | None = None) -> list[tuple[int, Path]]:
+    """(environment steps, model file) of a run folder, in step order: the cloned start, the
+    checkpoints (with ``every``, only those at a multiple of it) and the final model."""
     found = []
     if (run / "warm_start.zip").is_file():
         found.append((0, run / "warm_start.zip"))
-    found.extend(checkpoints(run))
+    found.extend((s, p) for s, p in checkpoints(run) if every is None or s % every == 0)
     if (run / "model.zip").is_file():  # none yet while a run's first segment goes on
         steps = int(read_run_record(run)["hyperparameters"]["n_timesteps"])
         found.append((steps, run / "model.zip"))
@@ -31,7 +32,7 @@ def run_models(run: Path) -> list[tuple[int, Path]]:
 
 
 def run_points(
-    run: Path, objects: str, episodes: int, seed: int, backend: Backend
+    run: Path, objects: str, episodes: int, seed: int, backend: Backend, every: int | None = None
 ) -> list[tuple[int, Evaluation]]:
     """(steps, evaluation) of every model of ``run`` on the same seeded episodes."""
     import shutil
@@ -39,7 +40,7 @@ def run_points(
 
     points = []
     with tempfile.TemporaryDirectory() as tmp:
-        for steps, path in run_models(run):
+        for steps, path in run_models(run, every):
             # a model is evaluated beside its run's config.json (its algorithm and action mode)
             copy = Path(tmp) / f"{steps}" / "model.zip"
             copy.parent.mkdir()
@@ -58,13 +59,14 @@ def curve(
     baselines: list[str],
     backend: Backend,
     pose_cue: str = "none",
+    every: int | None = None,
 ) -> dict[str, Any]:
     """Evaluations of every model of each run and of the baselines, on the same episodes:
     ``{"runs": {folder name: [(steps, Evaluation), ...]}, "baselines": {policy: Evaluation}}``
     (the baselines in an env with ``pose_cue``, which leaves the episodes as they are; each
     model in its own run's env).
     """
-    points = {run.name: run_points(run, objects, episodes, seed, backend) for run in runs}
+    points = {run.name: run_points(run, objects, episodes, seed, backend, every) for run in runs}
     env: dict[str, Any] = {"pose_cue": pose_cue} if pose_cue != "none" else {}
     lines = {b: evaluate(b, objects, episodes, seed, backend=backend, **env) for b in baselines}
     return {"runs": points, "baselines": lines}
@@ -117,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
         default="none",
         help="the baselines' env (camera: for corrected:METRIC)",
     )
+    parser.add_argument(
+        "--every", type=int, help="only the checkpoints at a multiple of EVERY steps (all)"
+    )
     parser.add_argument("--png", type=Path, required=True)
     args = parser.parse_args(argv)
     data = curve(
@@ -127,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         args.baseline,
         Backend("local", args.workers),
         args.pose_cue,
+        args.every,
     )
     for name, points in data["runs"].items():
         for steps, r in points:

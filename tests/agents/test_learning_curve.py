@@ -15,11 +15,14 @@ def test_models_of_a_run_in_step_order(tmp_path: Path) -> None:
         (tmp_path / "checkpoints" / name).write_text("x")
     (tmp_path / "warm_start.zip").write_text("x")
     (tmp_path / "model.zip").write_text("x")
-    record = {"hyperparameters": {"n_timesteps": 8192}}
+    record = {"config": {}, "hyperparameters": {"n_timesteps": 8192}}
     (tmp_path / "config.json").write_text(json.dumps(record))
     steps = [s for s, _ in run_models(tmp_path)]
     assert steps == [0, 512, 4096, 8192]
     assert run_models(tmp_path)[-1][1].name == "model.zip"
+    assert [s for s, _ in run_models(tmp_path, every=2048)] == [0, 4096, 8192]
+    (tmp_path / "model.zip").unlink()  # a first sitting still going on
+    assert [s for s, _ in run_models(tmp_path)] == [0, 512, 4096]
 
 
 def test_the_curve_is_drawn(tmp_path: Path) -> None:

@@ -119,34 +119,34 @@ def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(tmp_path: Pa
     from agents.train import resume
     from sawyer_grasp_common.errors import InputError
 
-    hp = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 1}
     cfg = TrainConfig(
         "ppo",
         "select",
-        timesteps=64,
-        eval_freq=64,
-        checkpoint_freq=32,
+        timesteps=32,
+        eval_freq=32,
+        checkpoint_freq=16,
         overrides=hp,
         **TINY,  # type: ignore[arg-type]
     )
     first = load_model(train(cfg, tmp_path / "run"))
-    assert first.num_timesteps == 64
+    assert first.num_timesteps == 32
     shutil.copytree(tmp_path / "run", tmp_path / "again")
-    models = [load_model(resume(tmp_path / r, 128)) for r in ("run", "again")]
-    assert models[0].num_timesteps == 128
+    models = [load_model(resume(tmp_path / r, 64)) for r in ("run", "again")]
+    assert models[0].num_timesteps == 64
     np.testing.assert_array_equal(_params(models[0]), _params(models[1]))
     assert not np.array_equal(_params(models[0]), _params(first))  # it did learn on
     run = tmp_path / "run"
     steps = sorted(int(p.name.split("_")[2]) for p in (run / "checkpoints").glob("*.zip"))
-    assert steps == [32, 64, 96, 128]
+    assert steps == [16, 32, 48, 64]
     with np.load(run / "eval" / "evaluations.npz") as data:
-        assert list(data["timesteps"]) == [64, 128]  # the first segment's evaluation kept
+        assert list(data["timesteps"]) == [32, 64]  # the first segment's evaluation kept
     assert len(list((run / "tb").iterdir())) == 1  # one TensorBoard run, continued
     record = json.loads((run / "config.json").read_text())
-    assert record["hyperparameters"]["n_timesteps"] == 128
-    assert [(s["from_step"], s["to_step"]) for s in record["segments"]] == [(0, 64), (64, 128)]
-    with pytest.raises(InputError, match="at 128 steps already"):
-        resume(run, 128)
+    assert record["hyperparameters"]["n_timesteps"] == 64
+    assert [(s["from_step"], s["to_step"]) for s in record["segments"]] == [(0, 32), (32, 64)]
+    with pytest.raises(InputError, match="at 64 steps already"):
+        resume(run, 64)
 
 
 def test_the_furthest_snapshot_is_resumed_from(tmp_path: Path) -> None:
