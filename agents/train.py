@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import re
 import subprocess
+import sys
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -301,17 +302,50 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
     _write_run_record(config, out, record, facts)
     start = time.perf_counter()
     try:
-        model.learn(
-            total_timesteps=steps,
-            callback=_callbacks(config, out, n_envs, eval_env),
-            progress_bar=progress_bar,
-        )
+        stopped = _learn(model, steps, _callbacks(config, out, n_envs, eval_env), progress_bar)
         model.save(out / "model.zip")
     finally:
-        env.close()
-        eval_env.close()
-    _record_segment(out, 0, int(model.num_timesteps), time.perf_counter() - start)
+        _close(env, eval_env)
+    _record_segment(out, 0, int(model.num_timesteps), time.perf_counter() - start, None, stopped)
     return out / "model.zip"
+
+
+def _learn(
+    model: Any, steps: int, callbacks: list[Any], progress_bar: bool, resumed: bool = False
+) -> bool:
+    """``model.learn`` for ``steps`` more steps; whether Ctrl-C (or SIGTERM, a scheduler's
+    stop) ended it first. Stopped, the model is kept as its last update left it (as rl-zoo
+    does), so that the sitting's work is saved and ``--resume`` goes on from it."""
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        model.learn(
+            total_timesteps=steps,
+            callback=callbacks,
+            reset_num_timesteps=not resumed,
+            progress_bar=progress_bar,
+        )
+    except KeyboardInterrupt:
+        print(f"stopped at {model.num_timesteps} steps: model.zip kept", file=sys.stderr)
+        return True
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return False
+
+
+def _close(*envs: Any) -> None:
+    """Close the vectorized envs; workers that a Ctrl-C at the terminal already ended (they
+    share its process group) are ended, not waited on."""
+    for env in envs:
+        try:
+            env.close()
+        except (EOFError, BrokenPipeError, ConnectionResetError):
+            for process in getattr(env, "processes", []):
+                process.terminate()
 
 
 def checkpoints(run: Path) -> list[tuple[int, Path]]:
@@ -408,30 +442,31 @@ def resume(
         done = int(model.num_timesteps)  # the snapshot's own count
         model.set_random_seed(config.seed + done)
         start = time.perf_counter()
-        model.learn(
-            total_timesteps=timesteps - done,
-            callback=_callbacks(config, run, n_envs, eval_env),
-            reset_num_timesteps=False,
-            progress_bar=progress_bar,
-        )
+        callbacks = _callbacks(config, run, n_envs, eval_env)
+        stopped = _learn(model, timesteps - done, callbacks, progress_bar, resumed=True)
         model.save(run / "model.zip")
     finally:
-        env.close()
-        eval_env.close()
-    _record_segment(run, done, int(model.num_timesteps), time.perf_counter() - start, config)
+        _close(env, eval_env)
+    seconds = time.perf_counter() - start
+    _record_segment(run, done, int(model.num_timesteps), seconds, config, stopped)
     return run / "model.zip"
 
 
 def _record_segment(
-    run: Path, start: int, end: int, seconds: float, config: TrainConfig | None = None
+    run: Path,
+    start: int,
+    end: int,
+    seconds: float,
+    config: TrainConfig | None = None,
+    stopped: bool = False,
 ) -> None:
-    """Add a finished segment to the run record; ``n_timesteps`` becomes ``model.zip``'s
-    (and the config ``config``, when a segment changed it)."""
+    """Add a sitting to the run record; ``n_timesteps`` becomes ``model.zip``'s (and the
+    config ``config``, when a sitting changed it). ``stopped``: ended by Ctrl-C or SIGTERM."""
     record = read_run_record(run)
     if config is not None:
         record["config"] = asdict(config)
     record["hyperparameters"]["n_timesteps"] = end
-    segment = {"from_step": start, "to_step": end, "seconds": round(seconds, 1)}
+    segment = {"from_step": start, "to_step": end, "seconds": round(seconds, 1), "stopped": stopped}
     record["segments"] = [*record.get("segments", []), {**segment, "git_revision": _revision()}]
     (run / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
 
