@@ -167,3 +167,43 @@ def test_the_furthest_snapshot_is_resumed_from(tmp_path: Path) -> None:
     assert latest_snapshot(run)[1] == 64
     (run / "checkpoints" / "rl_model_96_steps.zip").write_bytes(b"")
     assert latest_snapshot(run) == (run / "checkpoints" / "rl_model_96_steps.zip", 96)
+
+
+@pytest.mark.slow
+def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A scheduler's SIGTERM (or Ctrl-C) mid-run: the model as its last update left it is
+    saved and the sitting recorded as stopped, at the steps it reached; --resume goes on."""
+    import os
+    import signal
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import agents.train as training
+    from agents.train import resume
+
+    class Stop(BaseCallback):  # type: ignore[misc]
+        def _on_step(self) -> bool:
+            if self.num_timesteps == 24:
+                os.kill(os.getpid(), signal.SIGTERM)
+            return True
+
+    made = training._callbacks
+    monkeypatch.setattr(training, "_callbacks", lambda *a: [*made(*a), Stop()])
+    hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 1}
+    cfg = TrainConfig("ppo", "select", timesteps=64, eval_freq=1000, overrides=hp, **TINY)  # type: ignore[arg-type]
+    stopped = load_model(train(cfg, tmp_path / "run"))
+    assert stopped.num_timesteps == 24
+    record = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert record["segments"][-1] | {"seconds": 0, "git_revision": ""} == {
+        "from_step": 0,
+        "to_step": 24,
+        "stopped": True,
+        "seconds": 0,
+        "git_revision": "",
+    }
+    monkeypatch.setattr(training, "_callbacks", made)
+    # PPO collects whole rollouts of 16: the sitting ends at the first at or beyond 48
+    assert load_model(resume(tmp_path / "run", 48)).num_timesteps == 24 + 2 * 16
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # the handler was put back
