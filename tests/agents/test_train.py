@@ -191,6 +191,7 @@ def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
 
     made = training._callbacks
     monkeypatch.setattr(training, "_callbacks", lambda *a: [*made(*a), Stop()])
+    before = signal.getsignal(signal.SIGTERM)
     hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 1}
     cfg = TrainConfig("ppo", "select", timesteps=64, eval_freq=1000, overrides=hp, **TINY)  # type: ignore[arg-type]
     stopped = load_model(train(cfg, tmp_path / "run"))
@@ -206,4 +207,4 @@ def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
     monkeypatch.setattr(training, "_callbacks", made)
     # PPO collects whole rollouts of 16: the sitting ends at the first at or beyond 48
     assert load_model(resume(tmp_path / "run", 48)).num_timesteps == 24 + 2 * 16
-    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # the handler was put back
+    assert signal.getsignal(signal.SIGTERM) == before  # the handler was put back

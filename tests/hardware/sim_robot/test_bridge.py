@@ -192,6 +192,13 @@ def _wait_until_moving(watch: Observer, timeout: float) -> None:
     pytest.fail(f"the arm did not start moving within {timeout} s")
 
 
+def _as_in_a_terminal() -> None:
+    """Ctrl-C's default action, as in the operator's terminal. A suite run as a background job
+    (``make test &``) starts its children with SIGINT ignored, and a Python started so never
+    raises KeyboardInterrupt: the replay would run its trial to the end."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
     """Ctrl-C in the replay's terminal: the replay commands the angles the arm is at (as
     intera_interface's exit_control_mode does) and the arm stays there. (Intera's own 0.2 s
@@ -206,7 +213,13 @@ def test_ctrl_c_holds_the_arm_where_it_is(folder: Path, tmp_path: Path) -> None:
         "--tag", str(folder / "tag.yaml"), "--execute", "--auto", "--log", str(log),
     ]  # fmt: skip
     try:
-        replay = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        replay = subprocess.Popen(
+            argv,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            preexec_fn=_as_in_a_terminal,
+        )
         _wait_until_moving(watch, timeout=60.0)  # mid-motion to the pre-grasp, however loaded
         replay.send_signal(signal.SIGINT)
         pressed = time.monotonic()
