@@ -17,6 +17,8 @@ ACTION_SPACES = {
     "sac": ("select_residual", "residual"),
     "maskable_ppo": ("select",),
 }
+#: The (algorithm, action mode) pairs the slot policy (``--policy-arch slots``) serves.
+SLOT_ALGOS = (("ppo", "select_residual"), ("maskable_ppo", "select"))
 
 
 def require_rl() -> None:

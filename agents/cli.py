@@ -121,8 +121,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="mlp",
         help=(
             "slots: one network shared by the offered slots scores each and gives its residual "
-            "(agents/slot_policy.py; PPO, select_residual); mlp: one MLP over the whole "
-            "observation (mlp)"
+            "(agents/slot_policy.py; PPO in select_residual, or maskable_ppo in select: scores "
+            "alone); mlp: one MLP over the whole observation (mlp)"
         ),
     )
     t.add_argument(

@@ -10,7 +10,10 @@ the observation). Here one small network reads one slot at a time
 them, and the object's numbers) and gives that slot a score and a residual (with the pose cue, a
 correction to the camera's aim); the scores of all
 slots are the selection part of the action, and the residual is the softmax-weighted mix of
-the slots' residuals (in effect the best slot's). The same rule applies to every slot, so it
+the slots' residuals (in effect the best slot's). In the ``select`` mode (MaskablePPO's
+``Discrete(top_k)``) the network gives scores alone, and they are the categorical's logits, so
+that the clone's cross-entropy and the policy's distribution are one and the same. The same
+rule applies to every slot, so it
 cannot depend on where a candidate sits in the list, only on what it is (the slot-equivariant
 scorers of pointer networks; Vinyals et al., NeurIPS 2015).
 
@@ -48,7 +51,8 @@ RELATIVE_SCALE = 10.0
 
 class SlotScorer(BaseFeaturesExtractor):
     """Per slot, a score and a residual from one shared MLP; out: ``top_k`` scores in (-1, 1)
-    then the 6 residual numbers (the ``select_residual`` action's layout).
+    then the 6 residual numbers (the ``select_residual`` action's layout), or with
+    ``residual=False`` the ``top_k`` raw scores alone (the ``select`` mode's logits).
 
     Parameters
     ----------
@@ -63,6 +67,9 @@ class SlotScorer(BaseFeaturesExtractor):
         Width of the shared network's two hidden layers.
     temperature : float
         Of the softmax that mixes the slots' residuals by their scores.
+    residual : bool
+        The action has a residual (``select_residual``); False: the ``select`` mode, whose
+        action is the slot alone.
     """
 
     def __init__(
@@ -73,10 +80,11 @@ class SlotScorer(BaseFeaturesExtractor):
         slot_model: bool,
         hidden: int = 32,
         temperature: float = 0.1,
+        residual: bool = True,
     ) -> None:
-        super().__init__(observation_space, top_k + RESIDUAL)
+        super().__init__(observation_space, top_k + (RESIDUAL if residual else 0))
         self.top_k, self.cue, self.slot_model = top_k, cue, slot_model
-        self.temperature = temperature
+        self.temperature, self.residual = temperature, residual
         expected = state_size(top_k, cue, slot_model)
         if observation_space.shape != (expected,):
             raise ValueError(
@@ -90,7 +98,7 @@ class SlotScorer(BaseFeaturesExtractor):
             nn.Tanh(),
             nn.Linear(hidden, hidden),
             nn.Tanh(),
-            nn.Linear(hidden, 1 + RESIDUAL),
+            nn.Linear(hidden, 1 + (RESIDUAL if residual else 0)),
         )
 
     def valid(self, obs: torch.Tensor) -> torch.Tensor:
@@ -123,23 +131,25 @@ class SlotScorer(BaseFeaturesExtractor):
         """(b, top_k) raw scores (:data:`EMPTY_SCORE` for empty slots) and (b, top_k, 6)
         residuals, one per slot: with the pose cue, the slot's camera residual (clipped to
         the action's [-1, 1]) plus the network's correction, so that the camera's aim is
-        where a residual starts, not something to learn."""
+        where a residual starts, not something to learn ((b, top_k, 0) with no residual)."""
         inputs = self.slot_inputs(obs)
-        out = self.net(inputs)  # (b, k, 7)
+        out = self.net(inputs)  # (b, k, 7), or (b, k, 1) with no residual
         score = torch.where(self.valid(obs), out[..., 0], torch.full_like(out[..., 0], EMPTY_SCORE))
         residual = out[..., 1:]
-        if self.cue:  # the camera's aim, within the action's bounds, plus what is learned
+        if self.cue and self.residual:  # the camera's aim, within bounds, plus what is learned
             residual = residual + inputs[..., SLOT : SLOT + SLOT_CUE].clamp(-1.0, 1.0)
         return score, residual
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         score, residuals = self.scores_and_residuals(obs)
+        if not self.residual:  # the select mode's logits
+            return score
         weight = torch.softmax(score / self.temperature, dim=1).unsqueeze(2)
         residual = (weight * residuals).sum(dim=1)
         return torch.cat([torch.tanh(score), residual], dim=1)
 
     def imitation_loss(
-        self, obs: torch.Tensor, choice: torch.Tensor, residual: torch.Tensor
+        self, obs: torch.Tensor, choice: torch.Tensor, residual: torch.Tensor | None = None
     ) -> torch.Tensor:
         """Behaviour-cloning loss: the cross-entropy of the demonstrated slot under the softmax
         of the scores (a choice is learned as an order of the slots, whatever the scores'
@@ -150,27 +160,35 @@ class SlotScorer(BaseFeaturesExtractor):
         obs : (b, d) float
         choice : (b,) long
             The demonstrated slot.
-        residual : (b, 6) float
-            The demonstrated residual, action units.
+        residual : (b, 6) float or None
+            The demonstrated residual, action units (None in the ``select`` mode).
         """
         score, residuals = self.scores_and_residuals(obs)
         ce = nn.functional.cross_entropy(score, choice)
+        if residual is None or not self.residual:
+            return ce
         mine = residuals[torch.arange(len(choice)), choice]
         return ce + ((mine - residual) ** 2).mean()
 
 
 def slot_policy_kwargs(
-    base: dict[str, Any], top_k: int, cue: bool, slot_model: bool
+    base: dict[str, Any], top_k: int, cue: bool, slot_model: bool, residual: bool = True
 ) -> dict[str, Any]:
     """``policy_kwargs`` for a :class:`SlotScorer` policy: ``base``'s (``log_std_init``, the
     critic's ``net_arch``) with the extractor, an actor of no layers, no orthogonal init, and a
-    scorer of its own for the critic."""
+    scorer of its own for the critic. ``residual=False``: the ``select`` mode's (MaskablePPO),
+    whose scores are the logits."""
     arch = base.get("net_arch", [64, 64])
     vf = arch.get("vf", [64, 64]) if isinstance(arch, dict) else list(arch)
     kwargs = {k: v for k, v in base.items() if k != "net_arch"}
     kwargs.update(
         features_extractor_class=SlotScorer,
-        features_extractor_kwargs={"top_k": top_k, "cue": cue, "slot_model": slot_model},
+        features_extractor_kwargs={
+            "top_k": top_k,
+            "cue": cue,
+            "slot_model": slot_model,
+            "residual": residual,
+        },
         net_arch={"pi": [], "vf": vf},
         ortho_init=False,
         share_features_extractor=False,  # the critic's loss does not move the actor's scores

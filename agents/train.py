@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from agents.algorithms import ACTION_SPACES, algorithm, require_rl
+from agents.algorithms import ACTION_SPACES, SLOT_ALGOS, algorithm, require_rl
 from sawyer_grasp_common.errors import InputError
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -61,8 +61,8 @@ class TrainConfig:
         ranks with.
     policy_arch : {"mlp", "slots"}
         ``"slots"``: one network shared by the slots scores each and gives its residual
-        (:mod:`agents.slot_policy`; PPO in the ``select_residual`` mode); ``"mlp"``: SB3's
-        MLP over the whole observation.
+        (:mod:`agents.slot_policy`; PPO in the ``select_residual`` mode, or MaskablePPO in the
+        ``select`` mode, scores alone); ``"mlp"``: SB3's MLP over the whole observation.
     """
 
     algo: str = "ppo"
@@ -85,13 +85,10 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.policy_arch not in ("mlp", "slots"):
             raise InputError(f"policy_arch must be mlp or slots, got {self.policy_arch!r}")
-        if self.policy_arch == "slots" and (self.algo, self.action_mode) != (
-            "ppo",
-            "select_residual",
-        ):
+        if self.policy_arch == "slots" and (self.algo, self.action_mode) not in SLOT_ALGOS:
             raise InputError(
-                "--policy-arch slots is PPO in the select_residual action mode, got "
-                f"{self.algo} in {self.action_mode}"
+                "--policy-arch slots is PPO in the select_residual action mode or maskable_ppo "
+                f"in the select mode, got {self.algo} in {self.action_mode}"
             )
         if self.pose_cue not in ("none", "camera"):
             raise InputError(f"pose_cue must be none or camera, got {self.pose_cue!r}")
@@ -224,6 +221,7 @@ def _arch(hp: dict[str, Any], config: TrainConfig) -> dict[str, Any]:
         EnvConfig().top_k,
         config.pose_cue == "camera",
         config.slot_model is not None,
+        residual=config.action_mode != "select",
     )
     return {**hp, "policy_kwargs": kwargs}
 

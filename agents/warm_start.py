@@ -145,7 +145,8 @@ def clone(sb3_model: Any, demos: Demonstrations, epochs: int = 300, lr: float = 
     for _ in range(epochs):
         kwargs = {"action_masks": masks} if maskable else {}
         if slots:  # the slot scorer learns the choice as an order of the slots
-            loss = policy.features_extractor.imitation_loss(obs, choice, target[:, -6:])
+            residual = None if discrete else target[:, -6:]
+            loss = policy.features_extractor.imitation_loss(obs, choice, residual)
         else:
             dist = policy.get_distribution(obs, **kwargs)
             if discrete:

@@ -1,6 +1,7 @@
 """The slot policy: one rule for every slot (permuting the slots permutes the scores and leaves
 the residual), empty slots never chosen, and a clone of "the slot the model rates highest"
-that holds on observations it was not cloned from."""
+that holds on observations it was not cloned from; in the select mode, its scores are
+MaskablePPO's logits."""
 
 from __future__ import annotations
 
@@ -152,3 +153,43 @@ def test_a_clone_of_the_highest_rated_slot_holds_on_new_lists() -> None:
     policy = model.policy  # type: ignore[attr-defined]
     assert torch.equal(policy.action_net.weight, torch.eye(K + 6))  # still the identity
     assert float(policy.log_std.detach().mean()) == pytest.approx(-1.6)  # the noise left alone
+
+
+class _SelectEnv(gym.Env):  # type: ignore[type-arg]
+    observation_space = _space()
+    action_space = gym.spaces.Discrete(K)
+
+
+def test_in_the_select_mode_the_scores_are_the_logits_and_the_clone_holds() -> None:
+    """MaskablePPO with the scorer: its categorical is the softmax of the slots' scores
+    (permuted with the slots, nothing on an empty slot), and cloned to take the slot of
+    highest P it does so on lists it was not cloned from."""
+    from sb3_contrib import MaskablePPO
+
+    from agents.warm_start import Demonstrations, agreement, clone
+
+    kwargs = slot_policy_kwargs({}, K, cue=True, slot_model=True, residual=False)
+    model = MaskablePPO("MlpPolicy", _SelectEnv(), seed=0, n_steps=64, policy_kwargs=kwargs)
+    fix_identity_head(model)
+    rng = np.random.default_rng(2)
+
+    def demos(n: int) -> Demonstrations:
+        d = _demos(rng, n)
+        return Demonstrations(d.obs, d.masks, d.choice, d.choice[:, None], d.value)
+
+    train, held = demos(300), demos(300)
+    clone(model, train, epochs=300, lr=3e-3)
+    assert agreement(model, held) >= 0.9
+    policy = model.policy
+    obs = torch.as_tensor(held.obs[:8])
+    with torch.no_grad():
+        score, _ = policy.features_extractor.scores_and_residuals(obs)
+        dist = policy.get_distribution(obs, action_masks=held.masks[:8])
+        probs = dist.distribution.probs
+        order = rng.permutation(K)
+        permuted = policy.features_extractor(torch.as_tensor(_permuted(held.obs[:8], order)))
+    offered = torch.where(torch.as_tensor(held.masks[:8]), score, torch.tensor(-torch.inf))
+    np.testing.assert_allclose(probs, torch.softmax(offered, dim=1), atol=1e-6)
+    assert float(probs[:, 6:].max()) == 0.0  # the two empty slots
+    np.testing.assert_allclose(permuted, score[:, order], atol=1e-5)
+    assert torch.equal(policy.action_net.weight, torch.eye(K))
