@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from agents.policies import Policy, policy_named
-from analytic_planner.stats import wilson
+from analytic_planner.stats import sign_test, wilson
 from sawyer_grasp_common.parallel import Backend, run_tasks
 
 
@@ -57,7 +57,8 @@ class Evaluation:
         return out
 
     def to_json(self) -> dict[str, Any]:
-        """The record ``sawyer-grasp evaluate --json`` prints."""
+        """The record ``sawyer-grasp evaluate --json`` prints (with each episode's outcome and
+        object, in episode order, for paired comparisons of one's own)."""
         return {
             "policy": self.policy,
             "objects": self.objects,
@@ -66,7 +67,51 @@ class Evaluation:
             "success_rate": self.success_rate,
             "ci95": list(self.ci95),
             "per_object": self.per_object(),
+            "episode_success": list(self.success),
+            "episode_objects": list(self.object_names),
         }
+
+
+@dataclass(frozen=True)
+class Paired:
+    """One policy against another on the same episodes.
+
+    Attributes
+    ----------
+    won, lost : int
+        Episodes the first succeeds in and the second fails, and the other way round.
+    p_value : float
+        Two-sided exact sign test of ``won`` against ``lost`` (:func:`sign_test`).
+    """
+
+    won: int
+    lost: int
+    p_value: float
+
+
+def same_episodes(a: Evaluation, b: Evaluation) -> bool:
+    """Whether two evaluations ran the same seeded episodes (objects, seed, episode objects)."""
+    return (a.objects, a.seed, a.object_names) == (b.objects, b.seed, b.object_names)
+
+
+def paired(a: Evaluation, b: Evaluation) -> Paired:
+    """``a`` against ``b``, episode by episode.
+
+    Raises
+    ------
+    ValueError
+        When the two are not the same episodes (objects, seed, episodes and each episode's
+        object must agree).
+    """
+    if not same_episodes(a, b):
+        raise ValueError(
+            f"a paired comparison needs the same episodes: got {a.policy} on {a.objects} "
+            f"({len(a.success)} from seed {a.seed}) and {b.policy} on {b.objects} "
+            f"({len(b.success)} from seed {b.seed}), or other objects drawn"
+        )
+    won = sum(x and not y for x, y in zip(a.success, b.success, strict=True))
+    lost = sum(y and not x for x, y in zip(a.success, b.success, strict=True))
+    return Paired(won, lost, sign_test(won, lost))
 
 
 def evaluate(
@@ -187,14 +232,31 @@ def model_env(policy: str) -> dict[str, str]:
     return env
 
 
+def _paired_lines(results: list[Evaluation], w: int) -> list[str]:
+    """Each policy after the first against the first, on the same episodes (none when there
+    is one policy)."""
+    if len(results) < 2:
+        return []
+    first = results[0]
+    lines = ["", f"{'paired, against ' + first.policy:<{w}} {'won':>8} {'lost':>8} {'sign p':>8}"]
+    for r in results[1:]:
+        if not same_episodes(r, first):
+            lines.append(f"{r.policy:<{w}} (other episodes: not paired)")
+            continue
+        d = paired(r, first)
+        lines.append(f"{r.policy:<{w}} {d.won:>8} {d.lost:>8} {d.p_value:>8.3f}")
+    return lines
+
+
 #: Object sets up to this size get a row per object in :func:`table` (larger: in ``--json``).
 TABLE_OBJECTS = 30
 
 
 def table(results: list[Evaluation]) -> str:
-    """Policies side by side: success rate, 95% interval, episodes; then a row per object and
-    policy (for sets of up to :data:`TABLE_OBJECTS` objects). The policy column is as wide
-    as its longest name (30 at least), so the columns stay aligned."""
+    """Policies side by side: success rate, 95% interval, episodes; with several, each against
+    the first on the same episodes (:func:`paired`: won, lost, sign-test p); then a row per
+    object and policy (for sets of up to :data:`TABLE_OBJECTS` objects). The policy column
+    is as wide as its longest name (30 at least), so the columns stay aligned."""
     w = max([30, *(len(r.policy) for r in results)])
     head = f"{'policy':<{w}} {'objects':<20} {'success':>8} {'95% CI':>13} {'episodes':>8}"
     lines = [head, "-" * len(head)]
@@ -204,6 +266,7 @@ def table(results: list[Evaluation]) -> str:
             f"{r.policy:<{w}} {r.objects:<20} {r.success_rate:>8.2f} "
             f"{f'{lo:.2f}-{hi:.2f}':>13} {len(r.success):>8}"
         )
+    lines += _paired_lines(results, w)
     names = sorted({o for r in results for o in r.object_names})
     if len(names) > TABLE_OBJECTS:
         lines.append(f"({len(names)} objects: per object in --json)")

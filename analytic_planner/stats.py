@@ -34,6 +34,27 @@ def wilson(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[f
     return low, high
 
 
+def sign_test(won: int, lost: int) -> float:
+    """Two-sided p-value of the exact sign test of a paired comparison: ``won`` pairs that go
+    one way and ``lost`` the other (ties left out), against even odds (scipy's ``binomtest``;
+    1.0 when no pair differs).
+
+    Examples
+    --------
+    >>> round(sign_test(6, 0), 5)  # 2 * 0.5**6
+    0.03125
+    >>> sign_test(0, 0)
+    1.0
+    """
+    if won < 0 or lost < 0:
+        raise InputError(f"need counts of at least 0, got won {won} and lost {lost}")
+    if won + lost == 0:
+        return 1.0
+    from scipy.stats import binomtest
+
+    return float(binomtest(won, won + lost, 0.5).pvalue)
+
+
 def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
     """Area under the ROC curve of ``scores`` for binary ``labels``: the probability that a
     random positive scores above a random negative, ties counting half (Mann-Whitney U). nan

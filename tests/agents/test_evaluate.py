@@ -194,6 +194,8 @@ def test_an_evaluation_record_by_hand() -> None:
         "success_rate": 0.75,
         "ci95": list(wilson(3, 4)),
         "per_object": e.per_object(),
+        "episode_success": [True, False, True, True],
+        "episode_objects": ["cube", "pawn", "cube", "pawn"],
     }
     assert math.isnan(Evaluation("random", "bundled", 0).success_rate)
     lines = table([e]).splitlines()
@@ -206,3 +208,26 @@ def test_an_evaluation_record_by_hand() -> None:
     assert lines[6].split() == ["oracle", "pawn", "0.50", f"{lo:.2f}-{hi:.2f}", "2"]
     exactly = Evaluation("random", "set", 0, [True] * 30, [f"o{k}" for k in range(30)])
     assert len(table([exactly]).splitlines()) == 3 + 2 + 30  # 30 objects still get their rows
+
+
+def test_a_paired_comparison_by_hand() -> None:
+    """Won and lost count the episodes where exactly one of the two succeeds; the sign test of
+    6 won and none lost is 2 * 0.5**6; the table lists each policy against the first; other
+    episodes are refused."""
+    from agents.evaluate import Evaluation, paired, table
+
+    names = [f"o{k}" for k in range(9)]
+    a = Evaluation("a", "set", 0, [True] * 7 + [False, False], names)
+    b = Evaluation("b", "set", 0, [False] * 6 + [True, True, False], names)
+    d = paired(a, b)
+    assert (d.won, d.lost) == (6, 1)  # episodes 0-5 won, 7 lost; 6 and 8 tie
+    assert d.p_value == pytest.approx(2 * 8 / 2**7)  # P(X <= 1) + P(X >= 6) of Bin(7, 1/2)
+    six = paired(a, Evaluation("c", "set", 0, [False] * 6 + [True, False, False], names))
+    assert (six.won, six.lost) == (6, 0) and six.p_value == pytest.approx(2 * 0.5**6)
+    rows = [line.split() for line in table([b, a]).splitlines()]
+    assert ["a", "6", "1", f"{d.p_value:.3f}"] in rows  # a against b, the first
+    assert all(r[:1] != ["a"] or len(r) != 4 or r[1:3] == ["6", "1"] for r in rows)
+    other = Evaluation("d", "set", 1, a.success, names)
+    with pytest.raises(ValueError, match="needs the same episodes"):
+        paired(a, other)
+    assert "d" + " " * 29 + " (other episodes: not paired)" in table([a, other])
