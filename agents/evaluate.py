@@ -238,13 +238,18 @@ def _paired_lines(results: list[Evaluation], w: int) -> list[str]:
     if len(results) < 2:
         return []
     first = results[0]
-    lines = ["", f"{'paired, against ' + first.policy:<{w}} {'won':>8} {'lost':>8} {'sign p':>8}"]
+    lines = [
+        "",
+        f"paired, against {first.policy} on the same episodes:",
+        f"{'policy':<{w}} {'won':>8} {'lost':>8} {'sign p':>8}",
+    ]
     for r in results[1:]:
         if not same_episodes(r, first):
             lines.append(f"{r.policy:<{w}} (other episodes: not paired)")
             continue
         d = paired(r, first)
-        lines.append(f"{r.policy:<{w}} {d.won:>8} {d.lost:>8} {d.p_value:>8.3f}")
+        p = f"{d.p_value:.3f}" if d.p_value >= 0.001 else "<0.001"
+        lines.append(f"{r.policy:<{w}} {d.won:>8} {d.lost:>8} {p:>8}")
     return lines
 
 

@@ -22,7 +22,8 @@
 
 ``pretrained`` (the shipped RL policy) and ``pretrained:NAME`` (one shipped in
 ``agents/pretrained/NAME/``; ``residual-camera`` reads the camera's pose cue,
-``select-residual-slots`` also the shipped success model's P of each slot) act in the env they
+``select-residual-slots`` also the shipped success model's P of each slot, ``select-slots``
+that P alone) act in the env they
 were trained in.
 
 A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
