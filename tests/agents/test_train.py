@@ -88,10 +88,11 @@ def test_each_algorithm_trains_and_its_model_acts(
 
 @pytest.mark.slow
 def test_the_same_seed_trains_the_same_model(tmp_path: Path) -> None:
-    hp = {"n_steps": 32, "batch_size": 32, "n_epochs": 2}
+    """Two rollouts and updates each (the second rollout acts with the first update's policy)."""
+    hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 2}
     params = []
     for run in ("a", "b"):
-        cfg = TrainConfig("ppo", "select", timesteps=64, eval_freq=10_000, overrides=hp, **TINY)  # type: ignore[arg-type]
+        cfg = TrainConfig("ppo", "select", timesteps=32, eval_freq=10_000, overrides=hp, **TINY)  # type: ignore[arg-type]
         model = load_model(train(cfg, tmp_path / run))
         params.append(
             np.concatenate([p.detach().numpy().ravel() for p in model.policy.parameters()])
