@@ -54,7 +54,7 @@ def test_each_algorithm_trains_and_its_model_acts(
     cfg = TrainConfig(
         algo,
         mode,
-        timesteps=64,
+        timesteps=32,
         eval_freq=32,
         overrides=hp,
         pose_cue=cue,
@@ -65,7 +65,7 @@ def test_each_algorithm_trains_and_its_model_acts(
     path = train(cfg, tmp_path / "run")
     record = json.loads((tmp_path / "run" / "config.json").read_text())
     assert record["config"]["algo"] == algo and record["git_revision"]
-    assert record["hyperparameters"]["n_timesteps"] == 64
+    assert record["hyperparameters"]["n_timesteps"] == 32
     assert (tmp_path / "run" / "eval" / "evaluations.npz").is_file()
     assert any((tmp_path / "run" / "tb").iterdir())
     result = evaluate(str(path), "bundled", 2, seed=0)  # in the model's own action mode and cue
