@@ -62,8 +62,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help=(
             "no operator: take the gripper's holding guess instead of asking after each trial, "
-            "calibrate an uncalibrated gripper without asking, and when the object's tag is "
-            "not seen before a trial wait --object-wait s for it instead of asking"
+            "judge each place upright or toppled from the tag read after it, calibrate an "
+            "uncalibrated gripper without asking, and when the object's tag is not seen (or "
+            "the object lies on another face than its plan's) before a trial wait "
+            "--object-wait s for it instead of asking"
         ),
     )
     r.add_argument(

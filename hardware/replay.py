@@ -35,7 +35,14 @@ from robot_core.motion import (
     plan_motion,
     table_height,
 )
-from robot_core.outcome import AttemptOutcome, Failure
+from robot_core.outcome import (
+    REST_HEIGHT_TOLERANCE,
+    UPRIGHT_TOLERANCE,
+    AttemptOutcome,
+    Failure,
+    judge_upright,
+    tilt,
+)
 from robot_core.runner import run_sequence
 from robot_core.sequence import GraspSequence, Motion, Phase, SequenceConfig, Step, grasp_sequence
 from robot_core.trial_log import TrialWriter
@@ -105,6 +112,14 @@ class TrialProtocol:
         The object's mass, kg: set as the gripper's payload (``right_gripper_tip_object_kg``)
         while it is held, so the robot's gravity model and collision detection know the load;
         None leaves the payload alone.
+    upright_tolerance : float
+        With ``recalibrate``, a place the judge left open (``--auto``) is judged from the tag
+        read again after the trial: upright when the object's z axis is within this of its
+        start's (rad), as the simulator judges (:func:`robot_core.outcome.judge_upright`). An
+        object found tilted more than this from standing as its plan has it (its mesh's +z up,
+        the plan's table plane under it) is not grasped.
+    rest_height_tolerance : float
+        ... and its origin within this of its start height, m.
     """
 
     holding_margin: float = 0.002
@@ -112,10 +127,19 @@ class TrialProtocol:
     object_wait: float = 60.0
     recalibrate: bool = True
     payload: float | None = None
+    upright_tolerance: float = UPRIGHT_TOLERANCE
+    rest_height_tolerance: float = REST_HEIGHT_TOLERANCE
 
     def __post_init__(self) -> None:
         check_numbers(
-            self, positive=("holding_margin", "open_tolerance"), nonnegative=("object_wait",)
+            self,
+            positive=(
+                "holding_margin",
+                "open_tolerance",
+                "upright_tolerance",
+                "rest_height_tolerance",
+            ),
+            nonnegative=("object_wait",),
         )
 
 
@@ -182,7 +206,8 @@ Judge = Callable[[bool, bool], tuple[bool, bool | None]]
 
 
 def auto_judge(holding: bool, placed: bool) -> tuple[bool, bool | None]:
-    """``--auto``: take the gripper's guess; placing upright cannot be sensed, so it is None."""
+    """``--auto``: take the gripper's guess; the fingers cannot tell whether a place stood, so
+    it is None here (:func:`replay` judges it from the tag read after the trial)."""
     return holding, None
 
 
@@ -364,6 +389,7 @@ def replay(
     """
     calibration = calibration or backend.calibrate()
     done = done or set()
+    proto = config.protocol
     results: list[tuple[int, int, AttemptOutcome]] = []
     fresh = True  # the calibration has not been used by a trial yet
     for i, grasp in enumerate(plan.grasps):
@@ -376,39 +402,94 @@ def replay(
                 seq_cfg = replace(seq_cfg, place_offset=config.sequence.place_offset)
             if (i, k) in done:
                 continue
-            if config.execute and config.protocol.recalibrate and not fresh:
+            lying = lying_down(calibration.T_base_obj, proto.upright_tolerance)
+            if not config.execute and lying is not None:
+                say(f"grasp {i}: refused: {lying}")
+                break
+            if config.execute and ((proto.recalibrate and not fresh) or lying is not None):
                 try:
-                    calibration = find_object(backend, config.protocol, say, ask)
+                    calibration = find_object(backend, proto, say, ask)
                 except RunStopped as exc:
                     say(f"the run stopped before grasp {i} trial {k}: {exc}")
                     return results
             fresh = False
-            seq = grasp_sequence(
-                calibration.T_base_obj @ grasp.T_obj_tip, seq_cfg, place=config.place
-            )
+            used = calibration
+            seq = grasp_sequence(used.T_base_obj @ grasp.T_obj_tip, seq_cfg, place=config.place)
             safety = config.safety
             if safety.table_z is None:  # the table where the object stands
-                safety = replace(safety, table_z=table_height(calibration.T_base_obj, plan.table_z))
+                safety = replace(safety, table_z=table_height(used.T_base_obj, plan.table_z))
             obj = None
             if config.object_bounds is not None:
-                obj = ObjectBox(calibration.T_base_obj, *config.object_bounds)
+                obj = ObjectBox(used.T_base_obj, *config.object_bounds)
             trial_cfg = replace(config, safety=safety)
             outcome = _attempt(backend, seq, seq_cfg, trial_cfg, i, say, obj)
             if outcome is None:  # dry run
                 break
+            stopped = None
+            if _place_unjudged(outcome, config):  # the tag tells whether the place stood
+                try:
+                    calibration = find_object(backend, proto, say, ask, standing=False)
+                    outcome, fresh = judge_place(outcome, used, calibration, proto), True
+                except RunStopped as exc:
+                    stopped = f"the run stopped after grasp {i} trial {k}: {exc}"
             results.append((i, k, outcome))
             if log is not None:
                 log.record(
-                    i,
-                    k,
-                    outcome,
-                    backend=backend.name,
-                    time=_now(),
-                    calibration=calibration.to_json(),
+                    i, k, outcome, backend=backend.name, time=_now(), calibration=used.to_json()
                 )
+            if stopped is not None:
+                say(stopped)
+                return results
             if outcome.failure in STOPS_THE_RUN:
                 return results
     return results
+
+
+def lying_down(T_base_obj: np.ndarray, tolerance: float) -> str | None:
+    """Why the object, found at ``T_base_obj`` (4, 4; robot base frame), cannot be grasped as
+    its plan has it, or None when it stands within ``tolerance`` (rad) of upright.
+
+    A plan's grasps, their collision checks and its table plane (``table_z`` in the object
+    frame) are for the object standing on the table with its mesh's +z up; one found on
+    another face (a place that toppled it) would put the table, and every approach, elsewhere.
+
+    >>> lying_down(np.diag([1.0, -1.0, -1.0, 1.0]), 0.17)
+    "it lies 180 degrees from standing as its plan has it (its mesh's +z up)"
+    >>> lying_down(np.eye(4), 0.17) is None
+    True
+    """
+    angle = tilt(np.eye(3), T_base_obj)
+    if angle <= tolerance:
+        return None
+    degrees = math.degrees(angle)
+    return f"it lies {degrees:.0f} degrees from standing as its plan has it (its mesh's +z up)"
+
+
+def _place_unjudged(outcome: AttemptOutcome, config: ReplayConfig) -> bool:
+    """A lifted and placed trial whose judge could not say whether it stood (``--auto``), with
+    the tag to be read again anyway (``recalibrate``)."""
+    return (
+        config.execute
+        and config.place
+        and config.protocol.recalibrate
+        and outcome.lifted
+        and outcome.failure is None
+        and outcome.placed_upright is None
+    )
+
+
+def judge_place(
+    outcome: AttemptOutcome, before: Calibration, after: Calibration, protocol: TrialProtocol
+) -> AttemptOutcome:
+    """A placed trial's outcome with its upright judged from the tag's poses of the object
+    before the trial and after it (:func:`robot_core.outcome.judge_upright`, the simulator's
+    judge): toppled when it does not stand; ``extra["placed_tilt_deg"]`` is the angle between
+    the two z axes."""
+    T0, T1 = before.T_base_obj, after.T_base_obj
+    upright = judge_upright(T0, T1, protocol.upright_tolerance, protocol.rest_height_tolerance)
+    extra = {**outcome.extra, "placed_tilt_deg": math.degrees(tilt(T0, T1))}
+    failure = None if upright else Failure.TOPPLED
+    return replace(outcome, placed_upright=upright, failure=failure, extra=extra)
 
 
 def find_object(
@@ -418,36 +499,44 @@ def find_object(
     ask: Callable[[str], str] | None,
     clock: Callable[[], float] = time.monotonic,
     sleep: Callable[[float], None] = time.sleep,
+    standing: bool = True,
 ) -> Calibration:
-    """The object's calibration, read again; while its tag is not seen, the operator (``ask``)
-    is asked to put it back (``q`` stops), or without one the tag is read again until
-    ``protocol.object_wait`` s have passed.
+    """The object's calibration, read again; while its tag is not seen (or, with
+    ``standing``, the object lies on another face than its plan's: :func:`lying_down`), the
+    operator (``ask``) is asked to put it back or stand it up (``q`` stops), or without one the
+    tag is read again until ``protocol.object_wait`` s have passed.
 
     Raises
     ------
     RunStopped
-        The operator stopped, or the object did not come back in time.
+        The operator stopped, or the object did not come back (or stand) in time.
     """
     end = clock() + protocol.object_wait
     told = False
     while True:
         try:
-            return backend.calibrate()
+            found = backend.calibrate()
         except ObjectNotSeen as exc:
-            if ask is not None:
-                answer = ask(f"{exc}\nput the object back in view and press Enter (q stops) ")
-                if answer.strip().lower().startswith("q"):
-                    raise RunStopped("stopped by the operator") from None
-                continue
-            if clock() >= end:
-                raise RunStopped(
-                    f"the object was not seen for {protocol.object_wait:.0f} s ({exc}); "
-                    "resume with --resume once it is back"
-                ) from None
-            if not told:
-                say(f"object not seen ({exc}); waiting up to {protocol.object_wait:.0f} s")
-                told = True
-            sleep(1.0)
+            why, fix, state = str(exc), "put the object back in view", "seen"
+        else:
+            lying = lying_down(found.T_base_obj, protocol.upright_tolerance) if standing else None
+            if lying is None:
+                return found
+            why, fix, state = lying, "stand the object up as its plan has it", "standing"
+        if ask is not None:
+            answer = ask(f"{why}\n{fix} and press Enter (q stops) ")
+            if answer.strip().lower().startswith("q"):
+                raise RunStopped("stopped by the operator") from None
+            continue
+        if clock() >= end:
+            raise RunStopped(
+                f"the object was not {state} for {protocol.object_wait:.0f} s ({why}); "
+                "resume with --resume once it is back"
+            ) from None
+        if not told:
+            say(f"object not {state} ({why}); waiting up to {protocol.object_wait:.0f} s")
+            told = True
+        sleep(1.0)
 
 
 def _attempt(

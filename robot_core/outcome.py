@@ -3,8 +3,17 @@
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
+
+#: A placed object is upright when its z axis is within this of its start's, rad (10 degrees);
+#: the simulator's judge and the real robot's (from the re-read AR tag) share it.
+UPRIGHT_TOLERANCE = math.radians(10.0)
+#: ... and its origin within this of its start height, m (on the table, not on its side).
+REST_HEIGHT_TOLERANCE = 0.01
 
 
 class Failure(str, enum.Enum):
@@ -124,3 +133,38 @@ def place_success_rate(placed: Sequence[bool | None], placing: bool) -> float | 
     if not placing or not placed:
         return None
     return sum(p is True for p in placed) / len(placed)
+
+
+def tilt(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle between the z axes of two orientations, rad in [0, pi].
+
+    Parameters
+    ----------
+    R_a, R_b : (3, 3) or (4, 4) float
+        Rotations (or poses; only their rotation is read) in one frame.
+
+    >>> round(tilt(np.eye(3), np.diag([1.0, -1.0, -1.0])), 6)  # upside down
+    3.141593
+    """
+    cos = float(np.clip(np.asarray(R_a)[:3, 2] @ np.asarray(R_b)[:3, 2], -1.0, 1.0))
+    return math.acos(cos)
+
+
+def judge_upright(
+    T_start: np.ndarray, T_end: np.ndarray, tolerance: float, max_height_change: float
+) -> bool:
+    """Whether a placed object is upright: its z axis within ``tolerance`` (rad) of its start
+    and its origin within ``max_height_change`` (m) of its start height (resting on the table,
+    not on its side or fallen off).
+
+    The one judge of a place: the simulator applies it to the object's true poses, the real
+    robot's replay to the poses its AR tag gives before and after the trial.
+
+    Parameters
+    ----------
+    T_start, T_end : (4, 4) float
+        Object poses in the world (or robot base) frame before the grasp and after the
+        placement.
+    """
+    resting = abs(float(T_end[2, 3] - T_start[2, 3])) < max_height_change
+    return bool(tilt(T_start, T_end) <= tolerance and resting)

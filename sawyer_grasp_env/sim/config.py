@@ -8,6 +8,7 @@ from typing import Any, Literal
 from analytic_planner.gripper import GripperSpec
 from robot_core.feasibility import OBJECT_POSE, TABLE_Z
 from robot_core.motion import SafetyConfig
+from robot_core.outcome import REST_HEIGHT_TOLERANCE, UPRIGHT_TOLERANCE
 from robot_core.sequence import SequenceConfig
 from sawyer_grasp_common.errors import InputError, check_numbers
 
@@ -325,8 +326,8 @@ class SimConfig:
     shake: bool = False
     place: bool = False
     lift_threshold: float = 0.05
-    upright_tolerance: float = 0.17453292519943295
-    rest_height_tolerance: float = 0.01
+    upright_tolerance: float = UPRIGHT_TOLERANCE
+    rest_height_tolerance: float = REST_HEIGHT_TOLERANCE
     pose_noise: float = 0.0
     yaw_noise: float = 0.0
     max_speed: float = 5.0

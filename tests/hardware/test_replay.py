@@ -213,13 +213,14 @@ def test_each_trial_finds_the_object_again(tmp_path: Path) -> None:
     log_path = tmp_path / "t.jsonl"
     cfg = ReplayConfig(trials=2, execute=True, place=True)
     replay(cube_plan(1), backend, cfg, TrialWriter(log_path, {"plan_sha256": "x"}), say=print)
-    assert backend.calibrations == 2
+    assert backend.calibrations == 3  # the first, and one after each place (it judges it)
     first, second = (
         forward_kinematics(robot.waypoints[k][-1], "right_gripper_tip")[:3, 3] for k in (2, 9)
     )  # the end of each approach
     np.testing.assert_allclose(second - first, [-0.15, 0.0, 0.0], atol=2e-3)
-    xs = [t["calibration"]["T_base_obj"][0][3] for t in read_log(log_path).trials]
-    assert xs == pytest.approx([0.65, 0.50])
+    trials = read_log(log_path).trials
+    assert [t["calibration"]["T_base_obj"][0][3] for t in trials] == pytest.approx([0.65, 0.50])
+    assert [t["placed_upright"] for t in trials] == [True, True]
 
 
 class Vanishing(FakeBackend):
@@ -600,17 +601,108 @@ def test_the_way_to_the_grasp_keeps_the_open_fingers_out_of_the_object() -> None
 
 
 def test_an_unknown_upright_is_not_a_topple() -> None:
-    """--auto cannot sense upright: a placed, lifted trial is a success of unknown
-    orientation (None), not `toppled` (issue 30, H3)."""
+    """--auto without the tag read again (recalibrate off) cannot sense upright: a placed,
+    lifted trial is a success of unknown orientation (None), not `toppled` (issue 30, H3)."""
     robot = FakeRobot()
-    out = replay(
-        cube_plan(1),
-        FakeBackend(robot, on_table()),
-        ReplayConfig(execute=True, place=True),
-        None,
-        say=print,
-    )
+    backend = FakeBackend(robot, on_table())
+    cfg = ReplayConfig(execute=True, place=True, protocol=TrialProtocol(recalibrate=False))
+    out = replay(cube_plan(1), backend, cfg, None, say=print)
     assert out[0][2].failure is None and out[0][2].placed_upright is None
+    assert backend.calibrations == 1
+
+
+def _turned(angle: float, about: int = 0, dz: float = 0.0) -> np.ndarray:
+    """The cube on the table, turned by ``angle`` (rad) about base axis ``about`` and raised
+    by ``dz`` (m)."""
+    from scipy.spatial.transform import Rotation
+
+    T = on_table()
+    T[:3, :3] = Rotation.from_rotvec(angle * np.eye(3)[about]).as_matrix() @ T[:3, :3]
+    T[2, 3] += dz
+    return T
+
+
+class Toppling(FakeBackend):
+    """Each place leaves the object at ``after`` (a pose); ``stand_up()`` puts it back."""
+
+    def __init__(self, after: np.ndarray) -> None:
+        super().__init__(FakeRobot(), on_table())
+        self.after = after
+
+    def execute(self, plans: list[StepPlan], sequence: GraspSequence) -> AttemptOutcome:
+        out = super().execute(plans, sequence)
+        self.T = self.after.copy()
+        return out
+
+    def stand_up(self, prompt: str) -> str:
+        self.T = on_table()
+        return ""
+
+
+@pytest.mark.parametrize(
+    ("after", "upright"),
+    [
+        (_turned(np.radians(9.5)), True),  # the tolerance is 10 degrees
+        (_turned(np.radians(10.5), about=1), False),
+        (_turned(0.0, dz=0.009), True),  # the origin within 1 cm of its start height
+        (_turned(0.0, dz=0.011), False),
+        (_turned(np.pi, about=1), False),  # upside down
+    ],
+)
+def test_an_auto_place_is_judged_from_the_tag_read_after_it(
+    after: np.ndarray, upright: bool, tmp_path: Path
+) -> None:
+    """--auto: the tag read after a place (the next trial's calibration) judges it as the
+    simulator does, to the tolerance's edge; a topple is logged as such with its tilt, and
+    the trial after it is not grasped on the wrong face: the run waits for the object to be
+    stood up and stops, saying why."""
+    backend, said = Toppling(after), []  # type: Toppling, list[str]
+    log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
+    cfg = ReplayConfig(trials=2, execute=True, place=True, protocol=TrialProtocol(object_wait=0))
+    out = replay(cube_plan(1), backend, cfg, log, say=said.append)
+    first = read_log(tmp_path / "t.jsonl").trials[0]
+    assert first["placed_upright"] is upright
+    assert first["failure"] == (None if upright else "toppled")
+    tilt = np.degrees(np.arccos(np.clip(after[2, 2], -1, 1)))
+    assert first["extra"]["placed_tilt_deg"] == pytest.approx(tilt, abs=1e-6)
+    if upright or tilt <= 10.0:
+        assert [o.lifted for _, _, o in out] == [True, True]
+    else:
+        assert len(out) == 1 and _kinds(backend.robot).count("gripper close") == 1
+        assert said[-1] == (
+            f"the run stopped before grasp 0 trial 1: the object was not standing for 0 s (it "
+            f"lies {tilt:.0f} degrees from standing as its plan has it (its mesh's +z up)); "
+            "resume with --resume once it is back"
+        )
+
+
+def test_the_operator_is_asked_to_stand_a_toppled_object_up() -> None:
+    asked: list[str] = []
+    backend = Toppling(_turned(np.pi / 2))  # on its side
+
+    def ask(prompt: str) -> str:
+        asked.append(prompt)
+        return backend.stand_up(prompt)
+
+    cfg = ReplayConfig(trials=2, execute=True, place=True)
+    out = replay(cube_plan(1), backend, cfg, None, say=print, ask=ask)
+    assert [o.failure for _, _, o in out] == [Failure.TOPPLED, Failure.TOPPLED]
+    assert len(asked) == 1 and "stand the object up as its plan has it" in asked[0]
+    assert "lies 90 degrees" in asked[0]
+
+
+def test_a_dry_run_on_an_object_lying_on_another_face_refuses_every_grasp() -> None:
+    """The plan's table plane and approaches are for the object standing as in its mesh
+    file: upside down, the table it implies would be 5 cm above the real one."""
+    robot, said = FakeRobot(), []  # type: FakeRobot, list[str]
+    replay(cube_plan(2), FakeBackend(robot, _turned(np.pi)), ReplayConfig(), None, say=said.append)
+    assert robot.sent == [] and len(said) == 2
+    assert all(
+        line.endswith(
+            "refused: it lies 180 degrees from standing as its plan has it (its mesh's +z up)"
+        )
+        for line in said
+    )
 
 
 def test_the_arm_clearance_is_kept_to_the_millimetre() -> None:

@@ -65,6 +65,9 @@ def test_lift_and_place_trials_are_judged_by_the_grippers_own_signals(
     # the object was found again before every trial: placing moved it 15 cm and back
     ys = [t["calibration"]["T_base_obj"][1][3] for t in read_log(places).trials]
     assert ys[0] == pytest.approx(0.0, abs=0.01) and ys[1] == pytest.approx(-0.15, abs=0.01)
+    # --auto: each place judged from the tag read after it (the cube lands within a degree)
+    assert [t["placed_upright"] for t in read_log(places).trials] == [True, True]
+    assert all(t["extra"]["placed_tilt_deg"] < 2.0 for t in read_log(places).trials)
     sim = tmp_path / "sim.jsonl"
     argv = ["replay", str(folder / "cube.json"), "--execute", "--log", str(sim), "--trials", "3"]
     assert main(argv) == 0
