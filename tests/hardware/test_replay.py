@@ -656,7 +656,7 @@ def test_an_auto_place_is_judged_from_the_tag_read_after_it(
     simulator does, to the tolerance's edge; a topple is logged as such with its tilt, and
     the trial after it is not grasped on the wrong face: the run waits for the object to be
     stood up and stops, saying why."""
-    backend, said = Toppling(after), []  # type: Toppling, list[str]
+    backend, said = Toppling(after), list[str]()
     log = TrialWriter(tmp_path / "t.jsonl", {"plan_sha256": "x"})
     cfg = ReplayConfig(trials=2, execute=True, place=True, protocol=TrialProtocol(object_wait=0))
     out = replay(cube_plan(1), backend, cfg, log, say=said.append)
@@ -694,7 +694,7 @@ def test_the_operator_is_asked_to_stand_a_toppled_object_up() -> None:
 def test_a_dry_run_on_an_object_lying_on_another_face_refuses_every_grasp() -> None:
     """The plan's table plane and approaches are for the object standing as in its mesh
     file: upside down, the table it implies would be 5 cm above the real one."""
-    robot, said = FakeRobot(), []  # type: FakeRobot, list[str]
+    robot, said = FakeRobot(), list[str]()
     replay(cube_plan(2), FakeBackend(robot, _turned(np.pi)), ReplayConfig(), None, say=said.append)
     assert robot.sent == [] and len(said) == 2
     assert all(
