@@ -1,13 +1,12 @@
-"""The simulator's judges at their edges: a lift exactly at the threshold, a placement exactly
-at the tilt tolerance, a rest height just inside and just outside its band."""
+"""The simulator's lift judge at its edges: a lift exactly at the threshold counts, a hair
+under does not (its place judge is robot_core's, tested there)."""
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-import pytest
-
+from robot_core import outcome
+from sawyer_grasp_env.sim.config import SimConfig
 from sawyer_grasp_env.sim.outcome import judge_lift, judge_upright
 
 
@@ -19,44 +18,12 @@ def test_a_lift_exactly_at_the_threshold_counts_and_a_hair_under_does_not() -> N
     assert not judge_lift([0.2, 0.2], [False, True], t)
 
 
-def _tilted(angle: float, z: float = 0.0) -> np.ndarray:
-    T = np.eye(4)
-    c, s = math.cos(angle), math.sin(angle)
-    T[:3, :3] = [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
-    T[2, 3] = z
-    return T
+def test_the_simulator_judges_a_place_with_the_robots_judge_and_tolerances() -> None:
+    """One place judge for simulated and real trials (the replay judges an --auto place from
+    the tag with it), with one pair of tolerances."""
+    from hardware.replay import TrialProtocol
 
-
-def test_upright_up_to_the_tilt_tolerance_inclusive() -> None:
-    tol = 0.25
-    exact = _tilted(0.0)
-    exact[:3, 2] = (0.0, -math.sin(tol), math.cos(tol))
-    at = math.acos(float(np.clip(exact[:3, 2] @ np.eye(3)[2], -1, 1)))
-    assert judge_upright(np.eye(4), exact, at, 0.01)
-    assert not judge_upright(np.eye(4), exact, math.nextafter(at, 0.0), 0.01)
-    assert not judge_upright(np.eye(4), _tilted(math.pi), 3.0, 0.01)  # upside down
-
-
-def test_upright_needs_the_rest_height_strictly_inside_its_band() -> None:
-    band = 0.015625
-    assert judge_upright(np.eye(4), _tilted(0.0, band / 2), 0.1, band)
-    assert judge_upright(np.eye(4), _tilted(0.0, -band / 2), 0.1, band)
-    assert not judge_upright(np.eye(4), _tilted(0.0, band), 0.1, band)
-    assert not judge_upright(np.eye(4), _tilted(0.0, -band), 0.1, band)
-
-
-def test_a_z_axis_whose_dot_product_rounds_past_one_is_judged() -> None:
-    """A unit z axis along (1, 1, 1): z.z is 1 + 2e-16 in floating point, and against its
-    opposite -1 - 2e-16; acos would fail on either without the clip."""
-    T, flipped = np.eye(4), np.eye(4)
-    z = np.ones(3) / math.sqrt(3.0)
-    assert float(z @ z) > 1.0 and float(-z @ z) < -1.0
-    T[:3, 2], flipped[:3, 2] = z, -z
-    assert judge_upright(T, T, 0.0, 0.01)
-    assert not judge_upright(T, flipped, 3.0, 0.01)
-
-
-@pytest.mark.parametrize("start_z", [0.0, 0.3])
-def test_the_rest_band_is_about_the_start_height(start_z: float) -> None:
-    assert judge_upright(_tilted(0.0, start_z), _tilted(0.0, start_z + 0.004), 0.1, 0.005)
-    assert not judge_upright(_tilted(0.0, start_z), _tilted(0.0, start_z + 0.006), 0.1, 0.005)
+    assert judge_upright is outcome.judge_upright
+    for cfg in (SimConfig(), TrialProtocol()):
+        assert cfg.upright_tolerance == outcome.UPRIGHT_TOLERANCE == math.radians(10.0)
+        assert cfg.rest_height_tolerance == outcome.REST_HEIGHT_TOLERANCE == 0.01
