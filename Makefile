@@ -93,6 +93,7 @@ rehearsal: $(STAMP)
 	  $$replay --log $(OUT)/rehearsal-lift.jsonl && $$replay --place --log $(OUT)/rehearsal-place.jsonl; \
 	  status=$$?; kill $$pid; wait $$pid; exit $$status
 	@$(VENV)/bin/sawyer-grasp trials summarize $(OUT)/rehearsal-lift.jsonl
+	@$(VENV)/bin/sawyer-grasp trials summarize $(OUT)/rehearsal-place.jsonl
 
 bench: $(STAMP)
 	$(PY) bench/bench_metrics.py

@@ -281,7 +281,11 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         from analytic_planner.progress import counted
 
         ran = counted(len(results), "trial")
-        print(f"{ran} run, {lifted} lifted{failed}; logged to {args.log}")
+        placed = ""
+        if args.place:
+            upright = sum(o.placed_upright is True for _, _, o in results)
+            placed = f", {upright} placed upright"
+        print(f"{ran} run, {lifted} lifted{placed}{failed}; logged to {args.log}")
     return 0
 
 

@@ -49,14 +49,16 @@ def _replay(folder: Path, server: SimRobot, log: Path, plan: str, *extra: str) -
 
 
 def test_lift_and_place_trials_are_judged_by_the_grippers_own_signals(
-    folder: Path, robot: SimRobot, tmp_path: Path
+    folder: Path, robot: SimRobot, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Three lift-only and two place trials of a cube plan in one lab session: every one
     lifts, judged by is_gripping and the opening beyond closed (15.5 mm for the 5 cm cube in
     slot 3), as the simulator backend finds on the same seeds."""
     lifts, places = tmp_path / "lift.jsonl", tmp_path / "place.jsonl"
     assert _replay(folder, robot, lifts, "cube.json", "--trials", "3") == 0
+    capsys.readouterr()
     assert _replay(folder, robot, places, "cube.json", "--trials", "2", "--place") == 0
+    assert "2 trials run, 2 lifted, 2 placed upright; logged to" in capsys.readouterr().out
     real = read_log(lifts).trials + read_log(places).trials
     assert [t["lifted"] for t in real] == [True] * 5
     for t in real:
