@@ -425,21 +425,17 @@ def replay(
             outcome = _attempt(backend, seq, seq_cfg, trial_cfg, i, say, obj)
             if outcome is None:  # dry run
                 break
-            stopped = None
-            if _place_unjudged(outcome, config):  # the tag tells whether the place stood
+            if _place_unjudged(outcome, config):  # the tag, read at once, tells if it stood
                 try:
-                    calibration = find_object(backend, proto, say, ask, standing=False)
+                    calibration = backend.calibrate()
                     outcome, fresh = judge_place(outcome, used, calibration, proto), True
-                except RunStopped as exc:
-                    stopped = f"the run stopped after grasp {i} trial {k}: {exc}"
+                except ObjectNotSeen:
+                    pass  # turned tag-down, fallen or hidden: unjudged (the next trial waits)
             results.append((i, k, outcome))
             if log is not None:
                 log.record(
                     i, k, outcome, backend=backend.name, time=_now(), calibration=used.to_json()
                 )
-            if stopped is not None:
-                say(stopped)
-                return results
             if outcome.failure in STOPS_THE_RUN:
                 return results
     return results
@@ -467,7 +463,8 @@ def lying_down(T_base_obj: np.ndarray, tolerance: float) -> str | None:
 
 def _place_unjudged(outcome: AttemptOutcome, config: ReplayConfig) -> bool:
     """A lifted and placed trial whose judge could not say whether it stood (``--auto``), with
-    the tag to be read again anyway (``recalibrate``)."""
+    the tag to be read again anyway (``recalibrate``). Only a reading taken at once judges it:
+    one after a wait may follow a person's hand."""
     return (
         config.execute
         and config.place
@@ -499,12 +496,11 @@ def find_object(
     ask: Callable[[str], str] | None,
     clock: Callable[[], float] = time.monotonic,
     sleep: Callable[[float], None] = time.sleep,
-    standing: bool = True,
 ) -> Calibration:
-    """The object's calibration, read again; while its tag is not seen (or, with
-    ``standing``, the object lies on another face than its plan's: :func:`lying_down`), the
-    operator (``ask``) is asked to put it back or stand it up (``q`` stops), or without one the
-    tag is read again until ``protocol.object_wait`` s have passed.
+    """The object's calibration, read again; while its tag is not seen (or the object lies on
+    another face than its plan's: :func:`lying_down`), the operator (``ask``) is asked to put
+    it back or stand it up (``q`` stops), or without one the tag is read again until
+    ``protocol.object_wait`` s have passed.
 
     Raises
     ------
@@ -519,7 +515,7 @@ def find_object(
         except ObjectNotSeen as exc:
             why, fix, state = str(exc), "put the object back in view", "seen"
         else:
-            lying = lying_down(found.T_base_obj, protocol.upright_tolerance) if standing else None
+            lying = lying_down(found.T_base_obj, protocol.upright_tolerance)
             if lying is None:
                 return found
             why, fix, state = lying, "stand the object up as its plan has it", "standing"

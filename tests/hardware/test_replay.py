@@ -676,6 +676,28 @@ def test_an_auto_place_is_judged_from_the_tag_read_after_it(
         )
 
 
+class HiddenOnce(FakeBackend):
+    """The tag is not seen at the read right after the first trial (the arm, a hand), then
+    again."""
+
+    def calibrate(self) -> Calibration:
+        if self.calibrations == 1:
+            self.calibrations += 1
+            raise ObjectNotSeen("saw AR tag 3 0 times in 10 s, needed 10")
+        return super().calibrate()
+
+
+def test_a_place_not_seen_at_once_is_left_unjudged() -> None:
+    """A reading after a wait may follow a person's hand, so only one taken at once judges a
+    place: here the first place stays unknown (None, not toppled), the next trial finds the
+    object by the usual wait, and its own place is judged."""
+    backend = HiddenOnce(FakeRobot(), on_table())
+    cfg = ReplayConfig(trials=2, execute=True, place=True, protocol=TrialProtocol(object_wait=5))
+    out = replay(cube_plan(1), backend, cfg, None, say=print)
+    assert [(o.placed_upright, o.failure) for _, _, o in out] == [(None, None), (True, None)]
+    assert "placed_tilt_deg" not in out[0][2].extra and backend.calibrations == 4
+
+
 def test_the_operator_is_asked_to_stand_a_toppled_object_up() -> None:
     asked: list[str] = []
     backend = Toppling(_turned(np.pi / 2))  # on its side
