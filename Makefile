@@ -71,8 +71,7 @@ demo: $(STAMP)
 	@$(VENV)/bin/sawyer-grasp simulate --plan $(OUT)/cube-from-camera.json --trials 1
 	@echo "== learned policies against analytic top-1 (the same 20 seeded episodes; the wrist camera's pose cue for the residual policy that reads it)"
 	@$(VENV)/bin/sawyer-grasp evaluate --episodes 20 --pose-cue camera --policy analytic:robust_force_closure \
-	  --policy predictor:shipped --policy pretrained --policy pretrained:residual-camera \
-	  --policy pretrained:select-residual-slots
+	  --policy predictor:shipped --policy pretrained --policy pretrained:residual-camera
 	@echo "plans and pictures are in $(OUT)/"
 
 # One lift-only and one place trial of the cube's plan over rosbridge against the simulated

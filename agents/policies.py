@@ -20,11 +20,10 @@
   corrections could add (a lower bound of what the best residual could do, since only a few are
   tried; in the ``residual`` mode, on the top candidate alone).
 
-``pretrained`` (the shipped RL policy) and ``pretrained:NAME`` (one shipped in
-``agents/pretrained/NAME/``; ``residual-camera`` reads the camera's pose cue,
-``select-residual-slots`` also the shipped success model's P of each slot, ``select-slots``
-that P alone) act in the env they
-were trained in.
+``pretrained:NAME`` (one shipped in ``agents/pretrained/NAME/``; ``residual-camera`` reads the
+camera's pose cue, ``select-residual-slots`` also the shipped success model's P of each slot,
+``select-slots`` that P alone, ``select-residual-mlp`` neither) and ``pretrained`` (the best of
+them on held-out objects, :data:`PRETRAINED_DEFAULT`) act in the env they were trained in.
 
 A policy is a callable ``(env, obs, rng) -> action`` on the unwrapped env.
 """
@@ -175,25 +174,27 @@ def model_policy(path: str) -> Policy:
     return act
 
 
-#: The shipped policy (trained by the command in agents/pretrained/README.md).
-PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "model.zip"
+#: The shipped policies, each in its folder with its run record (agents/pretrained/README.md).
+PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+#: What ``pretrained`` names: the shipped policy that does best on held-out objects (README
+#: Results: 0.81 on 300 ``random_urdfs:test`` episodes, against 0.55 for the one it replaced,
+#: now ``pretrained:select-residual-mlp``).
+PRETRAINED_DEFAULT = "select-residual-slots"
 
 
 def pretrained_path(name: str) -> Path:
-    """The model file of ``pretrained`` (the shipped policy) or ``pretrained:NAME`` (the one
-    shipped in ``agents/pretrained/NAME/``).
+    """The model file of ``pretrained`` (:data:`PRETRAINED_DEFAULT`) or ``pretrained:NAME``
+    (the one shipped in ``agents/pretrained/NAME/``).
 
     Raises
     ------
     InputError
         No such policy shipped, naming those that are.
     """
-    if name == "pretrained":
-        path = PRETRAINED
-    else:
-        path = PRETRAINED.parent / name.split(":", 1)[1] / "model.zip"
+    folder = PRETRAINED_DEFAULT if name == "pretrained" else name.split(":", 1)[1]
+    path = PRETRAINED_DIR / folder / "model.zip"
     if not path.is_file():
-        shipped = sorted(p.parent.name for p in PRETRAINED.parent.glob("*/model.zip"))
+        shipped = sorted(p.parent.name for p in PRETRAINED_DIR.glob("*/model.zip"))
         raise InputError(
             f"no pretrained policy shipped at {path} (shipped: pretrained"
             + "".join(f", pretrained:{s}" for s in shipped)

@@ -61,16 +61,17 @@ def test_parallel_evaluations_are_the_same_episodes(runs: dict[str, list[bool]])
 def test_the_shipped_policy_runs_an_episode() -> None:
     from agents.evaluate import model_env
 
-    assert model_env("pretrained") == {"action_mode": "select_residual", "pose_cue": "none"}
+    old = {"action_mode": "select_residual", "pose_cue": "none"}
+    assert model_env("pretrained:select-residual-mlp") == old
     cue = {"action_mode": "residual", "pose_cue": "camera"}
     assert model_env("pretrained:residual-camera") == cue
-    with pytest.raises(ValueError, match="shipped: pretrained, pretrained:residual-camera"):
+    shipped = "residual-camera, pretrained:select-residual-mlp, pretrained:select-residual-slots"
+    with pytest.raises(ValueError, match=f"shipped: pretrained, pretrained:{shipped}"):
         model_env("pretrained:nothing")
-    result = evaluate("pretrained", "bundled", 1, seed=0)
-    assert len(result.success) == 1
+    assert len(evaluate("pretrained:select-residual-mlp", "bundled", 1, seed=0).success) == 1
     slots = {"action_mode": "select_residual", "pose_cue": "camera", "slot_model": "shipped"}
-    assert model_env("pretrained:select-residual-slots") == slots
-    assert len(evaluate("pretrained:select-residual-slots", "bundled", 1, seed=0).success) == 1
+    assert model_env("pretrained") == model_env("pretrained:select-residual-slots") == slots
+    assert len(evaluate("pretrained", "bundled", 1, seed=0).success) == 1
 
 
 class _FakeEnv:
