@@ -5,48 +5,108 @@
 its final model on the same seeded episodes (:func:`agents.evaluate.evaluate`), and the
 ``--baseline`` policies once, and draws success against environment steps with 95% Wilson
 intervals, a line per run (labelled by its folder's name).
+
+Each run keeps what was measured of it in ``RUN/curve.json`` (:data:`CACHE`: every snapshot's
+episodes, keyed by the model file's sha256 and the episodes' objects, count and seed, with the
+commit that measured it), so a run trained on in sittings has its curve extended rather than
+measured again; ``--fresh`` measures every snapshot again (after a change to the simulator).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
+import os
 from pathlib import Path
 from typing import Any
 
 from agents.evaluate import Evaluation, evaluate
-from agents.train import checkpoints, read_run_record
+from agents.train import checkpoints, git_revision, read_run_record
 from sawyer_grasp_common.parallel import Backend
+
+#: The file in a run folder that keeps its measured snapshots.
+CACHE = "curve.json"
 
 
 def run_models(run: Path, every: int | None = None) -> list[tuple[int, Path]]:
     """(environment steps, model file) of a run folder, in step order: the cloned start, the
-    checkpoints (with ``every``, only those at a multiple of it) and the final model."""
-    found = []
+    checkpoints and the final model; with ``every``, thinned to snapshots at least ``every``
+    steps after the one kept before (the final model always kept), so that a run resumed off
+    its checkpoint grid is thinned as evenly as one trained in a sitting."""
+    found = {}
     if (run / "warm_start.zip").is_file():
-        found.append((0, run / "warm_start.zip"))
-    found.extend((s, p) for s, p in checkpoints(run) if every is None or s % every == 0)
+        found[0] = run / "warm_start.zip"
+    found.update(checkpoints(run))
     if (run / "model.zip").is_file():  # none yet while a run's first segment goes on
-        steps = int(read_run_record(run)["hyperparameters"]["n_timesteps"])
-        found.append((steps, run / "model.zip"))
-    return sorted(dict(found).items())
+        found[int(read_run_record(run)["hyperparameters"]["n_timesteps"])] = run / "model.zip"
+    ordered = sorted(found.items())
+    if every is None:
+        return ordered
+    kept: list[tuple[int, Path]] = []
+    for k, (steps, path) in enumerate(ordered):
+        if not kept or steps - kept[-1][0] >= every or k == len(ordered) - 1:
+            kept.append((steps, path))
+    return kept
+
+
+def _key(model: Path, objects: str, episodes: int, seed: int) -> str:
+    digest = hashlib.sha256(model.read_bytes()).hexdigest()
+    return f"{digest} {objects} {episodes} {seed}"
+
+
+def read_cache(run: Path) -> dict[str, Any]:
+    """The run's measured snapshots by key (``{}`` when there are none, or the file is not
+    one of ours)."""
+    try:
+        points = json.loads((run / CACHE).read_text())["points"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    return points if isinstance(points, dict) else {}
+
+
+def _write_cache(run: Path, points: dict[str, Any]) -> None:
+    tmp = run / f".{CACHE}.tmp"
+    tmp.write_text(json.dumps({"points": points}, indent=1) + "\n")
+    os.replace(tmp, run / CACHE)  # whole or not at all
 
 
 def run_points(
-    run: Path, objects: str, episodes: int, seed: int, backend: Backend, every: int | None = None
+    run: Path,
+    objects: str,
+    episodes: int,
+    seed: int,
+    backend: Backend,
+    every: int | None = None,
+    fresh: bool = False,
 ) -> list[tuple[int, Evaluation]]:
-    """(steps, evaluation) of every model of ``run`` on the same seeded episodes."""
+    """(steps, evaluation) of every model of ``run`` on the same seeded episodes: read from
+    the run's :data:`CACHE` when measured before (unless ``fresh``), else measured and added
+    to it at once (a curve stopped midway keeps what it measured)."""
     import shutil
     import tempfile
 
+    cache = read_cache(run)
     points = []
     with tempfile.TemporaryDirectory() as tmp:
         for steps, path in run_models(run, every):
-            # a model is evaluated beside its run's config.json (its algorithm and action mode)
-            copy = Path(tmp) / f"{steps}" / "model.zip"
-            copy.parent.mkdir()
-            shutil.copy(path, copy)
-            shutil.copy(run / "config.json", copy.parent / "config.json")
-            result = evaluate(str(copy), objects, episodes, seed, backend=backend)
+            key = _key(path, objects, episodes, seed)
+            if key in cache and not fresh:
+                known = cache[key]
+                name = f"{run.name}@{steps}"
+                result = Evaluation(
+                    name, objects, seed, known["episode_success"], known["episode_objects"]
+                )
+            else:
+                # a model is evaluated beside its run's config.json (its algorithm, action mode)
+                copy = Path(tmp) / f"{steps}" / "model.zip"
+                copy.parent.mkdir()
+                shutil.copy(path, copy)
+                shutil.copy(run / "config.json", copy.parent / "config.json")
+                result = evaluate(str(copy), objects, episodes, seed, backend=backend)
+                record = {"steps": steps, "git_revision": git_revision(), **result.to_json()}
+                cache[key] = record
+                _write_cache(run, cache)
             points.append((steps, result))
     return points
 
@@ -60,13 +120,16 @@ def curve(
     backend: Backend,
     pose_cue: str = "none",
     every: int | None = None,
+    fresh: bool = False,
 ) -> dict[str, Any]:
     """Evaluations of every model of each run and of the baselines, on the same episodes:
     ``{"runs": {folder name: [(steps, Evaluation), ...]}, "baselines": {policy: Evaluation}}``
     (the baselines in an env with ``pose_cue``, which leaves the episodes as they are; each
     model in its own run's env).
     """
-    points = {run.name: run_points(run, objects, episodes, seed, backend, every) for run in runs}
+    points = {
+        run.name: run_points(run, objects, episodes, seed, backend, every, fresh) for run in runs
+    }
     env: dict[str, Any] = {"pose_cue": pose_cue} if pose_cue != "none" else {}
     lines = {b: evaluate(b, objects, episodes, seed, backend=backend, **env) for b in baselines}
     return {"runs": points, "baselines": lines}
@@ -120,7 +183,14 @@ def main(argv: list[str] | None = None) -> int:
         help="the baselines' env (camera: for corrected:METRIC)",
     )
     parser.add_argument(
-        "--every", type=int, help="only the checkpoints at a multiple of EVERY steps (all)"
+        "--every",
+        type=int,
+        help="only snapshots at least EVERY steps apart, and the final model (all)",
+    )
+    parser.add_argument(
+        "--fresh",
+        action="store_true",
+        help=f"measure every snapshot again instead of reading RUN/{CACHE}",
     )
     parser.add_argument("--png", type=Path, required=True)
     args = parser.parse_args(argv)
@@ -133,6 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         Backend("local", args.workers),
         args.pose_cue,
         args.every,
+        args.fresh,
     )
     for name, points in data["runs"].items():
         for steps, r in points:

@@ -465,7 +465,7 @@ def _record_segment(
         record["config"] = asdict(config)
     record["hyperparameters"]["n_timesteps"] = end
     segment = {"from_step": start, "to_step": end, "seconds": round(seconds, 1), "stopped": stopped}
-    record["segments"] = [*record.get("segments", []), {**segment, "git_revision": _revision()}]
+    record["segments"] = [*record.get("segments", []), {**segment, "git_revision": git_revision()}]
     (run / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
 
 
@@ -504,7 +504,8 @@ def _warm_start(model: Any, config: TrainConfig, out: Path) -> dict[str, Any]:
     }
 
 
-def _revision() -> str:
+def git_revision() -> str:
+    """The checkout's commit (``"unknown"`` outside a git checkout), recorded with results."""
     try:
         return subprocess.run(
             ["git", "rev-parse", "HEAD"],
@@ -520,5 +521,6 @@ def _revision() -> str:
 def _write_run_record(
     config: TrainConfig, out: Path, hp: dict[str, Any], facts: dict[str, Any]
 ) -> None:
-    record = {"config": asdict(config), "hyperparameters": hp, "git_revision": _revision(), **facts}
+    revision = git_revision()
+    record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision, **facts}
     (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
