@@ -58,15 +58,28 @@ def algorithm(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
+def run_record(model: str | Path) -> Path | None:
+    """The run record (``config.json``) of a model file: beside it (a run's ``model.zip``), or
+    in the run folder above a checkpoint (``RUN/checkpoints/rl_model_N_steps.zip``); None
+    when there is none."""
+    model = Path(model)
+    for folder in (model.parent, model.parent.parent):
+        if (folder / "config.json").is_file():
+            return folder / "config.json"
+        if model.parent.name != "checkpoints":
+            break
+    return None
+
+
 def load_model(path: str | Path) -> Any:
-    """A trained model from its run folder's ``model.zip`` (the algorithm from ``config.json``
-    beside it, else tried in turn)."""
+    """A trained model from its run folder's ``model.zip`` or one of its checkpoints (the
+    algorithm from the run's ``config.json``, :func:`run_record`, else tried in turn)."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"model file not found: {path}")
-    record = path.parent / "config.json"
+    record = run_record(path)
     algos = list(ACTION_SPACES)
-    if record.is_file():
+    if record is not None:
         algos = [json.loads(record.read_text())["config"]["algo"]]
     for algo in algos:
         cls = algorithm(algo)  # a missing stable-baselines3 is said as such, not as a bad file

@@ -216,14 +216,14 @@ def model_env(policy: str) -> dict[str, str]:
     import json
     from pathlib import Path
 
+    from agents.algorithms import run_record
     from agents.policies import pretrained_path
 
     shipped = policy == "pretrained" or policy.startswith("pretrained:")
     if not (shipped or policy.endswith(".zip")):
         return {}
-    path = pretrained_path(policy) if shipped else Path(policy)
-    record = path.parent / "config.json"
-    if not record.is_file():
+    record = run_record(pretrained_path(policy) if shipped else Path(policy))
+    if record is None:
         return {}
     config = json.loads(record.read_text())["config"]
     env = {"action_mode": str(config["action_mode"]), "pose_cue": config.get("pose_cue", "none")}

@@ -83,31 +83,22 @@ def run_points(
     """(steps, evaluation) of every model of ``run`` on the same seeded episodes: read from
     the run's :data:`CACHE` when measured before (unless ``fresh``), else measured and added
     to it at once (a curve stopped midway keeps what it measured)."""
-    import shutil
-    import tempfile
-
     cache = read_cache(run)
     points = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for steps, path in run_models(run, every):
-            key = _key(path, objects, episodes, seed)
-            if key in cache and not fresh:
-                known = cache[key]
-                name = f"{run.name}@{steps}"
-                result = Evaluation(
-                    name, objects, seed, known["episode_success"], known["episode_objects"]
-                )
-            else:
-                # a model is evaluated beside its run's config.json (its algorithm, action mode)
-                copy = Path(tmp) / f"{steps}" / "model.zip"
-                copy.parent.mkdir()
-                shutil.copy(path, copy)
-                shutil.copy(run / "config.json", copy.parent / "config.json")
-                result = evaluate(str(copy), objects, episodes, seed, backend=backend)
-                record = {"steps": steps, "git_revision": git_revision(), **result.to_json()}
-                cache[key] = record
-                _write_cache(run, cache)
-            points.append((steps, result))
+    for steps, path in run_models(run, every):
+        key = _key(path, objects, episodes, seed)
+        if key in cache and not fresh:
+            known = cache[key]
+            name = f"{run.name}@{steps}"
+            result = Evaluation(
+                name, objects, seed, known["episode_success"], known["episode_objects"]
+            )
+        else:  # in its run's env (a checkpoint's record is the run's config.json)
+            result = evaluate(str(path), objects, episodes, seed, backend=backend)
+            record = {"steps": steps, "git_revision": git_revision(), **result.to_json()}
+            cache[key] = record
+            _write_cache(run, cache)
+        points.append((steps, result))
     return points
 
 

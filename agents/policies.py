@@ -177,8 +177,8 @@ def model_policy(path: str) -> Policy:
 #: The shipped policies, each in its folder with its run record (agents/pretrained/README.md).
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 #: What ``pretrained`` names: the shipped policy that does best on held-out objects (README
-#: Results: 0.81 on 300 ``random_urdfs:test`` episodes, against 0.55 for the one it replaced,
-#: now ``pretrained:select-residual-mlp``).
+#: Results: 0.83 on 300 seeded ``random_urdfs:test`` episodes, where the first shipped policy,
+#: now ``pretrained:select-residual-mlp``, scores 0.63).
 PRETRAINED_DEFAULT = "select-residual-slots"
 
 
