@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -66,9 +65,9 @@ def read_cache(run: Path) -> dict[str, Any]:
 
 
 def _write_cache(run: Path, points: dict[str, Any]) -> None:
-    tmp = run / f".{CACHE}.tmp"
-    tmp.write_text(json.dumps({"points": points}, indent=1) + "\n")
-    os.replace(tmp, run / CACHE)  # whole or not at all
+    from sawyer_grasp_env.sim.process import atomic_write_text  # whole or not at all
+
+    atomic_write_text(run / CACHE, json.dumps({"points": points}, indent=1) + "\n")
 
 
 def run_points(
