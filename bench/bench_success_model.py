@@ -44,13 +44,14 @@ def folds_of(objects: np.ndarray, folds: int, seed: int) -> np.ndarray:
 def pose_error_features(table: object) -> np.ndarray:
     """(n, 6) float: where each row's tip met the true object, in the tip frame it was planned as.
 
-    The grasp was aimed at ``T_world_tip`` under the believed object pose; on the true object
-    (``T_world_obj``) the tip sits at ``T_true_tip = inv(T_world_obj) @ T_world_tip`` in the
-    object frame, against ``T_obj_tip`` planned. The offset ``inv(T_obj_tip) @ T_true_tip``
-    is given as its translation (m, tip axes x, y, z) and rotation vector (rad). NaN where
-    ``T_obj_tip`` or ``T_world_tip`` is (a changed mesh's rows).
+    The grasp was aimed at ``T_world_tip`` under the believed object pose
+    ``T_world_tip @ inv(T_obj_tip)``; on the true object (``T_world_obj``) the tip sits off the
+    planned ``T_obj_tip`` by the residual that would move it from the true pose to the believed
+    one (:func:`sawyer_grasp_env.pose_cue.tip_offsets`, in m and rad: translation along the tip
+    axes x, y, z, then the rotation vector). NaN where ``T_obj_tip`` or ``T_world_tip`` is (a
+    changed mesh's rows).
     """
-    from scipy.spatial.transform import Rotation
+    from sawyer_grasp_env.pose_cue import tip_offsets
 
     t = table  # a pyarrow Table of dataset rows (row version 2)
     n = t.num_rows  # type: ignore[attr-defined]
@@ -60,10 +61,10 @@ def pose_error_features(table: object) -> np.ndarray:
 
     planned, aimed, true = poses("T_obj_tip"), poses("T_world_tip"), poses("T_world_obj")
     known = np.isfinite(planned).all(axis=(1, 2)) & np.isfinite(aimed).all(axis=(1, 2))
-    planned[~known] = aimed[~known] = np.eye(4)
-    offset = np.linalg.inv(planned) @ np.linalg.inv(true) @ aimed
-    out = np.concatenate([offset[:, :3, 3], Rotation.from_matrix(offset[:, :3, :3]).as_rotvec()], 1)
-    out[~known] = np.nan
+    out = np.full((n, 6), np.nan)
+    for i in np.flatnonzero(known):
+        believed = aimed[i] @ np.linalg.inv(planned[i])
+        out[i] = tip_offsets(true[i], believed, planned[i][None], 1.0, 1.0)[0]
     return out
 
 
