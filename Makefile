@@ -4,6 +4,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TORCH_VERSION ?= 2.13.0
+# pytest-xdist processes for `make test` (one per core on the 2-core machines CI runs on; the
+# tests share one fresh cache folder, set up before the workers start: tests/conftest.py)
+TEST_WORKERS ?= 2
 
 .PHONY: install test lint typecheck browser demo bench meshes clean rehearsal mutants
 
@@ -25,7 +28,7 @@ typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
 test: lint typecheck browser
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n $(TEST_WORKERS)
 
 # The report's HTML is rendered by headless Chromium in a test (skipped when there is none).
 browser:

@@ -10,7 +10,9 @@ import tempfile
 from hypothesis import HealthCheck, settings
 
 # generated URDFs and convex decompositions go to a fresh folder, not the user's cache, removed
-# when the run ends (subprocesses of the tests inherit it through the environment)
+# when the run ends. Subprocesses of the tests inherit it through the environment, and so do
+# pytest-xdist's workers (`make test` runs two): this file is loaded in the controlling process
+# before they start, so they share one cache and a shape built by one is read by the other.
 if "SAWYER_GRASP_CACHE" not in os.environ:
     _cache = tempfile.mkdtemp(prefix="sawyer-grasp-test-cache-")
     os.environ["SAWYER_GRASP_CACHE"] = _cache
