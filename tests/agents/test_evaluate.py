@@ -43,6 +43,7 @@ def test_an_unknown_policy_is_one_line(capsys: pytest.CaptureFixture[str]) -> No
         policy_named("greedy")
 
 
+@pytest.mark.xdist_group("ray")  # one local Ray cluster at a time: conftest.py
 @pytest.mark.slow
 def test_parallel_evaluations_are_the_same_episodes(runs: dict[str, list[bool]]) -> None:
     from sawyer_grasp_common.parallel import Backend

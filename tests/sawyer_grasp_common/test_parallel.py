@@ -32,6 +32,7 @@ def test_a_failing_task_ends_the_run_without_running_the_queue() -> None:
     assert time.monotonic() - start < 10.0
 
 
+@pytest.mark.xdist_group("ray")  # one local Ray cluster at a time: conftest.py
 def test_a_ray_workers_warning_reaches_the_driver_as_a_warning(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

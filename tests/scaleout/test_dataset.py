@@ -133,6 +133,7 @@ def test_two_local_workers_give_the_same_rows(
     assert _rows(tmp_path / "ds") == reference
 
 
+@pytest.mark.xdist_group("ray")  # one local Ray cluster at a time: conftest.py
 def test_ray_gives_the_same_rows(tmp_path: Path, reference: list[tuple[object, ...]]) -> None:
     pytest.importorskip("ray")
     _run(tmp_path / "ds", "--backend", "ray", "--workers", "2")
@@ -232,6 +233,15 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _descendants(pid: int) -> list[int]:
+    """Processes below ``pid``: its children, theirs, and so on."""
+    found, frontier = [], [pid]
+    while frontier:
+        frontier = [c for p in frontier for c in _children(p)]
+        found.extend(frontier)
+    return found
+
+
 def _cmdline(pid: int) -> str:
     try:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
@@ -267,17 +277,15 @@ def test_killed_local_worker_loses_only_its_task(
     assert _rows(tmp_path / "ds") == reference
 
 
+@pytest.mark.xdist_group("ray")  # one local Ray cluster at a time: conftest.py
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="finds workers through /proc")
 def test_killed_ray_worker_is_retried(tmp_path: Path, reference: list[tuple[object, ...]]) -> None:
     pytest.importorskip("ray")
     proc = _cli(tmp_path / "ds", "--backend", "ray", "--workers", "2")
 
     def busy_ray_workers() -> list[int]:  # Ray titles a worker by the task it runs
-        return [
-            int(p.name)
-            for p in Path("/proc").iterdir()
-            if p.name.isdigit() and _cmdline(int(p.name)).startswith("ray::scene_rows")
-        ]
+        # this CLI's own (its raylet's children): not another Ray run's on the same machine
+        return [p for p in _descendants(proc.pid) if _cmdline(p).startswith("ray::scene_rows")]
 
     _kill_when_found(proc, busy_ray_workers)
     _, stderr = proc.communicate(timeout=600)
