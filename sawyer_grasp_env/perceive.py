@@ -141,11 +141,11 @@ def compare(
     seen: Perception, mesh: trimesh.Trimesh, T_true: np.ndarray, is_box: bool
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, float]]:
     """Estimate, truth and errors (see the module docstring)."""
-    box = seen.box
     true_size = _resting_extents(mesh, T_true)
     true_centre = T_true[:3, :3] @ mesh.bounds.mean(axis=0) + T_true[:3, 3]
     true_yaw = _yaw(T_true[:3, :3] @ _footprint_axis(mesh, T_true))
     if is_box:
+        box = seen.box
         est_pos, true_pos = box.T_world_box[:3, 3], true_centre
         period = 90.0 if abs(true_size[0] - true_size[1]) < 1e-4 else 180.0
         yaw_err = _angle_mod(np.degrees(box.yaw - true_yaw), period)
@@ -163,7 +163,7 @@ def compare(
         size_err = abs(top - float(true_size[2]))
         est_yaw = _yaw(est_T[:3, :3] @ _footprint_axis(mesh, T_true))
     estimate = {
-        "size_m": box.size if is_box else _resting_extents(mesh, est_T),
+        "size_m": seen.box.size if is_box else _resting_extents(mesh, est_T),
         "position_m": est_pos,
         "yaw_deg": float(np.degrees(est_yaw)),
         "T_world_obj": est_T,

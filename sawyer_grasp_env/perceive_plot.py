@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from sawyer_grasp_common.errors import InputError
+
 
 def _footprint(T: np.ndarray, sides: np.ndarray) -> np.ndarray:
     """(5, 2) corners (closed) of a footprint of ``sides`` centred at T's origin along its x, y."""
@@ -35,8 +37,13 @@ def perception_png(result: Any, path: Path) -> None:
         seen.points[:, 0] * mm, seen.points[:, 1] * mm, c=h * mm, s=2, cmap="plasma"
     )
     fig.colorbar(dots, ax=right, fraction=0.035, label="height above the table (mm)")
-    est = _footprint(seen.box.T_world_box, seen.box.size)
-    right.plot(est[:, 0] * mm, est[:, 1] * mm, color="tab:green", lw=2, label="fitted box")
+    try:
+        box = seen.box
+    except InputError:  # not a box, and too little of a top face to fit one: none drawn
+        box = None
+    if box is not None:
+        est = _footprint(box.T_world_box, box.size)
+        right.plot(est[:, 0] * mm, est[:, 1] * mm, color="tab:green", lw=2, label="fitted box")
     truth = result.truth
     if result.scene == "cube":
         T_true = np.array(truth["T_world_obj"])

@@ -7,6 +7,7 @@ camera's pose in the robot's frame.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import trimesh
@@ -34,8 +35,6 @@ class Perception:
         The table, world frame.
     points : (n, 3) float
         The object's points, world frame, m.
-    box : BoxEstimate
-        The box fitted to them (the object's size and pose when it is a box).
     objects_in_view : int
         Clusters found on the table (the one nearest the workspace centre is used).
     registration : Registration or None
@@ -45,10 +44,24 @@ class Perception:
 
     plane: Plane
     points: np.ndarray
-    box: BoxEstimate
     objects_in_view: int
     registration: Registration | None = None
     notes: list[str] = field(default_factory=list)
+
+    @cached_property
+    def box(self) -> BoxEstimate:
+        """The box fitted to the points (the object's size and pose when it is a box).
+
+        Fitted on first use: an object that is not a box may have too few points on a top
+        face to fit one, and is not refused for it when only its points or its registration
+        are asked for.
+
+        Raises
+        ------
+        InputError
+            Too few points on the top face (:func:`vision.box.fit_box`).
+        """
+        return fit_box(self.points, self.plane)
 
 
 def perceive(
@@ -90,21 +103,22 @@ def perceive(
     # below then tells a second object from a piece of the first
     touching = _touching(above, groups, nearest, plane)
     obj = above[np.concatenate([nearest, *touching])]
-    fitted = fit_box(obj, plane)
     objects = len(groups) - len(touching)
     notes = [] if objects == 1 else [f"{objects} objects in view; the nearest is used"]
-    outside = _outside_footprint(obj, fitted)
-    if box and outside > OUTSIDE_SHARE:
-        raise InputError(
-            f"two objects touching (or not a box): {100 * outside:.0f}% of the points lie "
-            "outside the top face's footprint; they cannot be told apart (move them apart)"
-        )
     registration = None
     if mesh is not None:
         if stable_poses is None:
             raise InputError("registering a mesh needs its stable poses")
         registration = register_on_table(obj, mesh, plane, stable_poses, rng)
-    return Perception(plane, obj, fitted, objects, registration, notes)
+    seen = Perception(plane, obj, objects, registration, notes)
+    if box:  # fitted here (and kept): otherwise only if asked for, see Perception.box
+        outside = _outside_footprint(obj, seen.box)
+        if outside > OUTSIDE_SHARE:
+            raise InputError(
+                f"two objects touching (or not a box): {100 * outside:.0f}% of the points lie "
+                "outside the top face's footprint; they cannot be told apart (move them apart)"
+            )
+    return seen
 
 
 def _touching(

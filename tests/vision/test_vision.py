@@ -275,3 +275,29 @@ def test_refinement_needs_points() -> None:
     rng = np.random.default_rng(0)
     with pytest.raises(InputError, match="too few"):
         refine_on_table(np.zeros((3, 3)), trimesh.creation.box(), plane, np.eye(4), np.ones(3), rng)
+
+
+def test_an_object_with_no_top_face_is_seen_and_refined_but_not_taken_for_a_box() -> None:
+    """A narrow cone from above: too little of it near its top height for a box's top face.
+    It is no box (``box=True`` says so), but its points are found and its pose refined from
+    a tag's guess; the box is fitted only when asked for, and then refused."""
+    from vision.register import refine_on_table
+
+    cone = trimesh.creation.cone(radius=0.015, height=0.08, sections=64)  # apex up, base z=0
+    T = np.eye(4)
+    T[:3, 3] = (0.65, 0.0, TABLE_Z)
+    seen_cone = cone.copy()
+    seen_cone.apply_transform(T)
+    depth = render([seen_cone], overhead())
+    with pytest.raises(InputError, match="top face: too few"):
+        perceive(depth, K, overhead(), np.random.default_rng(0), centre=CENTRE)
+    result = perceive(depth, K, overhead(), np.random.default_rng(0), centre=CENTRE, box=False)
+    assert len(result.points) > 200
+    guess = T.copy()
+    guess[:3, 3] += (0.004, -0.003, 0.0)
+    reg = refine_on_table(
+        result.points, cone, result.plane, guess, overhead()[:3, 3], np.random.default_rng(1)
+    )
+    assert np.linalg.norm(reg.T_world_obj[:3, 3] - T[:3, 3]) < 1e-3  # from 5 mm off
+    with pytest.raises(InputError, match="top face: too few"):
+        _ = result.box
