@@ -276,6 +276,7 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
 
     hp = hyperparameters(config)
     n_envs, steps = int(hp.pop("n_envs")), int(hp.pop("n_timesteps"))
+    revision = git_revision()  # the code the workers start with (HEAD may move meanwhile)
     out.mkdir(parents=True, exist_ok=True)
     set_random_seed(config.seed)
     env, eval_env = _envs(config, n_envs)
@@ -297,14 +298,15 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
         facts = _warm_start(model, config, out)
         model.save(out / "warm_start.zip")  # the cloned policy: step 0 of the learning curve
     record = {**hp, "policy": policy, "n_envs": n_envs, "n_timesteps": steps}
-    _write_run_record(config, out, record, facts)
+    _write_run_record(config, out, record, facts, revision)
     start = time.perf_counter()
     try:
         stopped = _learn(model, steps, _callbacks(config, out, n_envs, eval_env), progress_bar)
         model.save(out / "model.zip")
     finally:
         _close(env, eval_env)
-    _record_segment(out, 0, int(model.num_timesteps), time.perf_counter() - start, None, stopped)
+    seconds = time.perf_counter() - start
+    _record_segment(out, 0, int(model.num_timesteps), seconds, revision, None, stopped)
     return out / "model.zip"
 
 
@@ -428,6 +430,7 @@ def resume(
             f"{run} is at {done} steps already; --timesteps is the total to reach, got {timesteps}"
         )
     n_envs = int(record["hyperparameters"]["n_envs"])
+    revision = git_revision()  # the code the workers start with (HEAD may move meanwhile)
     env, eval_env = _envs(config, n_envs)
     try:
         model = algorithm(config.algo).load(
@@ -446,7 +449,7 @@ def resume(
     finally:
         _close(env, eval_env)
     seconds = time.perf_counter() - start
-    _record_segment(run, done, int(model.num_timesteps), seconds, config, stopped)
+    _record_segment(run, done, int(model.num_timesteps), seconds, revision, config, stopped)
     return run / "model.zip"
 
 
@@ -455,17 +458,19 @@ def _record_segment(
     start: int,
     end: int,
     seconds: float,
+    revision: str,
     config: TrainConfig | None = None,
     stopped: bool = False,
 ) -> None:
     """Add a sitting to the run record; ``n_timesteps`` becomes ``model.zip``'s (and the
-    config ``config``, when a sitting changed it). ``stopped``: ended by Ctrl-C or SIGTERM."""
+    config ``config``, when a sitting changed it). ``revision``: the commit the sitting
+    started from, whose code its workers ran. ``stopped``: ended by Ctrl-C or SIGTERM."""
     record = read_run_record(run)
     if config is not None:
         record["config"] = asdict(config)
     record["hyperparameters"]["n_timesteps"] = end
     segment = {"from_step": start, "to_step": end, "seconds": round(seconds, 1), "stopped": stopped}
-    record["segments"] = [*record.get("segments", []), {**segment, "git_revision": git_revision()}]
+    record["segments"] = [*record.get("segments", []), {**segment, "git_revision": revision}]
     (run / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
 
 
@@ -519,8 +524,7 @@ def git_revision() -> str:
 
 
 def _write_run_record(
-    config: TrainConfig, out: Path, hp: dict[str, Any], facts: dict[str, Any]
+    config: TrainConfig, out: Path, hp: dict[str, Any], facts: dict[str, Any], revision: str
 ) -> None:
-    revision = git_revision()
     record = {"config": asdict(config), "hyperparameters": hp, "git_revision": revision, **facts}
     (out / "config.json").write_text(json.dumps(record, indent=2, default=str) + "\n")

@@ -112,13 +112,27 @@ def _params(model: object) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(tmp_path: Path) -> None:
+def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Resuming continues the step count, the checkpoints, the held-out evaluations and the
-    TensorBoard run; the same resume gives the same model; a run at its target is refused."""
+    TensorBoard run; the same resume gives the same model; a run at its target is refused.
+    Each segment records the commit its workers started with, not where HEAD is at its end."""
     import shutil
 
+    import agents.train as train_module
     from agents.train import resume
     from sawyer_grasp_common.errors import InputError
+
+    built = {"envs": False}  # a fake HEAD that moves once the workers exist
+    real_envs = train_module._envs
+
+    def envs(*args: object) -> object:
+        built["envs"] = True
+        return real_envs(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(train_module, "_envs", envs)
+    monkeypatch.setattr(train_module, "git_revision", lambda: "later" if built["envs"] else "first")
 
     hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 1}
     cfg = TrainConfig(
@@ -132,6 +146,7 @@ def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(tmp_path: Pa
     )
     first = load_model(train(cfg, tmp_path / "run"))
     assert first.num_timesteps == 32
+    built["envs"] = False
     shutil.copytree(tmp_path / "run", tmp_path / "again")
     models = [load_model(resume(tmp_path / r, 64)) for r in ("run", "again")]
     assert models[0].num_timesteps == 64
@@ -146,6 +161,8 @@ def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(tmp_path: Pa
     record = json.loads((run / "config.json").read_text())
     assert record["hyperparameters"]["n_timesteps"] == 64
     assert [(s["from_step"], s["to_step"]) for s in record["segments"]] == [(0, 32), (32, 64)]
+    assert record["git_revision"] == "first"
+    assert [s["git_revision"] for s in record["segments"]] == ["first", "first"]
     with pytest.raises(InputError, match="at 64 steps already"):
         resume(run, 64)
 
