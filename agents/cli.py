@@ -144,7 +144,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="N",
         help=(
             "objects each worker keeps built in memory, simulator, mesh and candidates "
-            "(the env's 4 simulators); about 40 MB each with --pose-cue camera. A long run "
+            "(the env's 4 simulators); about 30 MB each with --pose-cue camera. A long run "
             "over many objects is quicker with N at least its object count: a worker then "
             "never rebuilds one (0.1-0.2 s at most resets). Episodes are the same; may be "
             "given with --resume"

@@ -67,7 +67,7 @@ class TrainConfig:
         Objects each worker keeps built in memory: its simulator (``EnvConfig.max_simulators``)
         and its mesh and candidates (``max_cached_objects``, at least the env's default); None:
         the env's defaults. Memory and speed only, never an episode: an env that draws among
-        more objects than it keeps rebuilds a simulator at most resets. About 40 MB an object
+        more objects than it keeps rebuilds a simulator at most resets. About 30 MB an object
         with the camera's visuals.
     """
 
