@@ -138,18 +138,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "the run's own unless given)"
         ),
     )
-    t.add_argument(
-        "--keep-objects",
-        type=positive_int,
-        metavar="N",
-        help=(
-            "objects each worker keeps built in memory, simulator, mesh and candidates "
-            "(the env's 4 simulators); about 30 MB each with --pose-cue camera. A long run "
-            "over many objects is quicker with N at least its object count: a worker then "
-            "never rebuilds one (0.1-0.2 s at most resets). Episodes are the same; may be "
-            "given with --resume"
-        ),
-    )
     t.add_argument("--out", help="run folder to make")
     t.add_argument(
         "--resume",
@@ -262,7 +250,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
         pose_cue=args.pose_cue,
         slot_model=args.slot_model,
         policy_arch=args.policy_arch,
-        keep_objects=args.keep_objects,
     )
     check_hyperparameters(config)  # every input checked before the run folder is made
     path = train(config, Path(args.out), progress_bar=sys.stderr.isatty())
@@ -309,7 +296,6 @@ def _cmd_resume(args: argparse.Namespace) -> int:
         args.timesteps,
         checkpoint_freq=args.checkpoint_freq,
         progress_bar=sys.stderr.isatty(),
-        keep_objects=args.keep_objects,
     )
     print(f"wrote {path}")
     return 0

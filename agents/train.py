@@ -63,12 +63,6 @@ class TrainConfig:
         ``"slots"``: one network shared by the slots scores each and gives its residual
         (:mod:`agents.slot_policy`; PPO in the ``select_residual`` mode, or MaskablePPO in the
         ``select`` mode, scores alone); ``"mlp"``: SB3's MLP over the whole observation.
-    keep_objects : int or None
-        Objects each worker keeps built in memory: its simulator (``EnvConfig.max_simulators``)
-        and its mesh and candidates (``max_cached_objects``, at least the env's default); None:
-        the env's defaults. Memory and speed only, never an episode: an env that draws among
-        more objects than it keeps rebuilds a simulator at most resets. About 30 MB an object
-        with the camera's visuals.
     """
 
     algo: str = "ppo"
@@ -87,17 +81,8 @@ class TrainConfig:
     pose_cue: str = "none"
     slot_model: str | None = None
     policy_arch: str = "mlp"
-    keep_objects: int | None = None
 
     def __post_init__(self) -> None:
-        if self.keep_objects is not None and (
-            isinstance(self.keep_objects, bool)
-            or not isinstance(self.keep_objects, int)
-            or self.keep_objects < 1
-        ):
-            raise InputError(
-                f"keep_objects must be a positive integer or None, got {self.keep_objects!r}"
-            )
         if self.policy_arch not in ("mlp", "slots"):
             raise InputError(f"policy_arch must be mlp or slots, got {self.policy_arch!r}")
         if self.policy_arch == "slots" and (self.algo, self.action_mode) not in SLOT_ALGOS:
@@ -199,24 +184,17 @@ def _make_env(objects: str, config: TrainConfig) -> Any:
         from sawyer_grasp_env.config import EnvConfig
         from sawyer_grasp_env.env import SawyerGraspEnv
 
-        env_config = EnvConfig(
-            objects=objects,
-            action_mode=config.action_mode,  # type: ignore[arg-type]
-            pose_cue=config.pose_cue,  # type: ignore[arg-type]
-            slot_model=config.slot_model,
+        env = SawyerGraspEnv(
+            EnvConfig(
+                objects=objects,
+                action_mode=config.action_mode,  # type: ignore[arg-type]
+                pose_cue=config.pose_cue,  # type: ignore[arg-type]
+                slot_model=config.slot_model,
+            )
         )
-        env = SawyerGraspEnv(_keeping(env_config, config.keep_objects))
         return Monitor(env, info_keywords=("is_success",))  # SB3 seeds worker i with seed + i
 
     return build
-
-
-def _keeping(env_config: Any, keep: int | None) -> Any:
-    """``env_config`` (an EnvConfig) sized to keep ``keep`` objects built (None: as it is)."""
-    if keep is None:
-        return env_config
-    meshes = max(keep, env_config.max_cached_objects)
-    return replace(env_config, max_simulators=keep, max_cached_objects=meshes)
 
 
 def _vec_env(objects: str, config: TrainConfig, n: int, subprocess: bool | None = None) -> Any:
@@ -422,11 +400,7 @@ def read_run_record(run: Path) -> dict[str, Any]:
 
 
 def resume(
-    run: Path,
-    timesteps: int,
-    checkpoint_freq: int | None = None,
-    progress_bar: bool = False,
-    keep_objects: int | None = None,
+    run: Path, timesteps: int, checkpoint_freq: int | None = None, progress_bar: bool = False
 ) -> Path:
     """Continue a run to ``timesteps`` environment steps in all, from its furthest snapshot
     (:func:`latest_snapshot`), with the settings its record holds; returns ``run/model.zip``.
@@ -434,10 +408,9 @@ def resume(
     The segment adds to the run's checkpoints, held-out evaluations and TensorBoard log, and
     appends itself to the record's ``segments``. Its workers are seeded with the run's seed
     plus the steps resumed from, so that it meets new episodes and the same resume gives the
-    same model. ``checkpoint_freq`` and ``keep_objects`` replace the run's own for this
-    segment (the record keeps the latest; the second never changes an episode). A run trained
-    in segments is not the model an unbroken run would give: the workers' generators and a
-    partly collected rollout are not part of a snapshot.
+    same model. ``checkpoint_freq`` replaces the run's own for this segment (the record keeps
+    the latest). A run trained in segments is not the model an unbroken run would give: the
+    workers' generators and a partly collected rollout are not part of a snapshot.
 
     Raises
     ------
@@ -451,8 +424,6 @@ def resume(
     config = TrainConfig(**record["config"])
     if checkpoint_freq is not None:
         config = replace(config, checkpoint_freq=checkpoint_freq)
-    if keep_objects is not None:
-        config = replace(config, keep_objects=keep_objects)
     path, done = latest_snapshot(run)
     if timesteps <= done:
         raise InputError(

@@ -148,15 +148,9 @@ def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(
     assert first.num_timesteps == 32
     built["envs"] = False
     shutil.copytree(tmp_path / "run", tmp_path / "again")
-    # "again" keeps one object built: its worker rebuilds a simulator whenever the object changes
-    models = [
-        load_model(resume(tmp_path / r, 64, keep_objects=k))
-        for r, k in (("run", None), ("again", 1))
-    ]
+    models = [load_model(resume(tmp_path / r, 64)) for r in ("run", "again")]
     assert models[0].num_timesteps == 64
     np.testing.assert_array_equal(_params(models[0]), _params(models[1]))
-    kept = json.loads((tmp_path / "again" / "config.json").read_text())["config"]
-    assert kept["keep_objects"] == 1
     assert not np.array_equal(_params(models[0]), _params(first))  # it did learn on
     run = tmp_path / "run"
     steps = sorted(int(p.name.split("_")[2]) for p in (run / "checkpoints").glob("*.zip"))
@@ -171,28 +165,6 @@ def test_a_resumed_run_goes_on_from_its_steps_and_keeps_its_history(
     assert [s["git_revision"] for s in record["segments"]] == ["first", "first"]
     with pytest.raises(InputError, match="at 64 steps already"):
         resume(run, 64)
-
-
-def test_keep_objects_sizes_each_workers_caches() -> None:
-    """--keep-objects N: N simulators and at least the env's default of meshes per worker; the
-    env's own sizes without it; anything but a positive whole number refused."""
-    from agents.train import _make_env
-    from sawyer_grasp_common.errors import InputError
-    from sawyer_grasp_env.config import EnvConfig
-
-    default = EnvConfig()
-    for keep, sims, meshes in (
-        (None, default.max_simulators, default.max_cached_objects),
-        (2, 2, default.max_cached_objects),
-        (500, 500, 500),
-    ):
-        env = _make_env("bundled", TrainConfig(keep_objects=keep))()
-        cfg = env.unwrapped.config
-        assert (cfg.max_simulators, cfg.max_cached_objects) == (sims, meshes)
-        env.close()
-    for bad in (0, -3, 2.5, True):
-        with pytest.raises(InputError, match="keep_objects must be a positive integer"):
-            TrainConfig(keep_objects=bad)  # type: ignore[arg-type]
 
 
 def test_the_furthest_snapshot_is_resumed_from(tmp_path: Path) -> None:
