@@ -5,7 +5,9 @@ grasped once with the top-ranked candidate, as a training worker meets them; the
 resident memory (VmRSS) is read every ``--every`` objects. What the env keeps is bounded by
 ``EnvConfig.max_simulators`` (PyBullet clients) and ``EnvConfig.max_cached_objects`` (meshes
 and candidates in memory); the figure to look at is the growth after the first bound is
-reached.
+reached. ``--episodes N`` goes round the set for N episodes instead (episode i draws object
+i mod n, seed i): a long run on a few objects, whose clients are never closed; what bounds it
+is ``SimConfig.client_loads`` (``--client-loads``, a huge number for the unbounded case).
 
 ``--fast-shapes`` (the default) builds collision shapes with a coarse V-HACD (one voxel
 resolution, any fit accepted) in a separate cache (``--cache``), so that the run measures
@@ -31,8 +33,16 @@ def rss_mb() -> float:
     raise RuntimeError("no VmRSS in /proc/self/status")
 
 
-def run(objects: str, count: int | None, every: int, fast: bool) -> list[dict[str, float]]:
-    """Draw and grasp each object once; rows of (objects seen, RSS MB, clients, cached)."""
+def run(
+    objects: str,
+    count: int | None,
+    every: int,
+    fast: bool,
+    episodes: int | None = None,
+    client_loads: int | None = None,
+) -> list[dict[str, float]]:
+    """Draw and grasp each object once (or go round them for ``episodes``); rows of (episodes,
+    RSS MB, clients, cached)."""
     import numpy as np
     from tqdm import tqdm
 
@@ -40,26 +50,28 @@ def run(objects: str, count: int | None, every: int, fast: bool) -> list[dict[st
     from sawyer_grasp_env.env import SawyerGraspEnv
     from sawyer_grasp_env.sim.config import DecompositionConfig, SimConfig
 
-    sim = SimConfig()
+    loads = {} if client_loads is None else {"client_loads": client_loads}
+    sim = SimConfig(**loads)  # type: ignore[arg-type]
     if fast:
         shapes = DecompositionConfig(method="vhacd", vhacd_resolutions=(20_000,), tolerance=1.0)
-        sim = SimConfig(decomposition=shapes)
+        sim = SimConfig(decomposition=shapes, **loads)  # type: ignore[arg-type]
     env = SawyerGraspEnv(
         EnvConfig(objects=objects, action_mode="select", eager_check_limit=0, sim=sim)
     )
     n = len(env.objects.files) if count is None else min(count, len(env.objects.files))
-    rows = [{"objects": 0, "rss_mb": rss_mb(), "clients": 0, "cached": 0, "seconds": 0.0}]
+    rows = [{"episodes": 0, "rss_mb": rss_mb(), "clients": 0, "cached": 0, "seconds": 0.0}]
     start = time.perf_counter()
-    for i in tqdm(range(n), desc="objects", file=sys.stderr, disable=not sys.stderr.isatty()):
+    total = n if episodes is None else episodes
+    for i in tqdm(range(total), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty()):
         try:
-            env.reset(seed=i, options={"object": i})
+            env.reset(seed=i, options={"object": i % n})
         except ValueError:  # ungraspable: left out with a warning, as in training
             continue
         env.step(np.int64(0))
-        if (i + 1) % every == 0 or i + 1 == n:
+        if (i + 1) % every == 0 or i + 1 == total:
             rows.append(
                 {
-                    "objects": i + 1,
+                    "episodes": i + 1,
                     "rss_mb": rss_mb(),
                     "clients": len(env.objects.sims),
                     "cached": len(env.objects.candidates),
@@ -77,8 +89,8 @@ def plot(rows: list[dict[str, float]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot([r["objects"] for r in rows], [r["rss_mb"] for r in rows], marker=".")
-    ax.set_xlabel("objects drawn and grasped")
+    ax.plot([r["episodes"] for r in rows], [r["rss_mb"] for r in rows], marker=".")
+    ax.set_xlabel("episodes (an object drawn and grasped in each)")
     ax.set_ylabel("resident memory (MB)")
     ax.set_ylim(bottom=0)
     ax.set_title("SawyerGrasp-v0: one worker's memory over the object set")
@@ -92,7 +104,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--objects", default="random_urdfs:train", help="object set")
     parser.add_argument("--count", type=int, default=None, help="first N objects (all)")
-    parser.add_argument("--every", type=int, default=50, help="objects between readings")
+    parser.add_argument("--every", type=int, default=50, help="episodes between readings")
+    parser.add_argument("--episodes", type=int, help="go round the objects this many episodes")
+    parser.add_argument("--client-loads", type=int, help="SimConfig.client_loads (its default)")
     parser.add_argument("--exact-shapes", action="store_true", help="CoACD shapes (slow)")
     parser.add_argument(
         "--cache",
@@ -104,12 +118,13 @@ def main() -> None:
     args = parser.parse_args()
     if not args.exact_shapes:
         os.environ["SAWYER_GRASP_CACHE"] = args.cache
-    rows = run(args.objects, args.count, args.every, fast=not args.exact_shapes)
-    print("| objects | RSS (MB) | PyBullet clients | objects in memory | seconds |")
+    fast = not args.exact_shapes
+    rows = run(args.objects, args.count, args.every, fast, args.episodes, args.client_loads)
+    print("| episodes | RSS (MB) | PyBullet clients | objects in memory | seconds |")
     print("|---:|---:|---:|---:|---:|")
     for r in rows:
         print(
-            f"| {r['objects']:.0f} | {r['rss_mb']:.0f} | {r['clients']:.0f} | "
+            f"| {r['episodes']:.0f} | {r['rss_mb']:.0f} | {r['clients']:.0f} | "
             f"{r['cached']:.0f} | {r['seconds']:.0f} |"
         )
     if args.json:

@@ -311,6 +311,13 @@ class SimConfig:
         Draw the object as its collision parts (one colour each) instead of its mesh.
     record_tip_trace : bool
         Keep the tip position of every step of the approach (``GraspSimulator.tip_trace``).
+    client_loads : int
+        Object bodies a simulator's PyBullet client loads (two an episode of the env: the
+        placing and the attempt) before the simulator builds a new client. Bullet frees a
+        removed body's collision and visual shapes only with its client or a reset of its
+        world (bullet3 issues 1807 and 3319), 0.04-0.4 MB a load measured here, so a client
+        kept for a long run on a few objects would grow without end. A rebuilt client gives
+        the same attempts (tested); one rebuild costs about 0.1 s.
     """
 
     physics: PhysicsProfile = REFERENCE
@@ -337,11 +344,14 @@ class SimConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     show_collision: bool = False
     record_tip_trace: bool = False
+    client_loads: int = 200
 
     def __post_init__(self) -> None:
+        if isinstance(self.client_loads, bool) or not isinstance(self.client_loads, int):
+            raise InputError(f"client_loads must be a whole number, got {self.client_loads!r}")
         check_numbers(
             self,
-            positive=("object_mass", "grip_force"),
+            positive=("object_mass", "grip_force", "client_loads"),
             nonnegative=("pose_noise", "yaw_noise"),
         )
 

@@ -74,36 +74,22 @@ class GraspSimulator:
         gui: bool = False,
         visuals: bool = True,
     ) -> None:
-        from sawyer_grasp_env.sim.process import quiet_stdout, silence_stdout_at_exit
+        from sawyer_grasp_env.sim.process import silence_stdout_at_exit
 
         require_solid(mesh)  # before connecting: a refused mesh leaves no client behind
         silence_stdout_at_exit()
-        with quiet_stdout(stderr=True):  # PyBullet prints its build time and argv from C
-            import pybullet
-            from pybullet_utils.bullet_client import BulletClient
-
-            self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.cfg = config or SimConfig()
         self.mesh = mesh
         self.grip_force = self.cfg.grip_force
-        self.p = pybullet
-        self.ids: SceneIds = build_scene(self.client, mesh, self.cfg, visuals or gui)
-        ids = self.ids
-        #: the arm's position-control target, rad (moved by every motion)
-        self._target = np.asarray(NEUTRAL, dtype=float)
-        self._torsion = PadTorsion(
-            self.client, ids.robot, ids.finger_links, self.cfg.contact, self.cfg.time_step
-        )
+        self._gui, self._visuals = gui, visuals or gui
+        self._connect()
         self._torsion.reset(
-            ids.obj, self.cfg.object_mass * ids.obj_shapes.inertia, self.cfg.contact.friction
+            self.ids.obj,
+            self.cfg.object_mass * self.ids.obj_shapes.inertia,
+            self.cfg.contact.friction,
         )
         self._ik_memo: dict[bytes, tuple[np.ndarray, float]] = {}
         self._feasible: dict[bytes, Feasibility] = {}
-        # bound once: BulletClient builds a new partial on every attribute access, and these
-        # run every physics step
-        self._step_simulation = self.client.stepSimulation
-        self._motor_array = self.client.setJointMotorControlArray
-        self._position_control = self.client.POSITION_CONTROL
         #: tip positions (world, m) of each physics step of the last approach (when
         #: ``record_tip_trace`` is set)
         self.tip_trace: list[np.ndarray] = []
@@ -150,14 +136,47 @@ class GraspSimulator:
             self._reset_world()
         return self.T_world_obj0
 
+    def _connect(self) -> None:
+        """A new PyBullet client with the scene built (its object not yet where the attempts
+        start), the pad torsion model and the per-step calls bound."""
+        from sawyer_grasp_env.sim.process import quiet_stdout
+
+        with quiet_stdout(stderr=True):  # PyBullet prints its build time and argv from C
+            import pybullet
+            from pybullet_utils.bullet_client import BulletClient
+
+            mode = pybullet.GUI if self._gui else pybullet.DIRECT
+            self.client = BulletClient(connection_mode=mode)
+        self.p = pybullet
+        self.ids: SceneIds = build_scene(self.client, self.mesh, self.cfg, self._visuals)
+        self._loads = 1  # object bodies this client has loaded
+        ids = self.ids
+        #: the arm's position-control target, rad (moved by every motion)
+        self._target = np.asarray(NEUTRAL, dtype=float)
+        self._torsion = PadTorsion(
+            self.client, ids.robot, ids.finger_links, self.cfg.contact, self.cfg.time_step
+        )
+        # bound once: BulletClient builds a new partial on every attribute access, and these
+        # run every physics step
+        self._step_simulation = self.client.stepSimulation
+        self._motor_array = self.client.setJointMotorControlArray
+        self._position_control = self.client.POSITION_CONTROL
+
     def _reset_world(self) -> None:
         """Robot home with the fingers open, the object recreated at its start pose.
 
         Recreating the object body (instead of restoring a saved state) drops Bullet's cached
-        contact manifolds, so an attempt's outcome never depends on earlier attempts.
+        contact manifolds, so an attempt's outcome never depends on earlier attempts. Bullet
+        keeps every removed body's shapes until its client goes, so after
+        ``cfg.client_loads`` loads the client is replaced by a new one (not with a GUI, whose
+        window would close).
         """
+        if self._loads >= self.cfg.client_loads and not self._gui:
+            self._disconnect()
+            self._connect()
         c, ids = self.client, self.ids
         c.removeBody(ids.obj)
+        self._loads += 1
         ids.obj = create_object_body(c, ids.obj_shapes, self.T_world_obj0, *self._dynamics)
         mass, friction = self._dynamics
         self._torsion.reset(ids.obj, mass * ids.obj_shapes.inertia, friction)
@@ -620,6 +639,9 @@ class GraspSimulator:
 
     def close(self) -> None:
         """Disconnect the physics client and return its freed memory to the system."""
+        self._disconnect()
+
+    def _disconnect(self) -> None:
         from sawyer_grasp_env.sim.process import quiet_stdout, release_freed_memory
 
         with quiet_stdout(stderr=True):  # disconnecting prints PyBullet's build time again

@@ -112,6 +112,39 @@ def test_same_seed_same_outcomes() -> None:
     assert a[0].slip != b.slip
 
 
+def test_a_simulator_replaces_its_client_after_client_loads_and_attempts_stay_the_same() -> None:
+    """Bullet frees a removed body's shapes only with its client: after ``client_loads``
+    object bodies a simulator starts a new client, whose attempts are the ones the old client
+    would have given, for the object where it was last placed, with its mass, friction and
+    grip force."""
+    from dataclasses import replace
+
+    cfg = SimConfig(pose_noise=0.004, yaw_noise=np.radians(3))
+    T_moved = np.eye(4)
+    T_moved[:3, :3] = trimesh.transformations.rotation_matrix(0.4, [0, 0, 1])[:3, :3]
+    T_moved[:3, 3] = [*cfg.object_xy, cfg.table_height + 0.025]
+    T_moved[:2, 3] += (0.03, -0.02)
+    runs, clients = [], []
+    for loads in (cfg.client_loads, 2):
+        with GraspSimulator(CUBE, replace(cfg, client_loads=loads)) as sim:
+            clients.append([sim.client])
+            out = [
+                sim.attempt(CENTRE, np.random.default_rng(s), planned_width=0.05) for s in (0, 1)
+            ]
+            sim.place_object(T_moved, mass=0.4, lateral_friction=0.6, grip_force=12.0)
+            for seed in (2, 3, 4):
+                out.append(sim.attempt(CENTRE, np.random.default_rng(seed), planned_width=0.05))
+                clients[-1].append(sim.client)
+            runs.append(out)
+    assert len({id(c) for c in clients[0]}) == 1  # 200 loads: the one client all along
+    assert len({id(c) for c in clients[1]}) >= 3  # a new client every other load
+    assert runs[0] == runs[1]
+    assert any(o.lifted for o in runs[0]) and len({o.slip for o in runs[0]}) > 1
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError, match="client_loads must be a"):
+            SimConfig(client_loads=bad)  # type: ignore[arg-type]
+
+
 def test_unreachable_pose_is_reported() -> None:
     """1.6 m out the simulated arm's own inverse kinematics misses (the motion check off); with
     it on, the attempt is refused before anything moves, for the workspace box (1 m)."""
