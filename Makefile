@@ -109,6 +109,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_scale.py
 	$(PY) bench/bench_vision.py
 	$(PY) bench/bench_env_memory.py --count 300 --every 50
+	$(PY) bench/bench_env_memory.py --objects bundled --episodes 600 --every 100
 	@# the peer env needs legacy gym and pkg_resources; only the benchmark installs them
 	-$(PY) -m pip install -qq "gym==0.26.2" "setuptools<81"
 	$(PY) bench/bench_env.py
