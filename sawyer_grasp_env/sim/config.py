@@ -315,7 +315,7 @@ class SimConfig:
         Object bodies a simulator's PyBullet client loads (two an episode of the env: the
         placing and the attempt) before the simulator builds a new client. Bullet frees a
         removed body's collision and visual shapes only with its client or a reset of its
-        world (bullet3 issues 1807 and 3319), 0.04-0.4 MB a load measured here, so a client
+        world (bullet3 issues 1807 and 3319), 0.04-0.25 MB a load measured here, so a client
         kept for a long run on a few objects would grow without end. A rebuilt client gives
         the same attempts (tested); one rebuild costs about 0.1 s.
     """

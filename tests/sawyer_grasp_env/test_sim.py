@@ -137,7 +137,7 @@ def test_a_simulator_replaces_its_client_after_client_loads_and_attempts_stay_th
                 clients[-1].append(sim.client)
             runs.append(out)
     assert len({id(c) for c in clients[0]}) == 1  # 200 loads: the one client all along
-    assert len({id(c) for c in clients[1]}) >= 3  # a new client every other load
+    assert len({id(c) for c in clients[1]}) >= 3  # a new client at every attempt
     assert runs[0] == runs[1]
     assert any(o.lifted for o in runs[0]) and len({o.slip for o in runs[0]}) > 1
     for bad in (0, -1, 2.5, True):
