@@ -18,6 +18,7 @@ objects not yet in that cache are computed (about 1 s each).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -50,11 +51,12 @@ def run(
     from sawyer_grasp_env.env import SawyerGraspEnv
     from sawyer_grasp_env.sim.config import DecompositionConfig, SimConfig
 
-    loads = {} if client_loads is None else {"client_loads": client_loads}
-    sim = SimConfig(**loads)  # type: ignore[arg-type]
+    sim = SimConfig()
+    if client_loads is not None:
+        sim = dataclasses.replace(sim, client_loads=client_loads)
     if fast:
         shapes = DecompositionConfig(method="vhacd", vhacd_resolutions=(20_000,), tolerance=1.0)
-        sim = SimConfig(decomposition=shapes, **loads)  # type: ignore[arg-type]
+        sim = dataclasses.replace(sim, decomposition=shapes)
     env = SawyerGraspEnv(
         EnvConfig(objects=objects, action_mode="select", eager_check_limit=0, sim=sim)
     )
