@@ -313,28 +313,43 @@ def train(config: TrainConfig, out: Path, progress_bar: bool = False) -> Path:
 def _learn(
     model: Any, steps: int, callbacks: list[Any], progress_bar: bool, resumed: bool = False
 ) -> bool:
-    """``model.learn`` for ``steps`` more steps; whether Ctrl-C (or SIGTERM, a scheduler's
+    """``model.learn`` for ``steps`` more steps; whether Ctrl-C or SIGTERM (a scheduler's
     stop) ended it first. Stopped, the model is kept as its last update left it (as rl-zoo
-    does), so that the sitting's work is saved and ``--resume`` goes on from it."""
+    does), so that the sitting's work is saved and ``--resume`` goes on from it.
+
+    SIGTERM only asks: the step in progress ends first, and a callback then stops the run.
+    Raised at once, inside the vectorized env's step, it could leave a worker's reply unread,
+    and closing the workers then waited forever for a reply already given. Ctrl-C at a
+    terminal ends the workers too (they share its process group), so it stays an interrupt.
+    """
     import signal
 
-    def stop(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+    from stable_baselines3.common.callbacks import BaseCallback
 
-    previous = signal.signal(signal.SIGTERM, stop)
+    asked: list[int] = []
+
+    class StopWhenAsked(BaseCallback):
+        def _on_step(self) -> bool:
+            return not asked
+
+    def ask(signum: int, frame: Any) -> None:
+        asked.append(signum)
+
+    previous = signal.signal(signal.SIGTERM, ask)
     try:
         model.learn(
             total_timesteps=steps,
-            callback=callbacks,
+            callback=[*callbacks, StopWhenAsked()],
             reset_num_timesteps=not resumed,
             progress_bar=progress_bar,
         )
     except KeyboardInterrupt:
-        print(f"stopped at {model.num_timesteps} steps: model.zip kept", file=sys.stderr)
-        return True
+        asked.append(signal.SIGINT)
     finally:
         signal.signal(signal.SIGTERM, previous)
-    return False
+    if asked:
+        print(f"stopped at {model.num_timesteps} steps: model.zip kept", file=sys.stderr)
+    return bool(asked)
 
 
 def _close(*envs: Any) -> None:

@@ -191,8 +191,10 @@ def test_the_furthest_snapshot_is_resumed_from(tmp_path: Path) -> None:
 def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A scheduler's SIGTERM (or Ctrl-C) mid-run: the model as its last update left it is
-    saved and the sitting recorded as stopped, at the steps it reached; --resume goes on."""
+    """A scheduler's SIGTERM mid-run: the model as its last update left it is saved and the
+    sitting recorded as stopped, at the steps it reached; --resume goes on. The signal does
+    not cut short what the process was doing when it came (raised there, in the middle of a
+    worker's reply, it once left the close waiting forever): the step ends, then the run."""
     import os
     import signal
 
@@ -201,10 +203,13 @@ def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
     import agents.train as training
     from agents.train import resume
 
+    finished: list[int] = []
+
     class Stop(BaseCallback):  # type: ignore[misc]
         def _on_step(self) -> bool:
             if self.num_timesteps == 24:
                 os.kill(os.getpid(), signal.SIGTERM)
+                finished.append(self.num_timesteps)  # reached only if the signal let it be
             return True
 
     made = training._callbacks
@@ -213,6 +218,7 @@ def test_a_sitting_stopped_by_sigterm_keeps_its_model_and_is_resumed(
     hp = {"n_steps": 16, "batch_size": 16, "n_epochs": 1}
     cfg = TrainConfig("ppo", "select", timesteps=64, eval_freq=1000, overrides=hp, **TINY)  # type: ignore[arg-type]
     stopped = load_model(train(cfg, tmp_path / "run"))
+    assert finished == [24]
     assert stopped.num_timesteps == 24
     record = json.loads((tmp_path / "run" / "config.json").read_text())
     assert record["segments"][-1] | {"seconds": 0, "git_revision": ""} == {
